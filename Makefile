@@ -1,0 +1,39 @@
+# Robotopia — the two commands a newcomer needs are `make demo` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+PEERS  := .venv-peers
+PEERS_STAMP := $(PEERS)/.installed
+
+.PHONY: install demo test bench bench-quick clean
+
+# The environment is (re)built when pyproject.toml changes.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/python launch.py demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+# The peers of the bus benchmark (mango-agents, SPADE) live in their own environment,
+# installed only for `make bench`, so that they never leak into the project's.
+$(PEERS_STAMP): bench/peers/requirements.txt
+	test -x $(PEERS)/bin/python || $(PYTHON) -m venv $(PEERS)
+	$(PEERS)/bin/python -m pip install -q --disable-pip-version-check -r bench/peers/requirements.txt
+	touch $(PEERS_STAMP)
+
+bench: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python bench/bus.py --peers-python $(PEERS)/bin/python
+
+bench-quick: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python
+
+clean:
+	rm -rf $(VENV) $(PEERS) .pytest_cache .hypothesis *.egg-info

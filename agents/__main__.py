@@ -1,0 +1,119 @@
+"""``python -m agents``: run agents, containers of agents, or a router, each in this process.
+
+    python -m agents run agents.examples:PingAgent --name ping --run-id demo --connect tcp/127.0.0.1:7447
+    python -m agents container --run-id demo --agent w1=pkg.mod:Worker --agent w2=pkg.mod:Worker
+    python -m agents router --listen tcp/127.0.0.1:7447
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import logging
+import sys
+from pathlib import Path
+
+from agents.runner import AgentSpec, load_class, run_agents, run_router
+from agents.transport import DEFAULT_ROUTER, ZenohOptions
+
+
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("zenoh")
+    group.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                       help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    group.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
+                       help="endpoint to listen on (repeatable; default loopback only)")
+    group.add_argument("--mode", choices=("peer", "client", "router"), default=None,
+                       help="zenoh mode (default peer)")
+    group.add_argument("--zenoh-config", type=Path, default=None, metavar="FILE",
+                       help="a zenoh JSON5 config file; the flags above override it")
+
+
+def zenoh_options(args: argparse.Namespace) -> ZenohOptions:
+    if args.zenoh_config is not None and not args.zenoh_config.is_file():
+        raise SystemExit(f"error: --zenoh-config {args.zenoh_config}: no such file")
+    return ZenohOptions(
+        mode=args.mode,
+        connect=tuple(args.connect),
+        listen=None if args.listen is None else tuple(args.listen),
+        config_file=args.zenoh_config,
+    )
+
+
+def _json_object(text: str, what: str) -> dict:
+    try:
+        value = json.loads(text)
+    except ValueError as exc:
+        raise SystemExit(f"error: {what} is not valid JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise SystemExit(f"error: {what} must be a JSON object, got {type(value).__name__}")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m agents", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING ... (default INFO)")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    run = commands.add_parser("run", help="run one agent in this process")
+    run.add_argument("agent_class", metavar="module:AgentClass")
+    run.add_argument("--name", required=True)
+    run.add_argument("--run-id", required=True)
+    run.add_argument("--config", default="{}", metavar="JSON", help="the agent's configuration (a JSON object)")
+    add_zenoh_arguments(run)
+
+    container = commands.add_parser("container", help="run several agents in this process, on one session")
+    container.add_argument("--run-id", required=True)
+    container.add_argument("--agent", action="append", required=True, metavar="NAME=module:Class",
+                           help="an agent to host (repeatable)")
+    container.add_argument("--config", action="append", default=[], metavar="NAME=JSON",
+                           help="configuration of agent NAME (repeatable)")
+    add_zenoh_arguments(container)
+
+    router = commands.add_parser("router", help="run a zenoh router (how the processes of a run meet)")
+    router.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
+                        help=f"endpoint to listen on (default {DEFAULT_ROUTER})")
+    router.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                        help="another router to join (multi-host runs)")
+    router.add_argument("--zenoh-config", type=Path, default=None, metavar="FILE")
+
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        if args.command == "router":
+            args.mode = "router"
+            options = zenoh_options(args)
+            endpoints = ", ".join(args.listen or [DEFAULT_ROUTER])
+            asyncio.run(run_router(options, lambda: print(f"router listening on {endpoints}", flush=True)))
+            return 0
+        if args.command == "run":
+            specs = [AgentSpec(args.name, args.agent_class, _json_object(args.config, "--config"))]
+        else:
+            configs = {}
+            for item in args.config:
+                name, sep, text = item.partition("=")
+                if not sep:
+                    raise SystemExit(f"error: --config {item!r} must be NAME=JSON")
+                configs[name] = _json_object(text, f"--config for {name}")
+            specs = []
+            for item in args.agent:
+                name, sep, cls = item.partition("=")
+                if not sep:
+                    raise SystemExit(f"error: --agent {item!r} must be NAME=module:Class")
+                specs.append(AgentSpec(name, cls, configs.pop(name, {})))
+            if configs:
+                raise SystemExit(f"error: --config for unknown agents {sorted(configs)}")
+        for spec in specs:
+            load_class(spec.cls)  # fail before joining the bus, with the reason
+        asyncio.run(run_agents(specs, args.run_id, zenoh_options(args)))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

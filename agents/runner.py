@@ -1,0 +1,99 @@
+"""Run agents in this process: one (``run``) or several sharing one session (``container``).
+
+The agents of a container share one Zenoh session; their messages to each
+other still go through Zenoh's local routing, so the agent code cannot tell a
+neighbour in the same process from one on another host.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import importlib
+import logging
+import signal
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from agents.agent import Agent
+from agents.transport import Bus, ZenohOptions
+
+log = logging.getLogger("robotopia.runner")
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """Which class to run under which name, with which configuration."""
+
+    name: str
+    cls: str  # "module:Class"
+    config: dict[str, Any] = field(default_factory=dict)
+
+
+def load_class(path: str) -> type[Agent]:
+    """Import ``module:Class`` and check it is an :class:`Agent`."""
+    module_name, sep, class_name = path.partition(":")
+    if not sep or not module_name or not class_name:
+        raise ValueError(f"agent class {path!r} must be written module:Class, e.g. agents.examples:PingAgent")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"cannot import module {module_name!r} for agent class {path!r}: {exc}") from None
+    cls = getattr(module, class_name, None)
+    if cls is None:
+        raise ValueError(f"module {module_name!r} has no {class_name!r} (agent class {path!r})")
+    if not (isinstance(cls, type) and issubclass(cls, Agent)):
+        raise ValueError(f"{path!r} is not a subclass of agents.Agent")
+    return cls
+
+
+async def run_agents(specs: Sequence[AgentSpec], run_id: str, options: ZenohOptions | None = None) -> None:
+    """Start every agent on one session; return when all have stopped.
+
+    SIGTERM and SIGINT stop them cleanly (``takedown()``, presence withdrawn).
+    If one agent's ``setup()`` fails, the others are stopped too and the error is raised.
+    """
+    agents = [load_class(spec.cls)(spec.name, run_id, spec.config) for spec in specs]
+    names = [a.name for a in agents]
+    if len(set(names)) != len(names):
+        raise ValueError(f"agent names must be unique in a container, got {names}")
+    loop = asyncio.get_running_loop()
+
+    def stop_all() -> None:
+        for agent in agents:
+            agent.stop()
+
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, stop_all)
+    bus = Bus.open(options)
+    try:
+        async with asyncio.TaskGroup() as group:
+            for agent in agents:
+                group.create_task(_run_one(agent, bus, stop_all), name=agent.name)
+    finally:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            loop.remove_signal_handler(sig)
+        bus.close()
+
+
+async def _run_one(agent: Agent, bus: Bus, stop_all: Any) -> None:
+    try:
+        await agent.run(bus)
+    except Exception:
+        stop_all()
+        raise
+
+
+async def run_router(options: ZenohOptions, on_ready: Any = None) -> None:
+    """A Zenoh router in this process, until SIGTERM / SIGINT; ``on_ready()`` once it listens."""
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, stop.set)
+    bus = Bus.open(options)
+    try:
+        if on_ready is not None:
+            on_ready()
+        await stop.wait()
+    finally:
+        bus.close()

@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""Robotopia's command line.
+
+    python launch.py demo                   a small multi-process agent demo
+    python launch.py sniff --run-id RUN     every ACL message of a run, live
+    python launch.py agents --run-id RUN    the agents alive in a run
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import sys
+import time
+from pathlib import Path
+
+from agents import Agent, Bus, Performative, ZenohOptions, new_id
+from agents.__main__ import add_zenoh_arguments, zenoh_options
+from agents.presence import Presence
+from agents.processes import ProcessGroup, free_port, zenoh_flags
+from agents.protocols import contract_net, request, subscribe
+from agents.sniffer import sniff
+from agents.transport import DEFAULT_ROUTER
+
+DEFAULT_CONNECT = (DEFAULT_ROUTER,)
+
+
+def _bus_options(args: argparse.Namespace) -> ZenohOptions:
+    options = zenoh_options(args)
+    if not options.connect and options.config_file is None:
+        options = ZenohOptions(mode=options.mode, connect=DEFAULT_CONNECT, listen=options.listen)
+    return options
+
+
+def cmd_sniff(args: argparse.Namespace) -> int:
+    options = _bus_options(args)
+    print(f"sniffing run {args.run_id!r} via {', '.join(options.connect) or 'config file'} (Ctrl-C to stop)",
+          file=sys.stderr, flush=True)
+    try:
+        asyncio.run(sniff(args.run_id, options, as_json=args.json))
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_agents(args: argparse.Namespace) -> int:
+    async def listing() -> set[str]:
+        bus = Bus.open(_bus_options(args))
+        try:
+            return await Presence(bus, args.run_id).agents(timeout=args.timeout)
+        finally:
+            bus.close()
+
+    for name in sorted(asyncio.run(listing())):
+        print(name)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Router, a ping agent, three bidders in one container, a counter — then talk to all of them."""
+    run_id = args.run_id or f"demo-{new_id()[:6]}"
+    endpoint = args.listen or f"tcp/127.0.0.1:{free_port()}"
+    log_dir = Path(args.out or f"runs/{run_id}") / "logs"
+    agent_options = ZenohOptions(connect=(endpoint,))
+    bidders = {"bidder-1": (0, 0), "bidder-2": (5, 5), "bidder-3": (2, 3)}
+    print(f"run {run_id}: router on {endpoint}; logs in {log_dir}/")
+    print(f"  watch it:  python launch.py sniff --run-id {run_id} --connect {endpoint}")
+    with ProcessGroup(log_dir=log_dir) as processes:
+        processes.spawn_router(endpoint)
+        processes.spawn_agent("ping", "agents.examples:PingAgent", run_id, agent_options)
+        processes.spawn_agent("counter", "agents.examples:Counter", run_id, agent_options, '{"period": 0.2}')
+        container = ["python", "-m", "agents", "container", "--run-id", run_id, *zenoh_flags(agent_options)]
+        for name, (x, y) in bidders.items():
+            container += ["--agent", f"{name}=agents.examples:Bidder", "--config", f'{name}={{"x": {x}, "y": {y}}}']
+        processes.spawn("bidders", container)
+        print(f"  processes: router, ping, counter, bidders ({', '.join(bidders)}) — pids "
+              + ", ".join(str(p.pid) for p in processes.processes.values()))
+        return asyncio.run(_drive_demo(run_id, agent_options, list(bidders), args.timeout))
+
+
+async def _drive_demo(run_id: str, options: ZenohOptions, bidders: list[str], timeout: float) -> int:
+    bus = Bus.open(options)
+    try:
+        async with Agent("demo", run_id).started(bus) as me:
+            await me.presence.wait_for("ping", "counter", *bidders, timeout=timeout)
+            print(f"  alive: {', '.join(sorted(await me.presence.agents()))}")
+
+            started = time.perf_counter()
+            pong = await request(me, "ping", "ping", performative=Performative.QUERY_REF, timeout=timeout)
+            print(f"  query-ref 'ping' -> {pong.performative.value} {pong.content!r} "
+                  f"in {(time.perf_counter() - started) * 1e3:.1f} ms")
+
+            services = await me.directory.search("bidder")
+            print("  directory: " + ", ".join(f"{s.provider} at ({s.properties['x']}, {s.properties['y']})"
+                                              for s in services))
+            task = {"x": 3, "y": 4}
+            result = await contract_net(me, [s.provider for s in services], task, proposal_timeout=timeout)
+            offers = ", ".join(f"{p.sender} {p.content:.2f}" for p in result.proposals)
+            print(f"  contract net for {json.dumps(task)}: proposals {offers}; awarded to "
+                  f"{', '.join(result.winners)} -> {result.results[0].content if result.results else 'no result'}")
+
+            async with subscribe(me, "counter", timeout=timeout) as counts:
+                values = [(await counts.next(timeout=timeout)).content for _ in range(3)]
+            print(f"  subscribed to counter: {values}")
+        ok = pong.content == "pong" and bool(result.results) and len(values) == 3
+        print("demo finished: " + ("every exchange succeeded" if ok else "something went wrong"))
+        return 0 if ok else 1
+    finally:
+        bus.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="launch.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    demo = commands.add_parser("demo", help="run a small multi-process agent demo and talk to it")
+    demo.add_argument("--run-id", default=None)
+    demo.add_argument("--listen", default=None, metavar="ENDPOINT", help="router endpoint (default a free loopback port)")
+    demo.add_argument("--out", default=None, metavar="DIR", help="where logs go (default runs/<run-id>)")
+    demo.add_argument("--timeout", type=float, default=20.0, help="bound on every wait, in s")
+    demo.set_defaults(func=cmd_demo)
+
+    sniffer = commands.add_parser("sniff", help="print every ACL message of a run, live")
+    sniffer.add_argument("--run-id", required=True)
+    sniffer.add_argument("--json", action="store_true", help="one JSON object per line")
+    add_zenoh_arguments(sniffer)
+    sniffer.set_defaults(func=cmd_sniff)
+
+    alive = commands.add_parser("agents", help="list the agents alive in a run")
+    alive.add_argument("--run-id", required=True)
+    alive.add_argument("--timeout", type=float, default=2.0)
+    add_zenoh_arguments(alive)
+    alive.set_defaults(func=cmd_agents)
+
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
