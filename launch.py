@@ -135,7 +135,11 @@ def main(argv: list[str] | None = None) -> int:
     alive.set_defaults(func=cmd_agents)
 
     args = parser.parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except ValueError as exc:  # bad input: say what, exit 2 like argparse does
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

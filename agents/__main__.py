@@ -32,7 +32,7 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
 
 def zenoh_options(args: argparse.Namespace) -> ZenohOptions:
     if args.zenoh_config is not None and not args.zenoh_config.is_file():
-        raise SystemExit(f"error: --zenoh-config {args.zenoh_config}: no such file")
+        raise ValueError(f"--zenoh-config {args.zenoh_config}: no such file")
     return ZenohOptions(
         mode=args.mode,
         connect=tuple(args.connect),
@@ -45,9 +45,9 @@ def _json_object(text: str, what: str) -> dict:
     try:
         value = json.loads(text)
     except ValueError as exc:
-        raise SystemExit(f"error: {what} is not valid JSON: {exc}") from None
+        raise ValueError(f"{what} is not valid JSON: {exc}") from None
     if not isinstance(value, dict):
-        raise SystemExit(f"error: {what} must be a JSON object, got {type(value).__name__}")
+        raise ValueError(f"{what} must be a JSON object, got {type(value).__name__}")
     return value
 
 
@@ -96,16 +96,16 @@ def main(argv: list[str] | None = None) -> int:
             for item in args.config:
                 name, sep, text = item.partition("=")
                 if not sep:
-                    raise SystemExit(f"error: --config {item!r} must be NAME=JSON")
+                    raise ValueError(f"--config {item!r} must be NAME=JSON")
                 configs[name] = _json_object(text, f"--config for {name}")
             specs = []
             for item in args.agent:
                 name, sep, cls = item.partition("=")
                 if not sep:
-                    raise SystemExit(f"error: --agent {item!r} must be NAME=module:Class")
+                    raise ValueError(f"--agent {item!r} must be NAME=module:Class")
                 specs.append(AgentSpec(name, cls, configs.pop(name, {})))
             if configs:
-                raise SystemExit(f"error: --config for unknown agents {sorted(configs)}")
+                raise ValueError(f"--config for unknown agents {sorted(configs)}")
         for spec in specs:
             load_class(spec.cls)  # fail before joining the bus, with the reason
         asyncio.run(run_agents(specs, args.run_id, zenoh_options(args)))

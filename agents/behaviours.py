@@ -204,11 +204,12 @@ class _Composite(Behaviour):
         self.children.append(child)
         return child
 
-    def _start_child(self, child: Behaviour, group: asyncio.TaskGroup) -> asyncio.Task[None]:
+    def _start_child(self, child: Behaviour) -> asyncio.Task[None]:
+        """Start ``child`` in its own task. Awaiting that task ties it to ours: cancel one, cancel both."""
         child._prepare(self._require_agent())
         if child.template is None:
             child.template = self.template
-        return group.create_task(child._execute(), name=f"{self._require_agent().name}:{type(child).__name__}")
+        return asyncio.create_task(child._execute(), name=f"{self._require_agent().name}:{type(child).__name__}")
 
     def _interrupt(self) -> None:
         # The children end (running their on_end), then the body sees it was killed and returns.
@@ -221,12 +222,11 @@ class SequentialBehaviour(_Composite):
     """Runs its children one after the other; its exit code is the last child's."""
 
     async def _body(self) -> None:
-        async with asyncio.TaskGroup() as group:
-            for child in self.children:
-                if self._killed:
-                    break
-                await self._start_child(child, group)
-                self.exit_code = child.exit_code
+        for child in self.children:
+            if self._killed:
+                break
+            await self._start_child(child)
+            self.exit_code = child.exit_code
 
 
 class ParallelBehaviour(_Composite):
@@ -240,15 +240,26 @@ class ParallelBehaviour(_Composite):
         self.first_done: Behaviour | None = None
 
     async def _body(self) -> None:
-        async with asyncio.TaskGroup() as group:
-            tasks = {self._start_child(child, group): child for child in self.children}
-            if self.until == "any" and tasks:
+        tasks = {self._start_child(child): child for child in self.children}
+        if not tasks:
+            return
+        try:
+            if self.until == "any":
                 done, _ = await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
                 self.first_done = tasks[next(iter(done))]
-                self.exit_code = self.first_done.exit_code
                 for child in self.children:
                     if child is not self.first_done:
-                        child.kill()
+                        child.kill()  # the losers end properly, running their on_end
+            await asyncio.wait(tasks)
+            for task in tasks:
+                if not task.cancelled() and task.exception() is not None:
+                    raise task.exception()  # the first child failure is the parallel's failure
+            if self.first_done is not None:
+                self.exit_code = self.first_done.exit_code
+        finally:
+            for task in tasks:  # if we are cancelled or failed, the children go with us
+                task.cancel()
+            await asyncio.wait(tasks)
 
 
 class FSMError(RuntimeError):
@@ -298,23 +309,23 @@ class FSMBehaviour(Behaviour):
         if self.initial is None:
             raise FSMError("FSM has no initial state: add_state(name, behaviour, initial=True)")
         state = self.initial
-        async with asyncio.TaskGroup() as group:
-            while True:
-                self.current_state = state
-                self.history.append(state)
-                behaviour = self.states[state]
-                behaviour._prepare(self._require_agent())
-                if behaviour.template is None:
-                    behaviour.template = self.template
-                await group.create_task(behaviour._execute())
-                if state in self.finals or self._killed:
-                    self.exit_code = state
-                    return
-                event = behaviour.exit_code
-                target = self.transitions.get((state, event)) or self.transitions.get((state, None))
-                if target is None:
-                    raise FSMError(
-                        f"FSM state {state!r} ended with event {event!r} and no transition leaves it: "
-                        f"add_transition({state!r}, <target>, event={event!r})"
-                    )
-                state = target
+        while True:
+            self.current_state = state
+            self.history.append(state)
+            behaviour = self.states[state]
+            behaviour._prepare(self._require_agent())
+            if behaviour.template is None:
+                behaviour.template = self.template
+            # Awaiting the state's task ties it to ours: cancelling the FSM cancels the state.
+            await asyncio.create_task(behaviour._execute(), name=f"{self._require_agent().name}:{state}")
+            if state in self.finals or self._killed:
+                self.exit_code = state
+                return
+            event = behaviour.exit_code
+            target = self.transitions.get((state, event)) or self.transitions.get((state, None))
+            if target is None:
+                raise FSMError(
+                    f"FSM state {state!r} ended with event {event!r} and no transition leaves it: "
+                    f"add_transition({state!r}, <target>, event={event!r})"
+                )
+            state = target

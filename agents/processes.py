@@ -52,6 +52,7 @@ class ProcessGroup:
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[IO[bytes]] = []
+        self._partial: dict[str, bytearray] = {}
 
     def __enter__(self) -> ProcessGroup:
         return self
@@ -95,22 +96,33 @@ class ProcessGroup:
         return process
 
     def read_line(self, name: str, expected: str, timeout: float) -> str:
-        """Wait (bounded) for a line of ``name``'s stdout that contains ``expected``."""
+        """Wait (bounded) for a line of ``name``'s stdout that contains ``expected``.
+
+        Reads the pipe unbuffered (``os.read``) so that lines already read are
+        never hidden in a buffer that ``select`` cannot see.
+        """
         process = self.processes[name]
         assert process.stdout is not None
+        fd = process.stdout.fileno()
+        pending = self._partial.setdefault(name, bytearray())
         deadline = time.monotonic() + timeout
         with selectors.DefaultSelector() as selector:
-            selector.register(process.stdout, selectors.EVENT_READ)
-            while (left := deadline - time.monotonic()) > 0:
-                if not selector.select(left):
-                    break
-                line = process.stdout.readline().decode(errors="replace")
-                if not line:
+            selector.register(fd, selectors.EVENT_READ)
+            while True:
+                while b"\n" in pending:
+                    raw, _, rest = bytes(pending).partition(b"\n")
+                    pending[:] = rest
+                    line = raw.decode(errors="replace")
+                    if expected in line:
+                        return line
+                left = deadline - time.monotonic()
+                if left <= 0 or not selector.select(left):
+                    raise TimeoutError(f"{name} did not print {expected!r} within {timeout} s{self._log_hint(name)}")
+                chunk = os.read(fd, 65536)
+                if not chunk:
                     raise RuntimeError(f"{name} exited (status {process.wait()}) before printing {expected!r}"
                                        f"{self._log_hint(name)}")
-                if expected in line:
-                    return line
-        raise TimeoutError(f"{name} did not print {expected!r} within {timeout} s{self._log_hint(name)}")
+                pending += chunk
 
     def _log_hint(self, name: str) -> str:
         return f"; see {self.log_dir / (name + '.log')}" if self.log_dir else ""

@@ -1,0 +1,54 @@
+"""Typed content: receivers get validated models, or answer not-understood with the reason."""
+
+from __future__ import annotations
+
+import pytest
+from pydantic import BaseModel
+
+from agents import Agent, Message, Ontology, Performative, Template
+
+navigation = Ontology("test.navigation")
+
+
+@navigation.content("goto")
+class Goto(BaseModel):
+    x: float
+    y: float
+    speed: float = 1.0
+
+
+class Navigator(Agent):
+    ontologies = (navigation,)
+
+
+def test_an_ontology_refuses_two_models_under_one_name():
+    with pytest.raises(ValueError, match="already has"):
+        navigation.content("goto")(Goto)
+
+
+async def test_a_model_as_content_arrives_as_a_validated_model(bus, run_id):
+    async with Navigator("robot", run_id).started(bus) as robot, Agent("me", run_id).started(bus) as me:
+        await me.send(Message(performative="request", receivers=["robot"], content=Goto(x=1, y=2)))
+        got = await robot.receive(timeout=5)
+        assert (got.ontology, got.content_type) == ("test.navigation", "goto")
+        assert got.content == Goto(x=1, y=2, speed=1.0)
+
+
+@pytest.mark.parametrize("ontology, content_type, content, reason, field", [
+    ("test.navigation", "goto", {"x": "north", "y": 2}, "not a valid test.navigation/goto", "content.x"),
+    ("test.navigation", "fly", {"x": 1}, "no content type 'fly'", None),
+    ("test.navigation", None, {"x": 1, "y": 1}, "needs a content_type", None),
+    ("test.weather", "rain", {}, "unknown ontology 'test.weather'", None),
+])
+async def test_unreadable_content_gets_not_understood_with_the_reason(bus, run_id, ontology, content_type,
+                                                                       content, reason, field):
+    async with Navigator("robot", run_id).started(bus) as robot, Agent("me", run_id).started(bus) as me:
+        await me.send(Message(performative="request", receivers=["robot"], ontology=ontology,
+                              content_type=content_type, content=content, conversation_id="c", reply_with="r"))
+        answer = await me.receive(Template(conversation_id="c"), timeout=5)
+        assert answer.performative is Performative.NOT_UNDERSTOOD
+        assert answer.sender == "robot" and answer.in_reply_to == "r"
+        assert reason in answer.content["reason"]
+        if field:
+            assert [f["field"] for f in answer.content["fields"]] == [field]
+        assert len(robot.mailbox) == 0  # the bad message never reached a behaviour
