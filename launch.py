@@ -20,6 +20,7 @@ from agents.__main__ import add_zenoh_arguments, zenoh_options
 from agents.presence import Presence
 from agents.processes import ProcessGroup, free_port, zenoh_flags
 from agents.protocols import contract_net, request, subscribe
+from agents.runner import run
 from agents.sniffer import sniff
 from agents.transport import DEFAULT_ROUTER
 
@@ -38,7 +39,7 @@ def cmd_sniff(args: argparse.Namespace) -> int:
     print(f"sniffing run {args.run_id!r} via {', '.join(options.connect) or 'config file'} (Ctrl-C to stop)",
           file=sys.stderr, flush=True)
     try:
-        asyncio.run(sniff(args.run_id, options, as_json=args.json))
+        run(sniff(args.run_id, options, as_json=args.json))
     except KeyboardInterrupt:
         pass
     return 0
@@ -52,7 +53,7 @@ def cmd_agents(args: argparse.Namespace) -> int:
         finally:
             bus.close()
 
-    for name in sorted(asyncio.run(listing())):
+    for name in sorted(run(listing())):
         print(name)
     return 0
 
@@ -76,7 +77,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         processes.spawn("bidders", container)
         print(f"  processes: router, ping, counter, bidders ({', '.join(bidders)}) — pids "
               + ", ".join(str(p.pid) for p in processes.processes.values()))
-        return asyncio.run(_drive_demo(run_id, agent_options, list(bidders), args.timeout))
+        return run(_drive_demo(run_id, agent_options, list(bidders), args.timeout))
 
 
 async def _drive_demo(run_id: str, options: ZenohOptions, bidders: list[str], timeout: float) -> int:

@@ -8,13 +8,12 @@
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 import logging
 import sys
 from pathlib import Path
 
-from agents.runner import AgentSpec, load_class, run_agents, run_router
+from agents.runner import AgentSpec, load_class, run, run_agents, run_router
 from agents.transport import DEFAULT_ROUTER, ZenohOptions
 
 
@@ -87,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             args.mode = "router"
             options = zenoh_options(args)
             endpoints = ", ".join(args.listen or [DEFAULT_ROUTER])
-            asyncio.run(run_router(options, lambda: print(f"router listening on {endpoints}", flush=True)))
+            run(run_router(options, lambda: print(f"router listening on {endpoints}", flush=True)))
             return 0
         if args.command == "run":
             specs = [AgentSpec(args.name, args.agent_class, _json_object(args.config, "--config"))]
@@ -108,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"--config for unknown agents {sorted(configs)}")
         for spec in specs:
             load_class(spec.cls)  # fail before joining the bus, with the reason
-        asyncio.run(run_agents(specs, args.run_id, zenoh_options(args)))
+        run(run_agents(specs, args.run_id, zenoh_options(args)))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

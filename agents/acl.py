@@ -10,11 +10,14 @@ from __future__ import annotations
 import uuid
 from datetime import datetime
 from enum import StrEnum
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
-from agents.keys import check_name
+from agents.keys import NAME_PATTERN
+
+#: An agent name: one Zenoh key chunk (checked by pydantic-core, in Rust, on every message).
+AgentName = Annotated[str, StringConstraints(pattern=NAME_PATTERN)]
 
 
 class Performative(StrEnum):
@@ -62,9 +65,9 @@ class Message(BaseModel):
     model_config = ConfigDict(extra="forbid", use_enum_values=False)
 
     performative: Performative
-    sender: str | None = None
-    receivers: list[str] = Field(default_factory=list)
-    reply_to: list[str] = Field(default_factory=list)
+    sender: AgentName | None = None
+    receivers: list[AgentName] = Field(default_factory=list)
+    reply_to: list[AgentName] = Field(default_factory=list)
     content: Any = None
     content_type: str | None = None
     language: str = "json"
@@ -75,18 +78,6 @@ class Message(BaseModel):
     reply_with: str | None = None
     in_reply_to: str | None = None
     reply_by: datetime | None = None
-
-    @field_validator("sender")
-    @classmethod
-    def _sender_is_a_name(cls, value: str | None) -> str | None:
-        return None if value is None else check_name(value, "sender")
-
-    @field_validator("receivers", "reply_to")
-    @classmethod
-    def _receivers_are_names(cls, value: list[str]) -> list[str]:
-        for name in value:
-            check_name(name, "receiver")
-        return value
 
     def create_reply(self, performative: Performative, content: Any = None, **fields: Any) -> Message:
         """A reply to this message, FIPA style.

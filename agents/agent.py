@@ -59,6 +59,7 @@ class Agent:
         self._presence: Presence | None = None
         self._directory: Directory | None = None
         self.inbox_key = keys.inbox(run_id, name)
+        self._inbox_keys: dict[str, str] = {}  # receiver -> its inbox key (the hot path of send)
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r} run={self.run_id!r}>"
@@ -122,13 +123,18 @@ class Agent:
         if not message.receivers:
             raise ValueError("message has no receivers: set receivers=[agent names]")
         if message.sender is None:
-            message.sender = self.name
+            # Plain attribute write: pydantic's validating __setattr__ costs more than the rest of send().
+            object.__setattr__(message, "sender", self.name)
         if isinstance(message.content, BaseModel) and message.content_type is None:
             message.ontology, message.content_type = typed_fields(message.content)
         payload = encode(message)
         bus = self.bus
+        inbox_keys = self._inbox_keys
         for receiver in message.receivers:
-            bus.send_json(keys.inbox(self.run_id, receiver), payload)
+            key = inbox_keys.get(receiver)
+            if key is None:
+                key = inbox_keys[receiver] = keys.inbox(self.run_id, receiver)
+            bus.send_json(key, payload)
 
     async def receive(self, template: Template | None = None, timeout: float | None = None) -> Message | None:
         """The oldest message matching ``template``; waits up to ``timeout`` s (None: forever)."""

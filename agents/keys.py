@@ -16,16 +16,15 @@ import re
 ROOT = "robotopia"
 
 # A name is one Zenoh key chunk: no separators, wildcards or verbatim markers.
-_NAME = re.compile(r"^[A-Za-z0-9_.@:+=-]+$")
+NAME_PATTERN = r"^[A-Za-z0-9_.@:+=-]+$"
+NAME_RULE = "use letters, digits and . _ - @ : + = (no '/', '*', '$', '?', '#' or spaces)"
+_NAME = re.compile(NAME_PATTERN)
 
 
 def check_name(name: str, what: str = "name") -> str:
     """Return ``name`` if it can stand as one key chunk, else raise ``ValueError``."""
     if not isinstance(name, str) or not _NAME.match(name):
-        raise ValueError(
-            f"{what} {name!r} is not usable as a key chunk: use letters, digits and . _ - @ : + = "
-            "(no '/', '*', '$', '?', '#' or spaces)"
-        )
+        raise ValueError(f"{what} {name!r} is not usable as a key chunk: {NAME_RULE}")
     return name
 
 

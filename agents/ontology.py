@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from agents.acl import FieldProblem
+from agents.keys import NAME_RULE
 
 Model = TypeVar("Model", bound=type[BaseModel])
 
@@ -112,5 +113,8 @@ def problems(exc: ValidationError, prefix: str = "") -> list[FieldProblem]:
     for err in exc.errors(include_url=False):
         path = ".".join(str(p) for p in err["loc"])
         field = f"{prefix}.{path}" if prefix and path else (prefix or path or "<payload>")
-        out.append(FieldProblem(field=field, problem=err["msg"]))
+        problem = err["msg"]
+        if err["type"] == "string_pattern_mismatch" and isinstance(err.get("input"), str):
+            problem = f"{err['input']!r} is not usable as an agent name: {NAME_RULE}"
+        out.append(FieldProblem(field=field, problem=problem))
     return out

@@ -10,8 +10,9 @@ from __future__ import annotations
 import asyncio
 import importlib
 import logging
+import os
 import signal
-from collections.abc import Sequence
+from collections.abc import Coroutine, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,6 +29,24 @@ class AgentSpec:
     name: str
     cls: str  # "module:Class"
     config: dict[str, Any] = field(default_factory=dict)
+
+
+def run(main: Coroutine[Any, Any, Any]) -> Any:
+    """``asyncio.run`` on uvloop when it is installed (set ``ROBOTOPIA_LOOP=asyncio`` to opt out).
+
+    uvloop wakes the loop from Zenoh's threads faster than the stock loop does,
+    which is most of a message's latency here.
+    """
+    factory = None
+    if os.environ.get("ROBOTOPIA_LOOP", "uvloop") != "asyncio":
+        try:
+            import uvloop
+        except ImportError:
+            pass
+        else:
+            factory = uvloop.new_event_loop
+    with asyncio.Runner(loop_factory=factory) as runner:
+        return runner.run(main)
 
 
 def load_class(path: str) -> type[Agent]:

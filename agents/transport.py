@@ -124,17 +124,24 @@ class Bus:
         publisher.put(payload)
 
     def send_json(self, key: str, payload: bytes) -> None:
-        """Queue one JSON object for ``key``; the objects queued in one loop iteration go as one put."""
+        """Send one JSON object to ``key``, coalescing bursts.
+
+        The first object for a key in a loop iteration goes out at once (no
+        added latency); the ones that follow it in the same iteration are
+        queued and put together, as one JSON array, when the iteration ends.
+        """
         queue = self._outbox.get(key)
         if queue is None:
-            queue = self._outbox[key] = []
+            self.put(key, payload)
+            self._outbox[key] = []  # marks the key as busy for the rest of this iteration
+            if not self._flush_scheduled:
+                self._flush_scheduled = True
+                self._loop.call_soon(self.flush)
+            return
         queue.append(payload)
         if len(queue) >= 512:
             self._flush_key(key, queue)
-            del self._outbox[key]
-        elif not self._flush_scheduled:
-            self._flush_scheduled = True
-            self._loop.call_soon(self.flush)
+            queue.clear()
 
     def flush(self) -> None:
         """Put everything queued by :meth:`send_json`, in order, per key."""
@@ -144,6 +151,8 @@ class Bus:
             self._flush_key(key, queue)
 
     def _flush_key(self, key: str, queue: list[bytes]) -> None:
+        if not queue:
+            return
         if len(queue) == 1:
             self.put(key, queue[0])
             return

@@ -29,7 +29,8 @@ class Rejected:
 
 def encode(message: Message) -> bytes:
     """The wire form of ``message``: one JSON object, null fields left out."""
-    return message.model_dump_json(exclude_none=True).encode()
+    # The serializer itself, without model_dump_json's Python wrapper: this is the hot path.
+    return Message.__pydantic_serializer__.to_json(message, exclude_none=True)
 
 
 def decode(payload: bytes) -> list[Message | Rejected]:

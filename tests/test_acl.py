@@ -57,7 +57,7 @@ def test_a_batch_is_a_json_array_and_a_bad_element_spoils_only_itself():
     (b'{"sender": "a"}', "performative", "performative"),
     (b'{"performative": "inform"}', "no sender", "sender"),
     (b'{"performative": "inform", "sender": "a", "colour": "red"}', "colour", "colour"),
-    (b'{"performative": "inform", "sender": "a/b"}', "key chunk", "sender"),
+    (b'{"performative": "inform", "sender": "a/b"}', "agent name", "sender"),
     (b'{"performative": "inform", "sender": "a", "reply_by": "tomorrow"}', "reply_by", "reply_by"),
 ])
 def test_rejections_name_the_field_and_what_was_expected(payload, reason, field):
