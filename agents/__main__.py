@@ -56,12 +56,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING ... (default INFO)")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    run = commands.add_parser("run", help="run one agent in this process")
-    run.add_argument("agent_class", metavar="module:AgentClass")
-    run.add_argument("--name", required=True)
-    run.add_argument("--run-id", required=True)
-    run.add_argument("--config", default="{}", metavar="JSON", help="the agent's configuration (a JSON object)")
-    add_zenoh_arguments(run)
+    run_cmd = commands.add_parser("run", help="run one agent in this process")
+    run_cmd.add_argument("agent_class", metavar="module:AgentClass")
+    run_cmd.add_argument("--name", required=True)
+    run_cmd.add_argument("--run-id", required=True)
+    run_cmd.add_argument("--config", default="{}", metavar="JSON", help="the agent's configuration (a JSON object)")
+    add_zenoh_arguments(run_cmd)
 
     container = commands.add_parser("container", help="run several agents in this process, on one session")
     container.add_argument("--run-id", required=True)
