@@ -31,9 +31,11 @@ $(PEERS_STAMP): bench/peers/requirements.txt
 
 bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --peers-python $(PEERS)/bin/python
+	$(BIN)/python bench/presence.py
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python
+	$(BIN)/python bench/presence.py --trials 2
 
 clean:
 	rm -rf $(VENV) $(PEERS) .pytest_cache .hypothesis *.egg-info

@@ -83,9 +83,11 @@ class Message(BaseModel):
         """A reply to this message, FIPA style.
 
         It goes to ``reply_to`` when set, else to the sender; it keeps the
-        conversation, protocol, language and ontology; ``in_reply_to`` carries
-        this message's ``reply_with`` (or its ``conversation_id`` when it had
-        none), so the asker can always match the answer. ``fields`` override.
+        conversation, protocol and language; ``in_reply_to`` carries this
+        message's ``reply_with`` (or its ``conversation_id`` when it had none),
+        so the asker can always match the answer. The ontology is the reply's
+        own: a content model sets it when sent, plain JSON content has none.
+        ``fields`` override.
         """
         if self.sender is None and not self.reply_to:
             raise ValueError("cannot reply to a message that has neither sender nor reply_to")
@@ -94,7 +96,6 @@ class Message(BaseModel):
             receivers=list(self.reply_to) if self.reply_to else [self.sender],
             content=content,
             language=self.language,
-            ontology=self.ontology if content_is_plain(content) else None,
             protocol=self.protocol,
             conversation_id=self.conversation_id,
             in_reply_to=self.reply_with if self.reply_with is not None else self.conversation_id,
@@ -108,11 +109,6 @@ class Message(BaseModel):
         if self.content_type:
             text = f"{self.content_type} {text}"
         return text if len(text) <= width else text[: width - 1] + "…"
-
-
-def content_is_plain(content: Any) -> bool:
-    """True when ``content`` is not an ontology model (so the ontology is inherited)."""
-    return not isinstance(content, BaseModel)
 
 
 class FieldProblem(BaseModel):

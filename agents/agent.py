@@ -263,7 +263,6 @@ class Agent:
                     Performative.NOT_UNDERSTOOD,
                     NotUnderstoodContent(reason=exc.reason, ontology=message.ontology,
                                          content_type=message.content_type, fields=exc.fields).model_dump(),
-                    ontology=None,
                 )
                 reply.sender = self.name
                 payload = encode(reply)

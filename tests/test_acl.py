@@ -32,7 +32,8 @@ def test_reply_keeps_the_conversation_and_answers_reply_with():
                     conversation_id="c1", reply_with="r1", protocol="fipa-query", ontology="o")
     reply = query.create_reply(Performative.INFORM, "pong")
     assert reply.receivers == ["a"]
-    assert (reply.conversation_id, reply.in_reply_to, reply.protocol, reply.ontology) == ("c1", "r1", "fipa-query", "o")
+    assert (reply.conversation_id, reply.in_reply_to, reply.protocol) == ("c1", "r1", "fipa-query")
+    assert reply.ontology is None  # plain content; a content model brings its own ontology when sent
     assert reply.sender is None  # the replying agent's send() fills it
 
 

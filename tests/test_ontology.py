@@ -52,3 +52,23 @@ async def test_unreadable_content_gets_not_understood_with_the_reason(bus, run_i
         if field:
             assert [f["field"] for f in answer.content["fields"]] == [field]
         assert len(robot.mailbox) == 0  # the bad message never reached a behaviour
+
+
+@navigation.content("arrived")
+class Arrived(BaseModel):
+    x: float
+    y: float
+
+
+async def test_replies_carry_their_own_content_typed_or_plain(bus, run_id):
+    async with Navigator("robot", run_id).started(bus) as robot, Navigator("boss", run_id).started(bus) as boss:
+        await boss.send(Message(performative="request", receivers=["robot"], content=Goto(x=1, y=2),
+                                conversation_id="c1"))
+        order = await robot.receive(timeout=5)
+        await robot.send(order.create_reply(Performative.AGREE, "on my way"))
+        await robot.send(order.create_reply(Performative.INFORM, Arrived(x=order.content.x, y=order.content.y)))
+        agree = await boss.receive(Template(performative="agree"), timeout=5)
+        assert (agree.ontology, agree.content) == (None, "on my way")
+        done = await boss.receive(Template(performative="inform"), timeout=5)
+        assert done.content == Arrived(x=1, y=2) and done.content_type == "arrived"
+        assert await robot.receive(timeout=0.05) is None  # no not-understood came back

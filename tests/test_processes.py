@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from agents import BusError, Message, Performative, Template, keys
+from agents import BusError, Message, Performative, Template, ZenohOptions, keys
 from agents.processes import ROOT, zenoh_flags
 from agents.protocols import contract_net, request, subscribe
 from tests.conftest import agent_options, config
@@ -164,3 +164,29 @@ async def test_sniffer_prints_the_messages_of_a_run(processes, router, router_bu
     assert "tester -> ping" in line_query and "[sniffed]" in line_query and "'ping'" in line_query
     assert "ping -> tester" in line_reply and "'pong'" in line_reply
     assert sniffer.poll() is None
+
+
+async def test_agents_join_as_zenoh_clients_or_from_a_config_file(processes, router, me, run_id, tmp_path):
+    processes.spawn_agent("as-client", "tests.agents_for_tests:Echo", run_id,
+                          ZenohOptions(mode="client", connect=(router,)))
+    zenoh_file = tmp_path / "zenoh.json5"
+    zenoh_file.write_text(json.dumps({"mode": "peer", "connect": {"endpoints": [router]},
+                                      "listen": {"endpoints": ["tcp/127.0.0.1:0"]},
+                                      "scouting": {"multicast": {"enabled": False}}}))
+    processes.spawn("from-file", ["python", "-m", "agents", "run", "tests.agents_for_tests:Echo",
+                                  "--name", "from-file", "--run-id", run_id, "--zenoh-config", str(zenoh_file)])
+    await me.presence.wait_for("as-client", "from-file", timeout=20)
+    for name in ("as-client", "from-file"):
+        assert (await request(me, name, name, timeout=10)).content == name
+
+
+async def test_a_killed_provider_leaves_the_directory(processes, router, me, run_id):
+    processes.spawn_agent("provider", "agents.examples:Bidder", run_id, agent_options(router), config(x=1, y=2))
+    async with me.directory.watch("bidder") as events:
+        registered = await events.next(timeout=20)
+        assert (registered.kind, registered.service.provider, registered.service.properties) == (
+            "registered", "provider", {"x": 1.0, "y": 2.0})
+        processes.kill("provider")
+        gone = await events.next(timeout=10)
+        assert (gone.kind, gone.service.provider) == ("deregistered", "provider")
+    assert await me.directory.search("bidder") == []
