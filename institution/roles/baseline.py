@@ -1,0 +1,93 @@
+"""Independent references for the role distribution: a naive CP-SAT model and a brute force.
+
+Both read the same :class:`~institution.roles.structure.Structure` (so the same instances and
+compatibility relation) but share nothing else with :mod:`institution.roles.cover`: they
+check the formulation (twins, bundles, trimming), not the reading of the spec.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from ortools.sat.python import cp_model
+
+from institution.roles.structure import Reading, Structure, instantiate
+from institution.spec.model import StructuralSpec
+
+
+@dataclass
+class Reference:
+    agents_used: int | None  # None: infeasible (or nothing found in time)
+    optimal: bool
+    solve_s: float
+
+
+def naive(ss: StructuralSpec, reading: Reading, agents: int | None = None, time_limit_s: float = 10.0) -> Reference:
+    """The textbook model: one boolean per (slot, agent), no symmetry breaking::
+
+        l_s <= sum_a x[s,a] <= h_s;   x[s,a] + x[t,a] <= 1 (s, t incompatible);   u_a >= x[s,a];   min sum_a u_a
+    """
+    start = time.perf_counter()
+    st = instantiate(ss)
+    n = agents if agents is not None else sum(s.min for s in st.slots)
+    m = cp_model.CpModel()
+    x = [[m.new_bool_var(f"x{s}_{a}") for a in range(n)] for s in range(len(st.slots))]
+    used = [m.new_bool_var(f"u{a}") for a in range(n)]
+    for s, slot in enumerate(st.slots):
+        m.add(sum(x[s]) >= slot.min)
+        if slot.max is not None:
+            m.add(sum(x[s]) <= slot.max)
+        for a in range(n):
+            m.add_implication(x[s][a], used[a])
+    for s in range(len(st.slots)):
+        for t in range(s + 1, len(st.slots)):
+            if not st.compatible(st.slots[s], st.slots[t], reading):
+                for a in range(n):
+                    m.add_bool_or([x[s][a].negated(), x[t][a].negated()])
+    m.minimize(sum(used))
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = time_limit_s
+    solver.parameters.num_workers = 2
+    status = solver.solve(m)
+    found = status in (cp_model.OPTIMAL, cp_model.FEASIBLE)
+    return Reference(int(solver.objective_value) if found else None, status == cp_model.OPTIMAL,
+                     time.perf_counter() - start)
+
+
+def brute_force(ss: StructuralSpec, reading: Reading, limit: int = 12) -> int | None:
+    """Smallest k <= ``limit`` such that the slots' demand units can be dealt to k agents; None if none.
+
+    Each slot s is split into l_s units that must go to distinct agents; an agent may not hold
+    two incompatible slots. Depth-first, a unit goes to an agent already used or to the next
+    new one (agents are interchangeable), for k = 0, 1, 2 ...
+    """
+    st = instantiate(ss)
+    if st.problems:
+        return None
+    units = [s for s, slot in enumerate(st.slots) for _ in range(slot.min)]
+    ok = [[st.compatible(a, b, reading) for b in st.slots] for a in st.slots]
+    return next((k for k in range(limit + 1) if _deal(st, units, ok, k)), None)
+
+
+def _deal(st: Structure, units: list[int], ok: list[list[bool]], k: int) -> bool:
+    held: list[list[int]] = []
+
+    def place(i: int) -> bool:
+        if i == len(units):
+            return True
+        s = units[i]
+        for agent in held:
+            if s not in agent and all(ok[s][t] for t in agent):
+                agent.append(s)
+                if place(i + 1):
+                    return True
+                agent.pop()
+        if len(held) < k:
+            held.append([s])
+            if place(i + 1):
+                return True
+            held.pop()
+        return False
+
+    return place(0)
