@@ -55,7 +55,7 @@ from institution.spec.model import (
     StructuralSpec,
 )
 
-__all__ = ["Problem", "validate", "check_semantics", "SCHEMA_DIR"]
+__all__ = ["Problem", "validate", "check_semantics", "all_scenes", "SCHEMA_DIR"]
 
 SCHEMA_DIR = Path(__file__).resolve().parents[2] / "specs" / "schema"
 MOISE_SCHEMA = "os.xsd"
@@ -342,7 +342,7 @@ class _Checker:
     # -- SC --
 
     def contextual(self, sc: ContextualSpec) -> None:
-        scenes = _all_scenes(sc.scenes)
+        scenes = all_scenes(sc.scenes)
         self.unique(scenes, "scene")
         owner = {c.id: s.id for s in scenes for c in s.contexts}
         for scene in scenes:
@@ -382,7 +382,7 @@ class _Checker:
     def normative(self, ns: NormativeSpec) -> None:
         self.unique(ns.norms, "norm")
         missions = {m for s in self.spec.functional.schemes.values() for m in s.missions}
-        contexts = {s.id: {c.id for c in s.contexts} for s in _all_scenes(self.spec.contextual.scenes)}
+        contexts = {s.id: {c.id for c in s.contexts} for s in all_scenes(self.spec.contextual.scenes)}
         attribute = f"{{{ROBOTOPIA_NS}}}context"
         for norm in ns.norms:
             self.role(norm, norm.role, f"norm '{norm.id}'", "role")
@@ -403,13 +403,13 @@ class _Checker:
                                   "not have", attribute)
 
 
-def _all_scenes(scenes: list[Scene]) -> list[Scene]:
+def all_scenes(scenes: list[Scene]) -> list[Scene]:
     """Scenes and their sub-scenes, depth first, in file order."""
     out = []
     for scene in scenes:
         out.append(scene)
         for context in scene.contexts:
-            out += _all_scenes(context.scenes)
+            out += all_scenes(context.scenes)
     return out
 
 
