@@ -16,9 +16,40 @@ company roles (of every house) are pairwise compatible, so one company agent doe
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from institution.spec.model import (
     Cardinality, Compatibility, GroupSpec, RoleDef, RoleSlot, StructuralSpec, SubGroup,
 )
+
+
+# -- builders: an organisation in a few lines -------------------------------------------------
+
+
+def slot(role: str, lo: int, hi: int | None | str = "=") -> RoleSlot:
+    """Role ``role`` with cardinality ``lo..hi`` (``hi`` defaults to ``lo``; ``None`` is unbounded)."""
+    return RoleSlot(role=role, cardinality=Cardinality(min=lo, max=lo if hi == "=" else hi))
+
+
+def group(gid: str, slots: Sequence[RoleSlot], compat: Sequence[tuple[str, str]] = (),
+          subgroups: Sequence[SubGroup] = (), **kw: object) -> GroupSpec:
+    """A group; ``compat`` pairs become Compatibility(a, b, **kw)."""
+    return GroupSpec(id=gid, roles=list(slots), subgroups=list(subgroups),
+                     compatibilities=[Compatibility(a=a, b=b, **kw) for a, b in compat])
+
+
+def sub(g: GroupSpec, lo: int, hi: int | None) -> SubGroup:
+    return SubGroup(group=g, cardinality=Cardinality(min=lo, max=hi))
+
+
+def spec(root: GroupSpec, parents: dict[str, list[str]] | None = None) -> StructuralSpec:
+    """A structural spec declaring every role ``root`` uses (and ``parents``' roles), with those parents."""
+    parents = parents or {}
+    names = {s.role for g in root.walk() for s in g.roles} | set(parents) | {p for ps in parents.values() for p in ps}
+    return StructuralSpec(roles={r: RoleDef(id=r, extends=parents.get(r, [])) for r in sorted(names)}, root=root)
+
+
+# -- the Moise house-building group ------------------------------------------------------------
 
 COMPANY = ["site_prep_contractor", "bricklayer", "roofer", "window_fitter", "door_fitter", "plumber",
            "electrician", "painter"]
