@@ -119,7 +119,9 @@ class SpecError(Exception):
 def qname(tag: str) -> str:
     """``{ns}local`` as written with Robotopia's conventional prefixes: ``goal``, ``r:scene``."""
     q = etree.QName(tag)
-    return PREFIXES.get(q.namespace or "", f"{{{q.namespace}}}") + q.localname
+    if q.namespace is None:
+        return q.localname
+    return PREFIXES.get(q.namespace, f"{{{q.namespace}}}") + q.localname
 
 
 def moise(local: str) -> str:
@@ -199,14 +201,11 @@ def read_document(path: str | Path) -> Document:
     try:
         root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
-        entries = [e for e in exc.error_log if e.level >= etree.ErrorLevels.ERROR] or [None]
-        problems = [
-            Problem(file=path, line=e.line, col=e.column or None, message=f"XML syntax error: {e.message}")
-            if e is not None
-            else Problem(file=path, line=exc.lineno, col=None, message=f"XML syntax error: {exc.msg}")
-            for e in entries
-        ]
-        raise SpecError(problems) from exc
+        # Only the first error: libxml2 stops there, and what it logs after (each enclosing tag
+        # "mismatched") follows from it.
+        first = next((e for e in parser.error_log if e.level >= etree.ErrorLevels.ERROR), None)
+        line, col, message = (first.line, first.column, first.message) if first else (exc.lineno, None, exc.msg)
+        raise SpecError([Problem(file=path, line=line, col=col or None, message=f"XML syntax error: {message}")]) from exc
     encoding = (root.getroottree().docinfo.encoding or "utf-8").lower()
     text = data.decode("utf-8-sig" if encoding in ("utf-8", "utf8") else encoding, errors="replace")
     return Document(path, root, text)

@@ -352,10 +352,12 @@ class _Checker:
         self.unique(scene.contexts, "context", f" in scene '{scene.id}'")
         self.unique(scene.transitions, "transition", f" in scene '{scene.id}'")
         mine = {c.id for c in scene.contexts}
+        broken = False  # a transition naming no context of the scene: reachability would only echo it
         for t in scene.transitions:
             for end, attribute in ((t.source, "from"), (t.target, "to")):
                 if end in mine:
                     continue
+                broken = True
                 if end in owner:
                     self.report(t, f"transition '{t.id}' of scene '{scene.id}' links context '{end}' of scene "
                                    f"'{owner[end]}': a transition stays within its scene", attribute)
@@ -370,7 +372,7 @@ class _Checker:
                                f"'{initials[0].id}'): keep one initial=\"true\"", "initial")
         if not any(c.final for c in scene.contexts):
             self.report(scene, f"scene '{scene.id}' has no final context: mark one final=\"true\"")
-        if initials:
+        if initials and not broken:
             reached = _reachable(initials[0].id, [(t.source, t.target) for t in scene.transitions])
             for context in scene.contexts:
                 if context.id not in reached:
