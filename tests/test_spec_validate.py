@@ -265,6 +265,17 @@ def test_every_problem_is_reported_at_once(tmp_path):
     assert refused.value.problems == problems and "5 problem(s)" in str(refused.value)
 
 
+@pytest.mark.parametrize("root", [
+    '<organisational-specification os-version="1"/>',  # Moise's element, but without its namespace
+    '<r:contextual-specification xmlns:r="urn:robotopia:os"/>',
+])
+def test_the_root_must_be_moise_organisational_specification(tmp_path, root):
+    spec, problems = validate(write(tmp_path, f'<?xml version="1.0"?>\n{root}\n'))
+    assert spec is None and [(p.line, p.col) for p in problems] == [(2, 1)]
+    assert 'a specification is <organisational-specification xmlns="http://moise.sourceforge.net/os">' in (
+        problems[0].message)
+
+
 def test_a_missing_file_is_a_problem_not_a_crash(tmp_path):
     spec, problems = validate(tmp_path / "absent.xml")
     assert spec is None and "cannot read the file" in problems[0].message

@@ -131,6 +131,9 @@ def _readable(text: str) -> str:
 
 def moise_schema_problems(doc: Document) -> list[Problem]:
     """Validate a copy of the tree without Robotopia's elements and attributes against Moise's schema."""
+    if doc.root.tag != moise("organisational-specification"):
+        return [doc.problem(doc.root, f"the root element is <{qname(doc.root.tag)}>; a specification is "
+                                      f'<organisational-specification xmlns="{MOISE_NS}">')]
     stripped = copy.deepcopy(doc.root)  # keeps source lines
     for element in list(stripped.iter(etree.Element)):
         if etree.QName(element).namespace == ROBOTOPIA_NS:
@@ -139,9 +142,6 @@ def moise_schema_problems(doc: Document) -> list[Problem]:
             continue
         for key in [k for k in element.attrib if etree.QName(k).namespace == ROBOTOPIA_NS]:
             del element.attrib[key]
-    if etree.QName(doc.root).namespace == ROBOTOPIA_NS:
-        return [doc.problem(doc.root, "the root element must be Moise's <organisational-specification>, "
-                                      f"in namespace {MOISE_NS}")]
     schema = _schema(MOISE_SCHEMA)
     if schema.validate(stripped):
         return []
