@@ -145,7 +145,7 @@ CASES = {
         ["holds in context 'resting', which scene 'sWork' does not have"]),
     "norm context not scene/context": (
         "norms", NORMS.replace("sWork/working", "working") + MARK, ["is not of the form <scene>/<context>"]),
-    "duplicate role": ("roles", ROLES + '\n<role id="rBoss"/>' + MARK, ["duplicate role id 'rBoss'"]),
+    "duplicate role": ("roles", ROLES + '\n<role id="rBoss"/>' + MARK, ["duplicate role 'rBoss' (first on line 6)"]),
     "duplicate group": (
         "group", GROUP.replace("</group-specification>", '<subgroups>\n  <group-specification id="team"/>' + MARK
                                + '\n</subgroups>\n</group-specification>'),
@@ -155,7 +155,7 @@ CASES = {
         ["duplicate goal 'gA' in scheme 'sch'"]),
     "duplicate mission": (
         "scheme", SCHEME.replace("</scheme>", '  <mission id="mWork"><goal id="gA"/></mission>' + MARK + "\n</scheme>"),
-        ["duplicate mission id 'mWork'"]),
+        ["duplicate mission 'mWork'"]),
     "duplicate scene": (
         "scenes", SCENES + "\n" + SCENES.replace('<r:scene id="sWork">', '<r:scene id="sWork">' + MARK),
         ["duplicate scene 'sWork'"]),

@@ -271,7 +271,7 @@ class _Builder:
     def _duplicate(self, element: etree._Element, kind: str, key: str, first: etree._Element) -> None:
         line, _ = self.doc.where(first)
         self.problems.append(
-            self.doc.problem(element, f"duplicate {kind} id '{key}' (first defined on line {line}); rename one", "id")
+            self.doc.problem(element, f"duplicate {kind} '{key}' (first on line {line}); rename or remove one", "id")
         )
 
     # -- the whole ------------------------------------------------------------------------------
