@@ -4,6 +4,8 @@
     python launch.py demo                   a small multi-process agent demo
     python launch.py sniff --run-id RUN     every ACL message of a run, live
     python launch.py agents --run-id RUN    the agents alive in a run
+    python launch.py validate SPEC          check an organisational specification (file:line:col problems)
+    python launch.py roles SPEC [--agents]  the role distribution (JSON)
 """
 
 from __future__ import annotations
@@ -134,6 +136,12 @@ def main(argv: list[str] | None = None) -> int:
     alive.add_argument("--timeout", type=float, default=2.0)
     add_zenoh_arguments(alive)
     alive.set_defaults(func=cmd_agents)
+
+    from institution.roles.cli import add_roles_command
+    from institution.spec.cli import add_validate_command
+
+    add_validate_command(commands)
+    add_roles_command(commands)
 
     args = parser.parse_args(argv)
     try:

@@ -47,8 +47,11 @@ def zenoh_flags(options: ZenohOptions) -> list[str]:
 class ProcessGroup:
     """The processes one program started; a context manager that stops them all."""
 
-    def __init__(self, log_dir: Path | None = None, env: dict[str, str] | None = None):
+    def __init__(self, log_dir: Path | None = None, env: dict[str, str] | None = None, new_groups: bool = True):
+        """``new_groups=False``: children stay in our process group, so whoever kills our group kills them too
+        (a supervisor's managers die with it)."""
         self.log_dir = log_dir
+        self.new_groups = new_groups
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[IO[bytes]] = []
@@ -76,7 +79,7 @@ class ProcessGroup:
             if not stdout_pipe:
                 stdout = log
         process = subprocess.Popen(argv, cwd=ROOT, env=self.env, stdin=subprocess.DEVNULL, stdout=stdout,
-                                   stderr=stderr, start_new_session=True)
+                                   stderr=stderr, start_new_session=self.new_groups)
         self.processes[name] = process
         return process
 
@@ -131,7 +134,10 @@ class ProcessGroup:
         """Send ``sig`` to the whole process group of ``name``."""
         process = self.processes[name]
         try:
-            os.killpg(process.pid, sig)
+            if self.new_groups:
+                os.killpg(process.pid, sig)
+            else:
+                process.send_signal(sig)
         except ProcessLookupError:
             pass
 

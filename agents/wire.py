@@ -27,10 +27,18 @@ class Rejected:
     excerpt: str
 
 
+_OPTIONAL = tuple(name for name, field in Message.model_fields.items() if field.default is None)
+
+
 def encode(message: Message) -> bytes:
-    """The wire form of ``message``: one JSON object, null fields left out."""
+    """The wire form of ``message``: one JSON object; the message's own null fields are left out.
+
+    Only the message's fields: a null inside ``content`` is content, and stays.
+    """
+    fields = message.__dict__
+    absent = {name for name in _OPTIONAL if fields[name] is None and name != "content"}
     # The serializer itself, without model_dump_json's Python wrapper: this is the hot path.
-    return Message.__pydantic_serializer__.to_json(message, exclude_none=True)
+    return Message.__pydantic_serializer__.to_json(message, exclude=absent)
 
 
 def decode(payload: bytes) -> list[Message | Rejected]:

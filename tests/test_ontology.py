@@ -72,3 +72,15 @@ async def test_replies_carry_their_own_content_typed_or_plain(bus, run_id):
         done = await boss.receive(Template(performative="inform"), timeout=5)
         assert done.content == Arrived(x=1, y=2) and done.content_type == "arrived"
         assert await robot.receive(timeout=0.05) is None  # no not-understood came back
+
+
+@navigation.content("sighting")
+class Sighting(BaseModel):
+    obstacle: str | None  # required, and may be null: the null must survive the wire
+
+
+async def test_nulls_inside_content_survive_the_wire(bus, run_id):
+    async with Navigator("robot", run_id).started(bus) as robot, Agent("me", run_id).started(bus) as me:
+        await me.send(Message(performative="inform", receivers=["robot"], content=Sighting(obstacle=None)))
+        got = await robot.receive(timeout=5)
+        assert got.content == Sighting(obstacle=None)

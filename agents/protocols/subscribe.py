@@ -59,6 +59,13 @@ class Subscription:
             raise outcome_error(message, f"subscription {self.conversation_id}")
         return message
 
+    def latest(self) -> Message | None:
+        """The newest update already received, without waiting (older queued ones are dropped); or None."""
+        newest = None
+        while (message := self.agent.mailbox.take(self._informs)) is not None:
+            newest = message
+        return newest
+
     def __aiter__(self) -> AsyncIterator[Message]:
         return self
 

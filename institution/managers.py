@@ -1,0 +1,48 @@
+"""What the three managers share: typed request dispatch and a topic to publish changes on."""
+
+from __future__ import annotations
+
+from collections.abc import Awaitable, Callable
+from typing import Any
+
+from pydantic import BaseModel
+
+from agents import Message, Performative, Template
+from agents.protocols import Refuse, RequestResponder, SubscribeResponder
+from institution.ontology import institution
+
+Handler = Callable[[Any, Message], Awaitable[BaseModel]]
+
+
+class Dispatch(RequestResponder):
+    """Answers requests and queries of the institution's ontology, one handler per content type.
+
+    Requests are handled one at a time, in arrival order: a manager's state
+    changes in the order the messages came, and none is lost.
+    """
+
+    def __init__(self, handlers: dict[type[BaseModel], Handler]):
+        super().__init__(Template(ontology=institution.name))
+        self.handlers = handlers
+
+    async def handle_request(self, request: Message) -> BaseModel:
+        handler = self.handlers.get(type(request.content))
+        if handler is None:
+            raise Refuse(f"{self.agent.name} does not handle {request.content_type!r} "
+                         f"(it handles {sorted(t.__content_type__ for t in self.handlers)})")
+        return await handler(request.content, request)
+
+
+class Topic(SubscribeResponder):
+    """A FIPA-Subscribe topic of the institution; ``current()`` is the first inform a subscriber gets."""
+
+    def __init__(self, current: Callable[[], BaseModel | None]):
+        super().__init__()
+        self.current = current
+
+    async def accept(self, subscription: Message) -> BaseModel | None:
+        return self.current()
+
+
+def is_request(message: Message) -> bool:
+    return message.performative in (Performative.REQUEST, Performative.QUERY_REF)

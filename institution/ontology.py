@@ -1,0 +1,184 @@
+"""The institution's vocabulary: the content of every message between managers, supervisor and members."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, Field
+
+from agents import Ontology
+from institution.spec.model import ContextualSpec, FunctionalSpec, StructuralSpec
+
+institution = Ontology("robotopia.institution")
+
+#: Directory service type of an agent that offers to play roles.
+MEMBER_SERVICE = "org-member"
+
+
+@institution.content("load-structural")
+class LoadStructural(BaseModel):
+    spec: StructuralSpec
+    compatibility: Literal["group", "global"] | None = None
+
+
+@institution.content("load-contextual")
+class LoadContextual(BaseModel):
+    spec: ContextualSpec
+
+
+@institution.content("load-functional")
+class LoadFunctional(BaseModel):
+    spec: FunctionalSpec
+
+
+@institution.content("loaded")
+class Loaded(BaseModel):
+    part: str
+    summary: str = ""
+
+
+# -- contexts --------------------------------------------------------------------------------
+
+
+@institution.content("transition")
+class TransitionRequest(BaseModel):
+    scene: str
+    transition: str
+    request_id: str | None = None  # the same id is applied once, however often it is sent
+
+
+class ContextChange(BaseModel):
+    time: float
+    scene: str
+    source: str | None
+    target: str | None
+    transition: str | None
+
+
+@institution.content("transition-done")
+class TransitionDone(BaseModel):
+    applied: bool
+    duplicate: bool = False
+    changes: list[ContextChange] = Field(default_factory=list)
+
+
+@institution.content("contexts-query")
+class ContextsQuery(BaseModel):
+    pass
+
+
+@institution.content("contexts")
+class CurrentContexts(BaseModel):
+    """The state of every running scene; sent on each change to subscribers, and on query."""
+
+    current: dict[str, str]
+    active: list[str]
+    finished: bool
+    changes: list[ContextChange] = Field(default_factory=list)  # what just changed (empty on query)
+    log: list[ContextChange] = Field(default_factory=list)  # the whole log once finished
+
+
+# -- roles ---------------------------------------------------------------------------------------
+
+
+class RolePlayed(BaseModel):
+    agent: str
+    role: str
+    group: str
+
+
+@institution.content("roles-query")
+class RolesQuery(BaseModel):
+    agent: str
+
+
+@institution.content("roles")
+class RolesAnswer(BaseModel):
+    agent: str
+    roles: list[RolePlayed]
+
+
+@institution.content("distribution-query")
+class DistributionQuery(BaseModel):
+    pass
+
+
+@institution.content("distribution")
+class Distribution(BaseModel):
+    complete: bool  # every required role is played
+    agents_used: int = 0
+    assignment: list[RolePlayed] = Field(default_factory=list)
+    candidates: list[str] = Field(default_factory=list)
+    explanation: str | None = None  # why it is incomplete
+
+
+@institution.content("authority-query")
+class AuthorityQuery(BaseModel):
+    sender: str
+    receiver: str
+
+
+@institution.content("authority")
+class AuthorityAnswer(BaseModel):
+    sender: str
+    receiver: str
+    allowed: bool
+    reason: str
+
+
+# -- goals and norms -----------------------------------------------------------------------------
+
+
+@institution.content("goal-report")
+class GoalReport(BaseModel):
+    scheme: str
+    goal: str
+    state: Literal["achieved", "failed", "active"]
+
+
+@institution.content("goal-progress")
+class GoalProgress(BaseModel):
+    scheme: str
+    states: dict[str, str]
+    finished: bool
+
+
+@institution.content("obligation")
+class ObligationOrder(BaseModel):
+    """From the Supervisor: the agent playing ``role`` must (or may) execute ``mission`` now."""
+
+    norm: str
+    type: Literal["obligation", "permission"]
+    role: str
+    mission: str
+    active: bool = True  # False: the norm no longer holds, the mission is withdrawn
+
+
+@institution.content("report-query")
+class ReportQuery(BaseModel):
+    pass
+
+
+class Violation(BaseModel):
+    agent: str
+    norm: str
+    mission: str
+    reason: str
+
+
+class SentObligation(BaseModel):
+    agent: str
+    order: ObligationOrder
+
+
+@institution.content("report")
+class InstitutionReport(BaseModel):
+    spec: str
+    phase: Literal["starting", "loading", "instantiating", "enforcing", "finished"] = "starting"
+    distribution: Distribution | None = None
+    obligations_sent: list[SentObligation] = Field(default_factory=list)
+    violations: list[Violation] = Field(default_factory=list)
+    transitions: list[ContextChange] = Field(default_factory=list)
+    finished: bool = False
+
+
