@@ -85,6 +85,8 @@ class Supervisor(Agent):
         self.in_force = now
         orders = [(o, True) for o in new] + [(o, False) for o in withdrawn]
         await asyncio.gather(*(self._order(o, active) for o, active in orders))
+        if orders:
+            await self.topic.notify(self.report)  # subscribers see every enforcement, not only phases
 
     async def _order(self, obligation: Obligation, active: bool) -> None:
         order = ObligationOrder(norm=obligation.norm, type=obligation.type, role=obligation.role,

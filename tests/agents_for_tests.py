@@ -48,3 +48,14 @@ class Farewell(Agent):
 class FailingSetup(Agent):
     async def setup(self) -> None:
         raise RuntimeError("setup failed on purpose")
+
+
+from agents.protocols import Refuse  # noqa: E402
+from institution.member import OrgMember  # noqa: E402
+
+
+class Rebel(OrgMember):
+    """Plays its roles but refuses every mission it is given (to see violations recorded)."""
+
+    async def on_mission(self, order) -> None:
+        raise Refuse(f"{self.name} will not execute {order.mission}")
