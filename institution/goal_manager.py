@@ -24,7 +24,7 @@ class GoalManager(Agent):
     async def setup(self) -> None:
         self.runs: dict[str, SchemeRun] = {}
         self.implementations: dict[tuple[str, str], type[GoalImplementation]] = {}
-        self.topic = self.add_behaviour(Topic(lambda: None))
+        self.topic = self.add_behaviour(Topic(lambda: [self.progress(s) for s in self.runs]))
         self.add_behaviour(Dispatch({LoadFunctional: self.load, GoalReport: self.report}))
         self.directory.register("goal-manager")
 

@@ -34,14 +34,17 @@ class Dispatch(RequestResponder):
 
 
 class Topic(SubscribeResponder):
-    """A FIPA-Subscribe topic of the institution; ``current()`` is the first inform a subscriber gets."""
+    """A FIPA-Subscribe topic of the institution; a new subscriber first gets ``current()``
+    (one state, or a list of states sent one inform each)."""
 
-    def __init__(self, current: Callable[[], BaseModel | None]):
+    def __init__(self, current: Callable[[], BaseModel | list[BaseModel] | None]):
         super().__init__()
         self.current = current
 
-    async def accept(self, subscription: Message) -> BaseModel | None:
-        return self.current()
+    async def subscribed(self, subscription: Message) -> None:
+        state = self.current()
+        for item in state if isinstance(state, list) else [] if state is None else [state]:
+            await self.send(subscription.create_reply(Performative.INFORM, item, in_reply_to=None))
 
 
 def is_request(message: Message) -> bool:

@@ -179,6 +179,7 @@ class InstitutionReport(BaseModel):
     obligations_sent: list[SentObligation] = Field(default_factory=list)
     violations: list[Violation] = Field(default_factory=list)
     transitions: list[ContextChange] = Field(default_factory=list)
+    goals: dict[str, GoalProgress] = Field(default_factory=dict)  # scheme -> latest progress
     finished: bool = False
 
 

@@ -121,6 +121,7 @@ class _Institute(OneShotBehaviour):
             request(sup, "context-manager", LoadContextual(spec=spec.contextual), timeout=timeout),
             request(sup, "goal-manager", LoadFunctional(spec=spec.functional), timeout=timeout),
         )
+        sup.add_behaviour(_FollowGoals(sup))
         await sup.advance("instantiating")
         async with subscribe(sup, "role-manager", timeout=timeout) as distributions:
             while sup.distribution is None or not sup.distribution.complete:
@@ -138,3 +139,16 @@ class _Institute(OneShotBehaviour):
                         sup.report.finished = True
                         await sup.advance("finished")
                         return
+
+
+class _FollowGoals(OneShotBehaviour):
+    """Keeps the GoalManager's progress of every scheme in the report."""
+
+    def __init__(self, supervisor: Supervisor):
+        super().__init__()
+        self.sup = supervisor
+
+    async def run(self) -> None:
+        async with subscribe(self.sup, "goal-manager", timeout=self.sup.timeout) as progress:
+            async for update in progress:
+                self.sup.report.goals[update.content.scheme] = update.content

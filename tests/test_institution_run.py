@@ -107,6 +107,7 @@ async def test_chapter6_institution_plays_to_the_end(institution_run, router_bus
                 report = (await reports.next(timeout=60)).content
 
     assert report.finished and report.violations == []
+    assert report.goals and all(p.states for p in report.goals.values())  # the GoalManager's progress
     logged = [(c.scene, c.transition) for c in report.transitions if c.transition]
     assert logged == played_transitions  # each applied once, in order
     ordered = {(o.agent, o.order.mission) for o in report.obligations_sent if o.order.active}

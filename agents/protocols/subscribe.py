@@ -137,6 +137,9 @@ class SubscribeResponder(CyclicBehaviour):
         """
         return None
 
+    async def subscribed(self, subscription: Message) -> None:
+        """Called once the subscription is agreed (and its first inform sent); e.g. to send more state."""
+
     async def notify(self, content: Any, **fields: Any) -> int:
         """Send ``content`` in an ``inform`` to every subscriber; returns how many were told."""
         for subscription in list(self.subscriptions.values()):
@@ -182,3 +185,4 @@ class SubscribeResponder(CyclicBehaviour):
         await self.send(message.create_reply(Performative.AGREE))
         if first is not None:
             await self.send(message.create_reply(Performative.INFORM, first, in_reply_to=None))
+        await self.subscribed(message)
