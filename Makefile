@@ -32,6 +32,7 @@ $(PEERS_STAMP): bench/peers/requirements.txt
 bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --peers-python $(PEERS)/bin/python
 	$(BIN)/python bench/presence.py
+	$(BIN)/python bench/roles.py --suite
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python
