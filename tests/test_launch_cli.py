@@ -60,7 +60,12 @@ def test_roles_prints_the_distribution_as_json_and_explains_infeasibility():
     assert short.returncode == 2 and "at least 4 agents" in short.stderr
 
 
-def test_roles_instantiates_the_moise_house_example():
-    done = launch("roles", str(MOISE / "jacamo_house-building_house-os.xml"))
+@pytest.mark.parametrize("spec, agents", [("jacamo_house-building_house-os.xml", 2), ("jacamo_writing-paper_wp-os.xml", 1),
+                                          ("moise_specifications_mining-robots-OS.xml", 4),
+                                          ("moise_tutorial_jojOS.xml", 12)])
+def test_roles_instantiates_the_moise_examples(spec, agents):
+    done = launch("roles", str(MOISE / spec))
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["agents_used"] >= 1
+    result = json.loads(done.stdout)
+    # mining: 4 miners, and leader / courier compatible with them; the others: see tests/test_roles_*.py
+    assert result["agents_used"] == agents and result["optimal"]
