@@ -96,7 +96,7 @@ def suite(time_limit_s: float, baseline_limit_s: float) -> list[dict]:
     for reading in ("global", "group"):
         rows.append(run(*case(1000, 200, None, 0)[:2], reading, 1000, time_limit_s, False, 0))
         rows.append(run(houses(20), "house x20", reading, None, time_limit_s, False, 0))
-    for n, r in [(100, 20), (300, 60), (1000, 200), (3000, 600), (10000, 2000)]:
+    for n, r in [(100, 20), (300, 60), (1000, 200), (3000, 600)]:
         for seed in (1, 2):
             rows.append(run(generate(n, r, seed), f"sweep {n}/{r} seed {seed}", "global", n, time_limit_s, False, 0))
     # the naive model against the bundle program, where it can finish
@@ -105,9 +105,10 @@ def suite(time_limit_s: float, baseline_limit_s: float) -> list[dict]:
             rows.append(run(houses(k), f"house x{k}", reading, None, time_limit_s, True, baseline_limit_s))
     for seed in range(3):
         for reading in ("global", "group"):
-            rows.append(run(generate(12, 8, seed), f"small 12/8 seed {seed}", reading, 12, time_limit_s, True,
+            rows.append(run(generate(8, 6, seed), f"small 8/6 seed {seed}", reading, 8, time_limit_s, True,
                             baseline_limit_s))
-    rows.append(run(houses(20), "house x20", "global", None, time_limit_s, True, baseline_limit_s))
+    for k in (10, 20):  # where the naive model cannot prove the optimum in its time limit
+        rows.append(run(houses(k), f"house x{k}", "global", None, time_limit_s, True, baseline_limit_s))
     return rows
 
 
@@ -130,8 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--house", type=int, default=None, metavar="K", help="the Moise house group replicated K times")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--baseline", action="store_true", help="also run the naive CP-SAT model (and brute force)")
-    p.add_argument("--time-limit", type=float, default=10.0, help="solver time limit (s)")
-    p.add_argument("--baseline-limit", type=float, default=20.0, help="naive model time limit (s)")
+    p.add_argument("--time-limit", type=float, default=5.0, help="solver time limit (s)")
+    p.add_argument("--baseline-limit", type=float, default=10.0, help="naive model time limit (s)")
     p.add_argument("--suite", action="store_true", help="run the whole set and print a markdown table")
     args = p.parse_args(argv)
     if args.suite:

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from institution.roles import Infeasible, solve
 from institution.roles.baseline import brute_force
 from institution.roles.examples import group, slot, spec, sub
+from institution.roles.structure import instantiate
 from institution.roles.verify import violations
 
 ROLES = ["r0", "r1", "r2", "r3"]
@@ -31,7 +32,7 @@ def organisations(draw):
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(organisations(), st.sampled_from(["group", "global"]))
 def test_optimum_matches_brute_force(ss, reading):
-    demand = sum(s.cardinality.min for g in ss.root.walk() for s in g.roles)
+    demand = sum(s.min for s in instantiate(ss).slots)  # one agent per unit of demand always suffices
     expected = brute_force(ss, reading, limit=demand + 1)
     a = solve(ss, compatibility=reading, time_limit_s=5)
     assert violations(ss, a, reading) == []

@@ -35,7 +35,8 @@ a maximal one, so they suffice); ``E_u`` counts the agents of a previous distrib
 weighted colouring number, so CP-SAT proves the optimum at once. Should there be more
 than ``max_bundles`` maximal cliques, an agent-indexed model over the same quotient is
 used instead, with agents ordered (agent k+1 used => agent k used), a greedy first-fit
-hint and the weighted-clique lower bound.
+hint and the weighted-clique lower bound; should that be too big too, or should nothing be
+found in time, the first-fit cover is returned, marked not optimal.
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ from typing import Literal
 from ortools.sat.python import cp_model
 
 Kind = Literal["clique", "stable"]
+
+#: vertices² x agents above which the agent-indexed fallback is not attempted (about 10 s to build)
+MAX_AGENT_MODEL = 2_000_000
 
 
 @dataclass
@@ -71,19 +75,6 @@ class Partial:
 
 
 @dataclass
-class Cover:
-    bundles: list[list[int]]  # each a new agent's slots
-    extras: dict[str, list[int]]  # slots added to partial agents
-    optimal: bool
-    lower_bound: int  # weighted-clique bound on the number of bundles (with no extras)
-    witness: list[int]  # slots of that pairwise-incompatible set
-    method: str
-    status: str = "OPTIMAL"
-    vertices: int = 0
-    bundle_types: int = 0
-
-
-@dataclass
 class Quotient:
     vertices: list[Vertex]
     adj: list[int]  # bitsets over vertices: compatible (no self bit)
@@ -95,6 +86,19 @@ class Quotient:
 
     def compatible(self, i: int, j: int) -> bool:
         return bool(self.adj[i] >> j & 1)
+
+
+@dataclass
+class Cover:
+    bundles: list[list[int]]  # each a new agent's slots
+    extras: dict[str, list[int]]  # slots added to partial agents
+    optimal: bool
+    lower_bound: int  # proven bound on the number of bundles
+    quotient: Quotient | None  # the twin classes solved over (for explanations)
+    method: str
+    status: str = "OPTIMAL"
+    vertices: int = 0
+    bundle_types: int = 0
 
 
 def quotient(vertices: list[Vertex], compatible: Callable[[int, int], bool], need: Sequence[int]) -> Quotient:
@@ -209,13 +213,16 @@ def greedy_bundles(q: Quotient) -> list[set[int]]:
 
 def solve_cover(vertices: list[Vertex], compatible: Callable[[int, int], bool], need: Sequence[int],
                 partials: Sequence[Partial] = (), *, time_limit_s: float = 10.0,
-                max_bundles: int = 20_000) -> Cover:
+                max_bundles: int = 100_000) -> Cover:
     """Cover slot u ``need[u]`` times with new bundles and extras on ``partials``, fewest bundles first."""
     q = quotient(vertices, compatible, need)
     if not q.vertices:
-        return Cover([], {}, True, 0, [], "empty", vertices=0)
+        return Cover([], {}, True, 0, q, "empty", vertices=0)
     cliques = maximal_cliques(q.adj, max_bundles)
-    lb, witness = incompatible_clique(q, time_limit_s / 4) if not partials else (0, [])
+    if cliques is None and len(q.vertices) ** 2 * sum(q.demand) > MAX_AGENT_MODEL:
+        # the agent-indexed model would not even be built in time: first fit, not proven
+        return Cover(_members(q, greedy_bundles(q), list(need)), {}, False, 0, q, "greedy", "UNKNOWN",
+                     len(q.vertices))
     m = cp_model.CpModel()
     extras, coverage_by_extras = _extras(m, partials, compatible, need)
     if cliques is not None:
@@ -230,6 +237,7 @@ def solve_cover(vertices: list[Vertex], compatible: Callable[[int, int], bool], 
     else:
         method = "agents"
         hint = greedy_bundles(q)
+        lb, _ = incompatible_clique(q, time_limit_s / 4) if not partials else (0, [])
         z = [[m.new_bool_var(f"z{w}_{k}") for k in range(len(hint))] for w in range(len(q.vertices))]
         used = [m.new_bool_var(f"used{k}") for k in range(len(hint))]
         for k in range(len(hint)):
@@ -255,11 +263,14 @@ def solve_cover(vertices: list[Vertex], compatible: Callable[[int, int], bool], 
                 m.add(t >= need[u] - coverage_by_extras.get(u, 0))
             m.add(sum(short) <= flow[w])
     # fewest new agents first, then fewest roles added to kept agents
-    m.minimize((len(extras) + 1) * n_bundles + sum(extras.values()))
-    solver = _solver(time_limit_s, workers=1 if method == "bundles" else 2)
+    weight = len(extras) + 1
+    m.minimize(weight * n_bundles + sum(extras.values()))
+    small = cliques is not None and len(cliques) <= 2000
+    solver = _solver(time_limit_s, workers=1 if small else 2)
     status = solver.solve(m)
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return Cover([], {}, False, 0, [], method, status.name, len(q.vertices))
+    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):  # nothing in time: first fit is always a cover
+        bundles = _members(q, greedy_bundles(q), list(need))
+        return Cover(bundles, {}, False, 0, q, "greedy", status.name, len(q.vertices))
     if method == "bundles":
         chosen = [set(c) for j, c in enumerate(cliques) for _ in range(solver.value(y[j]))]
     else:
@@ -271,15 +282,26 @@ def solve_cover(vertices: list[Vertex], compatible: Callable[[int, int], bool], 
             added[agent].append(u)
     got = Counter(u for us in added.values() for u in us)
     bundles = _members(q, chosen, [need[u] - got[u] for u in range(len(need))])
-    return Cover(bundles, dict(added), status == cp_model.OPTIMAL, lb,
-                 [u for w in witness for u in _witness(q.vertices[w], need)], method,
-                 status.name, len(q.vertices),
+    # weight * bundles + extras >= bound and extras < weight: bundles >= floor(bound / weight)
+    bound = int(solver.best_objective_bound + 1e-6) // weight
+    return Cover(bundles, dict(added), status == cp_model.OPTIMAL, bound, q, method, status.name, len(q.vertices),
                  len(cliques) if cliques is not None else len(chosen))
 
 
-def _witness(v: Vertex, need: Sequence[int]) -> list[int]:
-    """The slots a vertex puts in a pairwise-incompatible set: all (stable) or its most demanding one (clique)."""
-    return list(v.members) if v.kind == "stable" else [max(v.members, key=lambda u: need[u])]
+def witness(cover: Cover, time_limit_s: float = 2.0) -> list[int]:
+    """Slots that are pairwise incompatible and need the most agents: why ``cover`` needs so many.
+
+    A stable vertex contributes all its members, a clique vertex its most demanding one.
+    """
+    q = cover.quotient
+    if q is None or not q.vertices:
+        return []
+    _, chosen = incompatible_clique(q, time_limit_s)
+    out = []
+    for w in chosen:
+        v = q.vertices[w]
+        out += list(v.members) if v.kind == "stable" else [max(v.members, key=lambda u: q.need[u])]
+    return out
 
 
 def _extras(m: cp_model.CpModel, partials: Sequence[Partial], compatible: Callable[[int, int], bool],

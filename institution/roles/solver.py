@@ -49,12 +49,13 @@ roles leave too few agents for the rest, the distribution is recomputed from scr
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from collections import defaultdict
 from collections.abc import Iterator, Mapping, Sequence
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from institution.roles.cover import Cover, Partial, Vertex, solve_cover
+from institution.roles.cover import Cover, Partial, Quotient, Vertex, solve_cover, witness
 from institution.roles.explain import Explanation, Infeasible, spec_problems, too_few_agents
 from institution.roles.structure import Reading, Slot, Structure, instantiate
 from institution.spec.model import StructuralSpec
@@ -78,7 +79,7 @@ class Assignment(BaseModel):
     optimal: bool  # proven minimal (for the stability objective when ``previous`` was given)
     solve_s: float
     compatibility: Reading
-    lower_bound: int | None = None  # pairwise-incompatible slots' demand (None with ``previous``)
+    lower_bound: int | None = None  # proven lower bound on agents_used (None with ``previous``)
     agents: list[str] = Field(default_factory=list)  # the agents used, in order
     idle: list[str] = Field(default_factory=list)  # agents given but not needed
     groups: list[str] = Field(default_factory=list)  # every group instance
@@ -99,7 +100,7 @@ class Assignment(BaseModel):
 def solve(ss: StructuralSpec, agents: Sequence[str] | int | None = None, *,
           compatibility: Reading = DEFAULT_READING, previous: Assignment | None = None,
           time_limit_s: float = 10.0, instances: Mapping[str, int] | None = None,
-          max_bundles: int = 20_000) -> Assignment:
+          max_bundles: int = 100_000) -> Assignment:
     """The role distribution using the fewest agents; raises ``Infeasible`` with a reason when there is none."""
     start = time.perf_counter()
     if compatibility not in ("group", "global"):
@@ -242,9 +243,7 @@ class _Run:
             given[a] += us
         covers, cache = [], {}
         for scope, slots in self.scopes():
-            c = self.cover(scope, slots, cache)
-            if c.status not in ("OPTIMAL", "FEASIBLE"):
-                raise TimeoutError(f"no role distribution found within the time limit ({c.status})")
+            c = self.cover(scope, slots, cache)  # always a cover: first fit if nothing better in time
             covers.append(c)
             if self.worst is None or len(c.bundles) > len(self.worst[1].bundles):
                 self.worst = (len(c.bundles), c, scope, slots)
@@ -270,8 +269,9 @@ class _Run:
         _, c, scope, _ = self.worst
         needed = self._needed(self.reading)
         other = self._needed("group" if self.reading == "global" else "global")
-        witness = [self.st.slots[u] for u in c.witness]
-        return too_few_agents(needed, len(self.pool.names), witness, [self.st.slots[u].min for u in c.witness],
+        slots = witness(c)
+        return too_few_agents(needed, len(self.pool.names), [self.st.slots[u] for u in slots],
+                              [self.need[u] for u in slots],
                               c.optimal, self.reading, scope, other)
 
     def _needed(self, reading: Reading) -> int | None:
@@ -279,7 +279,7 @@ class _Run:
         try:
             return solve(self.ss, None, compatibility=reading, instances=self.instances,
                          time_limit_s=max(0.1, self.deadline - time.perf_counter())).agents_used
-        except (Infeasible, TimeoutError):
+        except Infeasible:
             return None
 
     def result(self, covers: list[Cover], previous: Assignment | None, elapsed: float) -> Assignment:
@@ -295,16 +295,17 @@ class _Run:
             agents_used=len(agents), assignment=rows, optimal=all(c.optimal for c in covers), solve_s=elapsed,
             compatibility=self.reading, lower_bound=lb, agents=agents,
             idle=[a for a in self.pool.names if a not in self.given], groups=[i.id for i in self.st.instances],
-            method="agents" if any(c.method == "agents" for c in covers) else "bundles",
+            method=max((c.method for c in covers), key=["empty", "bundles", "agents", "greedy"].index, default="empty"),
             bundle_types=max((c.bundle_types for c in covers), default=0), stability=self.stability,
             kept=len(before & now), added=len(now - before),
             removed=len({x for x in before if x[0] in present} - now))
 
 
 def _relabel(cover: Cover, mapping: dict[int, int]) -> Cover:
-    return Cover([[mapping[u] for u in b] for b in cover.bundles], {}, cover.optimal, cover.lower_bound,
-                 [mapping.get(u, u) for u in cover.witness], cover.method, cover.status, cover.vertices,
-                 cover.bundle_types)
+    """The cover of an identical instance, moved onto this instance's slots (mapped: ``mapping``)."""
+    q = cover.quotient
+    moved = q and Quotient([Vertex([mapping[u] for u in v.members], v.kind) for v in q.vertices], q.adj, q.need)
+    return replace(cover, bundles=[[mapping[u] for u in b] for b in cover.bundles], quotient=moved)
 
 
 def _natural(name: str) -> tuple:

@@ -89,18 +89,21 @@ class Structure:
     contexts: list[frozenset[frozenset[str]]]  # per ctx: the declared compatible pairs {a, b}
     ancestors: dict[str, frozenset[str]]
     problems: list[str] = field(default_factory=list)  # spec errors found while instantiating
-    _allowed: dict[tuple[int, str, str], bool] = field(default_factory=dict, repr=False)
+    _partners: dict[tuple[int, str], frozenset[str]] = field(default_factory=dict, repr=False)
 
     def roles_compatible(self, ctx: int, r1: str, r2: str) -> bool:
-        """``r1 ~ r2`` in context ``ctx``: some declared {a, b} with a in anc*(r1), b in anc*(r2)."""
-        key = (ctx, r1, r2) if r1 <= r2 else (ctx, r2, r1)
-        hit = self._allowed.get(key)
-        if hit is None:
+        """``r1 ~ r2`` in context ``ctx``: some declared {a, b} with a in anc*(r1), b in anc*(r2).
+
+        Computed as anc*(r2) ∩ P(r1) != ∅, P(r1) (the partners of r1's ancestors) cached per role.
+        """
+        partners = self._partners.get((ctx, r1))
+        if partners is None:  # P(r1) = every b with {a, b} declared for some a in anc*(r1)
             pairs = self.contexts[ctx]
-            a1, a2 = self.ancestry(r1), self.ancestry(r2)
-            hit = any(frozenset((a, b)) in pairs for a in a1 for b in a2)
-            self._allowed[key] = hit
-        return hit
+            mine = self.ancestry(r1)
+            partners = frozenset(b for pair in pairs for a in pair if a in mine
+                                 for b in (pair - {a} or pair))
+            self._partners[ctx, r1] = partners
+        return not partners.isdisjoint(self.ancestry(r2))
 
     def ancestry(self, role: str) -> frozenset[str]:
         return self.ancestors.get(role, frozenset((role,)))
