@@ -77,7 +77,7 @@ def main() -> int:
         result.setdefault(name, None)
     print(f"\nmedians over {rounds} round(s), {platform.node()} ({platform.machine()}, Python "
           f"{platform.python_version()}):")
-    print(f"| system | RTT median (us) | RTT p99 (us) | one-way msgs/s |")
+    print("| system | RTT median (us) | RTT p99 (us) | one-way msgs/s |")
     print("|---|---:|---:|---:|")
     for name, figures in result.items():
         if figures:

@@ -45,7 +45,3 @@ class Topic(SubscribeResponder):
         state = self.current()
         for item in state if isinstance(state, list) else [] if state is None else [state]:
             await self.send(subscription.create_reply(Performative.INFORM, item, in_reply_to=None))
-
-
-def is_request(message: Message) -> bool:
-    return message.performative in (Performative.REQUEST, Performative.QUERY_REF)

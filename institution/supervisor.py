@@ -17,7 +17,7 @@ from __future__ import annotations
 import asyncio
 from pathlib import Path
 
-from agents import Agent, Message, OneShotBehaviour, Performative, ZenohOptions
+from agents import Agent, Message, OneShotBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, request, subscribe
 from institution.managers import Dispatch, Topic

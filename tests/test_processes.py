@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from agents import BusError, Message, Performative, Template, ZenohOptions, keys
+from agents import BusError, Performative, Template, ZenohOptions, keys
 from agents.processes import ROOT, zenoh_flags
 from agents.protocols import contract_net, request, subscribe
 from tests.conftest import agent_options, config
