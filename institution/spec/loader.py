@@ -7,7 +7,9 @@ loads unchanged. Robotopia's additions live in their own namespace
 
 * ``<r:contextual-specification>`` — scenes of contexts and transitions;
 * ``r:context="<scene>/<context>"`` on ``<norm>`` — where the norm holds;
-* ``r:implementation="module:Class"`` on ``<goal>`` — its GoalImplementation.
+* ``r:implementation="module:Class"`` on ``<goal>`` — its GoalImplementation;
+* ``r:min-agents`` / ``r:max-agents`` on ``<group-specification>`` — bounds on the number of
+  distinct agents playing in an instance of the group and its sub-groups (``GroupSpec.agents``).
 
 Why positions are computed here rather than taken from lxml: lxml's
 ``sourceline`` is the line where a start tag *ends* and it has no column,
@@ -344,8 +346,10 @@ class _Builder:
                           **self.doc.located(e))
             for e in self._children(element, "formation-constraints", "compatibility")
         ]
+        low, high = _int(element.get(robotopia("min-agents"))), _int(element.get(robotopia("max-agents")))
+        agents = None if low is None and high is None else Cardinality(min=low or 0, max=high)
         group = GroupSpec(id=element.get("id"), roles=slots, subgroups=subgroups, links=links,
-                          compatibilities=compatibilities, **self.doc.located(element))
+                          compatibilities=compatibilities, agents=agents, **self.doc.located(element))
         return group, own
 
     def _formation_cardinality(self, group: etree._Element, card: etree._Element, slots: list[RoleSlot],

@@ -93,11 +93,23 @@ class SubGroup(Located):
 
 
 class GroupSpec(Located):
+    """A group: its role slots, sub-groups, links and compatibilities.
+
+    ``agents`` bounds the number of *distinct agents* playing at least one role in an
+    instance of this group or of any of its sub-group instances, recursively (thesis
+    §4.2.2, constraint (3): ``l_G <= A(X_G) + sum_i minA(X_Gi) <= h_G``). An agent that plays
+    several roles there counts once. ``None`` (the default) is no bound; ``max=None`` no
+    upper bound. Unlike :attr:`SubGroup.cardinality` (how many *instances* of a group, as
+    in Moise), it counts agents. Written ``r:min-agents`` / ``r:max-agents`` on
+    ``<group-specification>``.
+    """
+
     id: str
     roles: list[RoleSlot] = Field(default_factory=list)
     subgroups: list[SubGroup] = Field(default_factory=list)
     links: list[Link] = Field(default_factory=list)
     compatibilities: list[Compatibility] = Field(default_factory=list)
+    agents: Cardinality | None = None  # distinct agents in an instance and its sub-group instances
 
     def walk(self) -> list[GroupSpec]:
         """This group and every group nested in it, depth first."""

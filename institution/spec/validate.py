@@ -65,7 +65,9 @@ ROBOTOPIA_SCHEMA = "robotopia-os.xsd"
 IMPLEMENTATION = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*$")
 
 #: The Moise element each Robotopia attribute belongs on.
-ATTRIBUTE_HOSTS = {robotopia("context"): moise("norm"), robotopia("implementation"): moise("goal")}
+ATTRIBUTE_HOSTS = {robotopia("context"): moise("norm"), robotopia("implementation"): moise("goal"),
+                   robotopia("min-agents"): moise("group-specification"),
+                   robotopia("max-agents"): moise("group-specification")}
 
 _SCHEMA_MESSAGE = re.compile(r"^Element '(?P<element>[^']+)'(?:, attribute '(?P<attribute>[^']+)')?: (?P<text>.*)$", re.S)
 
@@ -282,6 +284,9 @@ class _Checker:
                 self.ordered(slot, slot.cardinality, f"role '{slot.role}' in group '{group.id}'")
             for sub in group.subgroups:
                 self.ordered(sub, sub.cardinality, f"sub-group '{sub.group.id}' of '{group.id}'")
+            if group.agents is not None and group.agents.max is not None and group.agents.min > group.agents.max:
+                self.report(group, f"group '{group.id}' has r:min-agents {group.agents.min} > r:max-agents "
+                                   f"{group.agents.max}", f"{{{ROBOTOPIA_NS}}}min-agents")
             for link in group.links:
                 self.role(link, link.source, f"{link.type or 'a'} link", "from")
                 self.role(link, link.target, f"{link.type or 'a'} link", "to")
