@@ -1,0 +1,418 @@
+"""The simulator core: every robot, obstacle, contact and reading of a world, as numpy arrays.
+
+Pure and synchronous (no I/O, no asyncio): :meth:`World.step` is the whole tick
+that the world process, the benchmark and the tests all run.
+
+State, N robots in struct-of-arrays form (one row per robot)::
+
+    pose   (N, 3)  x [m], y [m], theta [rad] in (-pi, pi]
+    v, omega (N,)  the commands applied during the last step
+    radius (N,)    body radius [m]
+
+Obstacles are discs (static or moving: constant velocity, or a looped
+polyline of waypoints at constant speed) and wall segments.
+
+Geometry conventions, used by sensing and metrics alike:
+
+* the *distance* from a robot to a thing is from the robot's centre to the
+  nearest point of the thing (another robot's disc, an obstacle's disc, a
+  wall); the robot perceives the thing when that distance is at most its
+  ``sensor_range``;
+* *separation* between two robots is centre-to-centre;
+* *clearance* from a robot to an obstacle is the gap between the robot's disc
+  and the obstacle (negative: they overlap);
+* a *collision* is the onset of an overlap (a contact that lasts several steps
+  counts once).
+
+Neighbour search is a uniform grid of cell size ``h >= sensor_range + max
+radius`` (and ``>= 2 max radius``): cells are numbered column-major, robots are
+sorted by cell, and one column of cells is a contiguous run of the sorted
+array, so a query over a box of cells costs one ``searchsorted`` per column.
+Everything within ``h`` of a robot is found; nothing farther is looked at.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from control.unicycle import step as unicycle_step
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+__all__ = ["Disc", "Wall", "Sensing", "Metrics", "World", "ragged_arange"]
+
+
+# -- obstacles ---------------------------------------------------------------------
+
+
+@dataclass
+class Disc:
+    """A disc obstacle: static, moving at constant velocity, or looping through waypoints.
+
+    With ``waypoints`` (at least two), the disc starts at the first one and runs
+    the closed polyline through them at ``speed`` m/s, forever; ``x, y, vx, vy``
+    then follow from the path.
+    """
+
+    id: str
+    x: float
+    y: float
+    radius: float
+    vx: float = 0.0
+    vy: float = 0.0
+    known: bool = True  # on the map beforehand (scenario) vs unexpected (added at run time)
+    waypoints: list[tuple[float, float]] | None = None
+    speed: float = 0.0
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A wall: the segment from ``(x0, y0)`` to ``(x1, y1)``."""
+
+    id: str
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+
+def _loop_position(waypoints: FloatArray, s: float) -> tuple[float, float, float, float]:
+    """Position and velocity direction at arc length ``s`` along the closed polyline ``waypoints``."""
+    ends = np.roll(waypoints, -1, axis=0)
+    lengths = np.linalg.norm(ends - waypoints, axis=1)
+    total = float(lengths.sum())
+    if total <= 0.0:
+        return float(waypoints[0, 0]), float(waypoints[0, 1]), 0.0, 0.0
+    s = s % total
+    cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
+    k = int(min(np.searchsorted(cumulative, s, side="right") - 1, len(lengths) - 1))
+    direction = (ends[k] - waypoints[k]) / max(lengths[k], 1e-12)
+    point = waypoints[k] + direction * (s - cumulative[k])
+    return float(point[0]), float(point[1]), float(direction[0]), float(direction[1])
+
+
+# -- results of a tick -------------------------------------------------------------
+
+
+@dataclass
+class Sensing:
+    """What every robot perceives, as flat arrays sorted by observer then distance.
+
+    ``robot_offsets[i]:robot_offsets[i+1]`` is the slice of robot ``i``'s
+    readings in the ``robot_*`` arrays (CSR layout), and likewise for discs and
+    walls. ``*_distance`` follows the module's convention (centre to nearest
+    point); ``wall_point`` is the nearest point of the wall.
+    """
+
+    robot_observer: IntArray
+    robot_other: IntArray
+    robot_distance: FloatArray
+    robot_offsets: IntArray
+    disc_observer: IntArray
+    disc_index: IntArray
+    disc_distance: FloatArray
+    disc_offsets: IntArray
+    wall_observer: IntArray
+    wall_index: IntArray
+    wall_distance: FloatArray
+    wall_point: FloatArray
+    wall_offsets: IntArray
+
+
+@dataclass
+class Metrics:
+    """Per-robot accumulators over a run (arrays of length N)."""
+
+    path_length: FloatArray
+    min_separation: FloatArray  # centre to centre, to any other robot (inf: never within the grid's reach)
+    min_clearance: FloatArray  # gap to any obstacle or wall (inf: never within reach)
+    collisions_robot: IntArray
+    collisions_obstacle: IntArray
+
+    @classmethod
+    def empty(cls, n: int = 0) -> Metrics:
+        return cls(np.zeros(n), np.full(n, np.inf), np.full(n, np.inf),
+                   np.zeros(n, np.int64), np.zeros(n, np.int64))
+
+    def grow(self, n: int) -> None:
+        extra = Metrics.empty(n - len(self.path_length))
+        for name in ("path_length", "min_separation", "min_clearance", "collisions_robot", "collisions_obstacle"):
+            setattr(self, name, np.concatenate((getattr(self, name), getattr(extra, name))))
+
+    @property
+    def collisions(self) -> IntArray:
+        return self.collisions_robot + self.collisions_obstacle
+
+
+# -- helpers -----------------------------------------------------------------------
+
+
+def ragged_arange(counts: IntArray) -> tuple[IntArray, IntArray]:
+    """For ``counts = [2, 0, 3]``: owners ``[0, 0, 2, 2, 2]`` and offsets ``[0, 1, 0, 1, 2]``.
+
+    The vectorised form of ``for q, c in enumerate(counts): for k in range(c)``.
+    """
+    counts = np.asarray(counts, dtype=np.int64)
+    owners = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+    starts = np.cumsum(counts) - counts
+    offsets = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(starts, counts)
+    return owners, offsets
+
+
+def _by_observer(observer: IntArray, distance: FloatArray) -> IntArray:
+    """The order that sorts readings by observer, then by distance.
+
+    One float argsort on ``observer + squashed distance`` instead of a
+    ``lexsort`` (several times faster); the squash maps any distance into
+    ``[0, 1)`` monotonically, so ties between observers cannot mix.
+    """
+    squashed = 0.5 + np.arctan(distance) / np.pi * 0.999
+    return np.argsort(observer + squashed, kind="stable")
+
+
+def _offsets(observer: IntArray, n: int) -> IntArray:
+    """CSR offsets of a sorted ``observer`` array over ``n`` observers."""
+    return np.searchsorted(observer, np.arange(n + 1)).astype(np.int64)
+
+
+def _segment_nearest(p: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Distance from points ``p`` to segments ``a-b`` (row-wise) and the nearest points."""
+    ab = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    u = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
+    nearest = a + u[:, None] * ab
+    return np.linalg.norm(p - nearest, axis=1), nearest
+
+
+class _Grid:
+    """Robots bucketed by cell; answers "which robots lie in this box of cells" in bulk."""
+
+    def __init__(self, xy: FloatArray, h: float):
+        self.h = h
+        cells = np.floor(xy / h).astype(np.int64)
+        self.lo = cells.min(axis=0)
+        self.hi = cells.max(axis=0)
+        self.rows = int(self.hi[1] - self.lo[1] + 1)
+        keys = (cells[:, 0] - self.lo[0]) * self.rows + (cells[:, 1] - self.lo[1])
+        self.order = np.argsort(keys, kind="stable")
+        self.keys = keys[self.order]
+        self.cells = cells
+
+    def query(self, box_lo: IntArray, box_hi: IntArray) -> tuple[IntArray, IntArray]:
+        """``(query, robot)`` pairs: every robot whose cell lies in query ``q``'s box ``[lo, hi]`` (inclusive)."""
+        lo = np.maximum(box_lo, self.lo)
+        hi = np.minimum(box_hi, self.hi)
+        columns = np.maximum(hi[:, 0] - lo[:, 0] + 1, 0) * (hi[:, 1] >= lo[:, 1])
+        owner, k = ragged_arange(columns)
+        column = lo[owner, 0] + k - self.lo[0]
+        first = np.searchsorted(self.keys, column * self.rows + (lo[owner, 1] - self.lo[1]), side="left")
+        last = np.searchsorted(self.keys, column * self.rows + (hi[owner, 1] - self.lo[1]), side="right")
+        run_owner, j = ragged_arange(last - first)
+        return owner[run_owner], self.order[first[run_owner] + j]
+
+
+# -- the world ---------------------------------------------------------------------
+
+
+@dataclass
+class World:
+    """Robots, obstacles, walls and metrics; :meth:`step` advances them all by one tick."""
+
+    sensor_range: float = 2.0
+    v_max: float | None = None
+    omega_max: float | None = None
+    t: float = 0.0
+    steps: int = 0
+    names: list[str] = field(default_factory=list)
+    pose: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    v: FloatArray = field(default_factory=lambda: np.zeros(0))
+    omega: FloatArray = field(default_factory=lambda: np.zeros(0))
+    radius: FloatArray = field(default_factory=lambda: np.zeros(0))
+    discs: dict[str, Disc] = field(default_factory=dict)
+    walls: list[Wall] = field(default_factory=list)
+    metrics: Metrics = field(default_factory=Metrics.empty)
+    sensing: Sensing | None = None
+
+    def __post_init__(self) -> None:
+        self._index: dict[str, int] = {name: i for i, name in enumerate(self.names)}
+        self._contacts_robot = np.zeros(0, np.int64)  # pair keys i * N + j (i < j) overlapping last step
+        self._contacts_disc: set[tuple[int, str]] = set()
+        self._contacts_wall = np.zeros(0, np.int64)
+        self._disc_arrays: tuple[list[str], FloatArray] | None = None
+
+    # -- building ------------------------------------------------------------------
+
+    def add_robot(self, name: str, x: float, y: float, theta: float = 0.0, radius: float = 0.2) -> int:
+        """Add a robot (or place an existing one at a new pose); returns its index."""
+        if name in self._index:
+            i = self._index[name]
+            self.pose[i] = (x, y, theta)
+            self.radius[i] = radius
+            return i
+        self._index[name] = len(self.names)
+        self.names.append(name)
+        self.pose = np.vstack((self.pose, [[x, y, theta]]))
+        self.v = np.append(self.v, 0.0)
+        self.omega = np.append(self.omega, 0.0)
+        self.radius = np.append(self.radius, radius)
+        self.metrics.grow(len(self.names))
+        return self._index[name]
+
+    def add_robots(self, names: list[str], pose: ArrayLike, radius: ArrayLike) -> None:
+        """Add many robots at once (scenarios, benchmarks)."""
+        pose = np.asarray(pose, dtype=float).reshape(-1, 3)
+        radius = np.broadcast_to(np.asarray(radius, dtype=float), (len(names),))
+        for name in names:
+            self._index[name] = len(self.names)
+            self.names.append(name)
+        self.pose = np.vstack((self.pose, pose))
+        self.v = np.concatenate((self.v, np.zeros(len(names))))
+        self.omega = np.concatenate((self.omega, np.zeros(len(names))))
+        self.radius = np.concatenate((self.radius, radius))
+        self.metrics.grow(len(self.names))
+
+    def index(self, name: str) -> int:
+        return self._index[name]
+
+    def put_disc(self, disc: Disc) -> None:
+        """Add a disc, or replace the one with the same id."""
+        if disc.waypoints is not None:
+            disc.x, disc.y, _, _ = _loop_position(np.asarray(disc.waypoints, float), 0.0)
+            disc._path_s = 0.0  # type: ignore[attr-defined]
+        self.discs[disc.id] = disc
+        self._disc_arrays = None
+
+    def remove_disc(self, disc_id: str) -> bool:
+        self._disc_arrays = None
+        self._contacts_disc = {c for c in self._contacts_disc if c[1] != disc_id}
+        return self.discs.pop(disc_id, None) is not None
+
+    def disc_arrays(self) -> tuple[list[str], FloatArray]:
+        """The discs as ``(ids, array (M, 3) of x, y, radius)``, cached until one changes."""
+        if self._disc_arrays is None:
+            ids = list(self.discs)
+            rows = [(d.x, d.y, d.radius) for d in self.discs.values()]
+            self._disc_arrays = (ids, np.asarray(rows, dtype=float).reshape(-1, 3))
+        return self._disc_arrays
+
+    # -- the tick ------------------------------------------------------------------
+
+    def step(self, dt: float, v_cmd: ArrayLike, omega_cmd: ArrayLike) -> Sensing:
+        """One tick: move obstacles and robots, detect contacts, sense, accumulate metrics."""
+        self._move_discs(dt)
+        before = self.pose[:, :2].copy()
+        self.v, self.omega = (np.broadcast_to(np.asarray(c, dtype=float), (len(self.names),)).copy()
+                              for c in (v_cmd, omega_cmd))
+        if len(self.names):
+            self.pose = unicycle_step(self.pose, self.v, self.omega, dt, v_max=self.v_max, omega_max=self.omega_max)
+        self.metrics.path_length += np.linalg.norm(self.pose[:, :2] - before, axis=1)
+        self.t += dt
+        self.steps += 1
+        self.sensing = self.sense()
+        return self.sensing
+
+    def _move_discs(self, dt: float) -> None:
+        moved = False
+        for disc in self.discs.values():
+            if disc.waypoints is not None and len(disc.waypoints) >= 2:
+                disc._path_s += disc.speed * dt  # type: ignore[attr-defined]
+                disc.x, disc.y, ux, uy = _loop_position(np.asarray(disc.waypoints, float), disc._path_s)  # type: ignore[attr-defined]
+                disc.vx, disc.vy = ux * disc.speed, uy * disc.speed
+                moved = True
+            elif disc.vx or disc.vy:
+                disc.x += disc.vx * dt
+                disc.y += disc.vy * dt
+                moved = True
+        if moved:
+            self._disc_arrays = None
+
+    def cell_size(self) -> float:
+        r_max = float(self.radius.max()) if len(self.radius) else 0.0
+        return max(self.sensor_range + r_max, 2.0 * r_max, 1e-6)
+
+    def sense(self) -> Sensing:
+        """Readings, contacts and metrics for the current state (called by :meth:`step`)."""
+        n = len(self.names)
+        xy = self.pose[:, :2]
+        empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
+        if n == 0:
+            zero = np.zeros(1, np.int64)
+            return Sensing(empty_i, empty_i, empty_f, zero, empty_i, empty_i, empty_f, zero,
+                           empty_i, empty_i, empty_f, np.zeros((0, 2)), zero)
+        h = self.cell_size()
+        grid = _Grid(xy, h)
+
+        # Robot-robot: each pair once (i < j), from the 3 x 3 block of cells around i.
+        qi, qj = grid.query(grid.cells - 1, grid.cells + 1)
+        keep = qi < qj
+        qi, qj = qi[keep], qj[keep]
+        centre = np.hypot(xy[qi, 0] - xy[qj, 0], xy[qi, 1] - xy[qj, 1])
+        near = centre <= h
+        qi, qj, centre = qi[near], qj[near], centre[near]
+        np.minimum.at(self.metrics.min_separation, qi, centre)
+        np.minimum.at(self.metrics.min_separation, qj, centre)
+        overlap = centre < self.radius[qi] + self.radius[qj]
+        contacts = qi[overlap] * n + qj[overlap]
+        new = contacts[~np.isin(contacts, self._contacts_robot)] if len(self._contacts_robot) else contacts
+        np.add.at(self.metrics.collisions_robot, new // n, 1)
+        np.add.at(self.metrics.collisions_robot, new % n, 1)
+        self._contacts_robot = contacts
+        # Both directions, each with the distance to the *other* robot's nearest point.
+        observer = np.concatenate((qi, qj))
+        other = np.concatenate((qj, qi))
+        distance = np.concatenate((centre, centre)) - self.radius[other]
+        seen = distance <= self.sensor_range
+        observer, other, distance = observer[seen], other[seen], distance[seen]
+        order = _by_observer(observer, distance)
+        robots = (observer[order], other[order], distance[order])
+
+        discs = self._sense_discs(grid, h)
+        walls = self._sense_walls(grid, h)
+        return Sensing(*robots, _offsets(robots[0], n), *discs, _offsets(discs[0], n),
+                       *walls, _offsets(walls[0], n))
+
+    def _sense_discs(self, grid: _Grid, h: float) -> tuple[IntArray, IntArray, FloatArray]:
+        ids, rows = self.disc_arrays()
+        xy = self.pose[:, :2]
+        if not ids:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        reach = rows[:, 2] + h  # a robot farther than this from the disc's centre neither sees nor touches it
+        lo = np.floor((rows[:, :2] - reach[:, None]) / h).astype(np.int64)
+        hi = np.floor((rows[:, :2] + reach[:, None]) / h).astype(np.int64)
+        disc, robot = grid.query(lo, hi)
+        gap_centre = np.linalg.norm(xy[robot] - rows[disc, :2], axis=1) - rows[disc, 2]
+        clearance = gap_centre - self.radius[robot]
+        np.minimum.at(self.metrics.min_clearance, robot, clearance)
+        touching = clearance < 0
+        contacts = {(int(r), ids[d]) for r, d in zip(robot[touching], disc[touching])}
+        for r, _ in contacts - self._contacts_disc:
+            self.metrics.collisions_obstacle[r] += 1
+        self._contacts_disc = contacts
+        seen = gap_centre <= self.sensor_range
+        robot, disc, gap_centre = robot[seen], disc[seen], gap_centre[seen]
+        order = _by_observer(robot, gap_centre)
+        return robot[order], disc[order], gap_centre[order]
+
+    def _sense_walls(self, grid: _Grid, h: float) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+        xy = self.pose[:, :2]
+        if not self.walls:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 2))
+        seg = np.asarray([(w.x0, w.y0, w.x1, w.y1) for w in self.walls], dtype=float)
+        lo = np.floor((np.minimum(seg[:, :2], seg[:, 2:]) - h) / h).astype(np.int64)
+        hi = np.floor((np.maximum(seg[:, :2], seg[:, 2:]) + h) / h).astype(np.int64)
+        wall, robot = grid.query(lo, hi)
+        distance, nearest = _segment_nearest(xy[robot], seg[wall, :2], seg[wall, 2:])
+        clearance = distance - self.radius[robot]
+        np.minimum.at(self.metrics.min_clearance, robot, clearance)
+        contacts = robot[clearance < 0] * len(self.walls) + wall[clearance < 0]
+        new = contacts[~np.isin(contacts, self._contacts_wall)]
+        np.add.at(self.metrics.collisions_obstacle, new // len(self.walls), 1)
+        self._contacts_wall = contacts
+        seen = distance <= self.sensor_range
+        robot, wall, distance, nearest = robot[seen], wall[seen], distance[seen], nearest[seen]
+        order = _by_observer(robot, distance)
+        return robot[order], wall[order], distance[order], nearest[order]

@@ -1,0 +1,191 @@
+"""The world's messages at the bus boundary (pydantic); ``docs/wire.md`` section *World* shows their schemas.
+
+Inbound models reject unknown fields and non-finite numbers: a typo or a NaN
+must be reported, never half-applied to the simulation.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from agents.keys import NAME_PATTERN
+
+Name = Annotated[str, Field(pattern=NAME_PATTERN)]
+
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class ObstacleAdd(BaseModel):
+    """``world/obstacles/add``: a disc obstacle, moving at constant velocity ``(vx, vy)``; an existing id is replaced."""
+
+    model_config = _STRICT
+    id: Name
+    x: float
+    y: float
+    radius: float = Field(gt=0)
+    vx: float = 0.0
+    vy: float = 0.0
+
+
+class ObstacleRemove(BaseModel):
+    """``world/obstacles/remove``: take the obstacle ``id`` out of the world."""
+
+    model_config = _STRICT
+    id: Name
+
+
+class Command(BaseModel):
+    """``world/cmd/<robot>``: the speeds a robot wants until its next command; ``step`` for lock-step runs."""
+
+    model_config = _STRICT
+    v: float
+    omega: float
+    step: int | None = Field(default=None, ge=0)
+
+
+class Join(BaseModel):
+    """``world/join``: a robot not in the scenario places itself in the world (an existing name is moved)."""
+
+    model_config = _STRICT
+    name: Name
+    x: float
+    y: float
+    theta: float = 0.0
+    radius: float = Field(default=0.2, gt=0)
+
+
+class RobotPose(BaseModel):
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+
+
+class Poses(BaseModel):
+    """``world/poses``: every robot, one message per publication."""
+
+    t: float
+    robots: dict[str, RobotPose]
+
+
+class SeenRobot(BaseModel):
+    name: str
+    x: float
+    y: float
+    radius: float
+    distance: float  # centre of the perceiving robot to the nearest point of this one
+
+
+class SeenObstacle(BaseModel):
+    id: str
+    x: float
+    y: float
+    radius: float
+    vx: float
+    vy: float
+    known: bool  # on the scenario's map (true) or unexpected, added at run time (false)
+    distance: float
+
+
+class SeenWall(BaseModel):
+    id: str
+    x: float  # the nearest point of the wall
+    y: float
+    distance: float
+
+
+class Perception(BaseModel):
+    """``world/perception/<robot>``: what the robot perceives within its sensor range, nearest first."""
+
+    t: float
+    step: int
+    robot: str
+    x: float
+    y: float
+    theta: float
+    range: float
+    robots: list[SeenRobot]
+    obstacles: list[SeenObstacle]
+    walls: list[SeenWall]
+
+
+class PlannedPath(BaseModel):
+    """``world/paths/<robot>``: a robot's planned path, drawn in the recording (an empty list clears it)."""
+
+    model_config = _STRICT
+    points: list[tuple[float, float]]
+
+
+class Mode(BaseModel):
+    """``world/mode/<robot>``: the controller a robot runs now (e.g. ``tracking``, ``avoidance``)."""
+
+    model_config = _STRICT
+    mode: str
+
+
+class Conflict(BaseModel):
+    model_config = _STRICT
+    robots: list[Name]
+    x: float
+    y: float
+    radius: float = Field(default=0.7, gt=0)
+
+
+class Conflicts(BaseModel):
+    """``world/conflicts``: the conflicts found now (e.g. by the supervisor); replaces the previous set."""
+
+    model_config = _STRICT
+    conflicts: list[Conflict]
+
+
+class Disc(BaseModel):
+    """A disc obstacle of a scenario file: static, constant velocity, or looping through ``waypoints``."""
+
+    model_config = _STRICT
+    id: Name
+    x: float = 0.0
+    y: float = 0.0
+    radius: float = Field(gt=0)
+    vx: float = 0.0
+    vy: float = 0.0
+    waypoints: list[tuple[float, float]] | None = Field(default=None, min_length=2)
+    speed: float = Field(default=0.0, ge=0)
+
+
+class Wall(BaseModel):
+    model_config = _STRICT
+    id: Name
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+
+class Scenario(BaseModel):
+    """``--scenario FILE``: the robots, obstacles and walls a world starts with."""
+
+    model_config = _STRICT
+    sensor_range: float = Field(default=2.0, gt=0)
+    v_max: float | None = Field(default=None, gt=0)
+    omega_max: float | None = Field(default=None, gt=0)
+    robots: list[Join] = Field(default_factory=list)
+    obstacles: list[Disc] = Field(default_factory=list)
+    walls: list[Wall] = Field(default_factory=list)
+
+
+#: The models whose JSON schema ``docs/wire.md`` (section World) shows, by heading.
+DOCUMENTED: dict[str, type[BaseModel]] = {
+    "Command (robotopia/<run>/world/cmd/<robot>)": Command,
+    "Join (robotopia/<run>/world/join)": Join,
+    "Poses (robotopia/<run>/world/poses)": Poses,
+    "Perception (robotopia/<run>/world/perception/<robot>)": Perception,
+    "Obstacle add (robotopia/<run>/world/obstacles/add)": ObstacleAdd,
+    "Obstacle remove (robotopia/<run>/world/obstacles/remove)": ObstacleRemove,
+    "Planned path (robotopia/<run>/world/paths/<robot>)": PlannedPath,
+    "Mode (robotopia/<run>/world/mode/<robot>)": Mode,
+    "Conflicts (robotopia/<run>/world/conflicts)": Conflicts,
+    "Scenario file (--scenario FILE)": Scenario,
+}
