@@ -1,0 +1,205 @@
+"""Occupancy grids of the configuration space, a numerical navigation function, grid A*.
+
+Configuration space of a disc robot
+-----------------------------------
+A disc robot of radius ``R`` that must keep clearance ``c`` is a point in the
+obstacles grown by ``R + c``.  A grid cell is *free* when its centre ``q``
+satisfies
+
+    d(q) >= R + c + δ,     δ = h / √2,
+
+where ``d`` is the exact signed obstacle distance (:mod:`control.geometry`)
+and ``h`` the cell size.  The margin ``δ`` is what makes grid paths safe for the
+*true* geometry: every point of a segment joining two 8-neighbour centres is
+within ``h/√2`` of one of its ends and ``d`` is 1-Lipschitz, so the whole
+segment keeps ``d >= R + c``.  (The price: passages narrower than
+``2(R + c + δ)`` are closed.)
+
+Navigation function (Barraquand & Latombe 1992, "NF1" with the octile metric)
+-----------------------------------------------------------------------------
+``D(q)`` = cost of the shortest 8-connected path of free cells from ``q`` to
+the goal cell (steps of ``h`` and ``h√2``), computed by Dijkstra from the goal
+outwards (a wavefront).  ``D`` has a single minimum, the goal: every other
+reachable cell has a neighbour with a smaller value (its Dijkstra
+predecessor), so steepest descent on ``D`` always reaches the goal — no local
+minima, whatever the obstacles (U traps, mazes).  ``D = inf`` marks cells from
+which the goal cannot be reached.
+
+A*
+--
+The same graph searched from the start with the admissible, consistent octile
+heuristic ``h(q) = h·(max(|Δi|,|Δj|) + (√2 - 1)·min(|Δi|,|Δj|))``: optimal
+on the grid, the reference of the benchmark.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from control.geometry import Array, Obstacle, signed_distance
+
+SQRT2 = float(np.sqrt(2.0))
+#: 8-neighbourhood: (di, dj, step length in cells).
+NEIGHBOURS = tuple((di, dj, SQRT2 if di and dj else 1.0) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+
+
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """Cells ``(i, j)`` of centre ``origin + h·(j + ½, i + ½)`` (row ``i`` along y, column ``j`` along x)."""
+
+    origin: tuple[float, float]
+    resolution: float
+    free: NDArray[np.bool_]  # (rows, cols)
+    distance: Array  # exact signed obstacle distance at each cell centre
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.free.shape  # type: ignore[return-value]
+
+    def centres(self, cells: NDArray[np.int64]) -> Array:
+        """World coordinates of cell centres ``cells (..., 2)`` as ``(i, j)``."""
+        c = np.asarray(cells)
+        return np.stack(
+            [self.origin[0] + (c[..., 1] + 0.5) * self.resolution, self.origin[1] + (c[..., 0] + 0.5) * self.resolution],
+            axis=-1,
+        )
+
+    def cell_of(self, point: Array) -> tuple[int, int]:
+        """The ``(i, j)`` cell containing ``point`` (clipped to the grid)."""
+        j = int(np.floor((point[0] - self.origin[0]) / self.resolution))
+        i = int(np.floor((point[1] - self.origin[1]) / self.resolution))
+        return min(max(i, 0), self.shape[0] - 1), min(max(j, 0), self.shape[1] - 1)
+
+
+def occupancy_grid(
+    obstacles: Sequence[Obstacle],
+    bounds: tuple[float, float, float, float],
+    resolution: float,
+    inflation: float,
+) -> OccupancyGrid:
+    """Grid over ``bounds = (xmin, ymin, xmax, ymax)``; free iff ``d(centre) >= inflation + h/√2``.
+
+    Cells whose robot disc would leave the bounds are occupied too, so the
+    bounds act as a wall.
+    """
+    xmin, ymin, xmax, ymax = bounds
+    cols = max(1, int(np.ceil((xmax - xmin) / resolution)))
+    rows = max(1, int(np.ceil((ymax - ymin) / resolution)))
+    xs = xmin + (np.arange(cols) + 0.5) * resolution
+    ys = ymin + (np.arange(rows) + 0.5) * resolution
+    X, Y = np.meshgrid(xs, ys)
+    d = signed_distance(np.stack([X, Y], axis=-1), obstacles)
+    margin = inflation + resolution / SQRT2
+    to_border = np.minimum.reduce([X - xmin, xmax - X, Y - ymin, ymax - Y])
+    free = (d >= margin) & (to_border >= inflation)
+    return OccupancyGrid((xmin, ymin), resolution, free, d)
+
+
+def navigation_function(grid: OccupancyGrid, goal: tuple[int, int], cell_cost: Array | None = None) -> Array:
+    """Dijkstra wavefront ``D`` (in metres) from ``goal`` over free cells; ``inf`` where unreachable.
+
+    ``cell_cost (rows, cols) >= 1`` optionally multiplies the length of a step
+    entering a cell (e.g. to prefer cells far from obstacles); ``D`` stays
+    free of local minima for any positive cost.
+    """
+    rows, cols = grid.shape
+    free = grid.free.ravel()
+    cost = np.ones(rows * cols) if cell_cost is None else np.asarray(cell_cost, dtype=float).ravel()
+    D = np.full(rows * cols, np.inf)
+    g = goal[0] * cols + goal[1]
+    if not free[g]:
+        return D.reshape(rows, cols)
+    D[g] = 0.0
+    heap = [(0.0, g)]
+    done = np.zeros(rows * cols, dtype=bool)
+    # Python lists are much faster than numpy scalars in this inner loop.
+    D_l, free_l, cost_l = D.tolist(), free.tolist(), cost.tolist()
+    while heap:
+        dk, k = heapq.heappop(heap)
+        if done[k]:
+            continue
+        done[k] = True
+        i, j = divmod(k, cols)
+        for di, dj, step in NEIGHBOURS:
+            ni, nj = i + di, j + dj
+            if 0 <= ni < rows and 0 <= nj < cols:
+                n = ni * cols + nj
+                # Moving from n to k costs the step times the cost of the cell entered (k).
+                nd = dk + step * cost_l[k]
+                if free_l[n] and nd < D_l[n]:
+                    D_l[n] = nd
+                    heapq.heappush(heap, (nd, n))
+    return np.array(D_l).reshape(rows, cols) * grid.resolution
+
+
+def descend(D: Array, start: tuple[int, int], max_steps: int | None = None) -> NDArray[np.int64]:
+    """Steepest descent on a navigation function: cells ``(K, 2)`` from ``start`` to the minimum.
+
+    At each cell move to the 8-neighbour with the smallest ``D``; stops when
+    no neighbour is lower (the goal, for a Dijkstra ``D``).  ``start`` must
+    have a finite ``D``.
+    """
+    rows, cols = D.shape
+    pad = np.pad(D, 1, constant_values=np.inf)
+    offs = np.array([(di, dj) for di, dj, _ in NEIGHBOURS])
+    cell = np.array(start)
+    path = [cell]
+    for _ in range(max_steps or rows * cols):
+        nb = cell + offs
+        vals = pad[nb[:, 0] + 1, nb[:, 1] + 1]
+        k = int(np.argmin(vals))
+        if not vals[k] < pad[cell[0] + 1, cell[1] + 1]:
+            break
+        cell = nb[k]
+        path.append(cell)
+    return np.array(path)
+
+
+def astar(grid: OccupancyGrid, start: tuple[int, int], goal: tuple[int, int]) -> NDArray[np.int64] | None:
+    """Optimal 8-connected path of free cells ``(K, 2)`` from ``start`` to ``goal``, or ``None``.
+
+    ``f = g + h`` with the octile heuristic (admissible and consistent, so the
+    first time the goal is popped its cost is optimal).
+    """
+    rows, cols = grid.shape
+    free = grid.free.ravel().tolist()
+    s, t = start[0] * cols + start[1], goal[0] * cols + goal[1]
+    if not (free[s] and free[t]):
+        return None
+    gi, gj = goal
+    g_cost = {s: 0.0}
+    parent = {s: -1}
+    closed: set[int] = set()
+
+    def h(i: int, j: int) -> float:
+        a, b = abs(i - gi), abs(j - gj)
+        return max(a, b) + (SQRT2 - 1.0) * min(a, b)
+
+    heap = [(h(*start), 0.0, s)]
+    while heap:
+        _, gk, k = heapq.heappop(heap)
+        if k in closed:
+            continue
+        if k == t:
+            out = []
+            while k != -1:
+                out.append(divmod(k, cols))
+                k = parent[k]
+            return np.array(out[::-1])
+        closed.add(k)
+        i, j = divmod(k, cols)
+        for di, dj, step in NEIGHBOURS:
+            ni, nj = i + di, j + dj
+            if 0 <= ni < rows and 0 <= nj < cols:
+                n = ni * cols + nj
+                ng = gk + step
+                if free[n] and ng < g_cost.get(n, np.inf):
+                    g_cost[n] = ng
+                    parent[n] = k
+                    heapq.heappush(heap, (ng + h(ni, nj), ng, n))
+    return None
