@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["UnicycleLimits", "wrap_angle", "clip_inputs", "step"]
+__all__ = ["UnicycleLimits", "wrap_angle", "clip_inputs", "step", "heading_control"]
 
 #: Below this |omega dt / 2| the sinc is replaced by its Taylor expansion.
 SMALL_ANGLE = 1e-6
@@ -121,3 +121,28 @@ def step(
     y_new = y + chord * np.sin(mid)
     theta_new = wrap_angle(theta + omega * dt)
     return np.stack(np.broadcast_arrays(x_new, y_new, theta_new), axis=-1)
+
+
+def heading_control(
+    pose: ArrayLike,
+    heading: ArrayLike,
+    speed: ArrayLike,
+    limits: UnicycleLimits,
+    *,
+    k_heading: float = 3.0,
+    heading_rate: ArrayLike = 0.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Turn a desired heading into a bounded unicycle command ``(v, omega)``::
+
+        e     = wrap(heading - theta)
+        omega = heading_rate + k_heading e          (feed-forward + proportional)
+        v     = speed max(cos e, 0)                 (slow down while turning, never reverse)
+
+    then both are clipped to ``limits``.  ``speed`` is the desired speed along
+    the heading (e.g. ``limits.v_max``).
+    """
+    p = np.asarray(pose, dtype=float)
+    e = wrap_angle(np.asarray(heading, dtype=float) - p[..., 2])
+    omega = np.asarray(heading_rate, dtype=float) + k_heading * e
+    v = np.asarray(speed, dtype=float) * np.maximum(np.cos(e), 0.0)
+    return limits.clip(v, omega)
