@@ -1,0 +1,86 @@
+"""``python -m world``: the simulated world of a run, as one process on the bus.
+
+    python -m world --run-id demo --connect tcp/127.0.0.1:7447 --scenario specs/scene.json --lockstep
+    python -m world --run-id demo --connect tcp/127.0.0.1:7447 --realtime 4 --rate 10 --viewer
+
+The recording goes to ``runs/<run>/world.rrd`` unless ``--rerun-rrd``, ``--viewer`` or ``--rerun URL`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import signal
+import sys
+from pathlib import Path
+
+from agents.__main__ import add_zenoh_arguments, zenoh_options
+from agents.processes import ROOT
+from agents.runner import run
+from agents.transport import Bus, ZenohOptions
+from world.process import Settings, WorldProcess, load_scenario, world_from_scenario
+from world.recording import Recorder
+
+
+async def serve(run_id: str, options: ZenohOptions, settings: Settings, scenario: Path | None,
+                recorder: Recorder | None) -> None:
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, stop.set)
+    bus = Bus.open(options)
+    try:
+        await WorldProcess(bus, run_id, world_from_scenario(load_scenario(scenario)), settings, recorder).run(stop)
+    finally:
+        bus.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m world", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run-id", required=True)
+    parser.add_argument("--dt", type=float, default=0.05, help="simulation step [s] (default 0.05)")
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument("--realtime", type=float, default=1.0, metavar="FACTOR",
+                       help="real-time clock, FACTOR simulated seconds per wall second (default 1)")
+    clock.add_argument("--lockstep", action="store_true",
+                       help="advance one step per round of robot commands (or at the deadline)")
+    parser.add_argument("--deadline", type=float, default=1.0, metavar="S",
+                        help="lock-step: wall seconds to wait for late commands (default 1)")
+    parser.add_argument("--rate", type=float, default=20.0, metavar="HZ",
+                        help="real time: poses and perceptions per wall second (default 20)")
+    parser.add_argument("--no-perception", action="store_true", help="do not publish perceptions")
+    parser.add_argument("--scenario", type=Path, default=None, metavar="FILE", help="scenario (JSON)")
+    rerun = parser.add_mutually_exclusive_group()
+    rerun.add_argument("--rerun-rrd", type=Path, default=None, metavar="PATH", help="save the recording here")
+    rerun.add_argument("--viewer", action="store_true", help="spawn a Rerun viewer")
+    rerun.add_argument("--rerun", default=None, metavar="URL", help="stream to a running viewer")
+    rerun.add_argument("--no-rerun", action="store_true", help="no recording")
+    parser.add_argument("--log-level", default="INFO")
+    add_zenoh_arguments(parser)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    for name, value in (("--dt", args.dt), ("--realtime", args.realtime), ("--rate", args.rate),
+                        ("--deadline", args.deadline)):
+        if not value > 0:
+            parser.error(f"{name} must be positive, got {value}")
+    settings = Settings(dt=args.dt, clock="lockstep" if args.lockstep else "realtime", factor=args.realtime,
+                        rate=args.rate, deadline=args.deadline, perception=not args.no_perception)
+    try:
+        options = zenoh_options(args)
+        load_scenario(args.scenario)  # fail early, with the file's problem, before joining the bus
+    except (ValueError, OSError) as exc:
+        print(f"python -m world: {exc}", file=sys.stderr)
+        return 2
+    recorder = None
+    if not args.no_rerun:
+        rrd = args.rerun_rrd or ROOT / "runs" / args.run_id / "world.rrd"
+        recorder = Recorder(args.run_id, rrd=None if (args.viewer or args.rerun) else rrd,
+                            viewer=args.viewer, url=args.rerun)
+    run(serve(args.run_id, options, settings, args.scenario, recorder))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
