@@ -10,6 +10,8 @@ Modules, one concept each:
 * ``limit_cycle`` -- limit-cycle (orbital) obstacle avoidance (thesis Annex A).
 * ``selection`` -- hierarchical action selection: which controller drives the
   wheels, given the imposed mode and what the sensors see.
+* ``geometry`` -- known obstacles (discs, polygons) and exact distances to them.
+* ``grid`` -- configuration-space occupancy grids, navigation function, grid A*.
 * ``planning`` -- path planning from a start pose to a goal pose.
 * ``formation`` -- leader-follower formation and dynamic target allocation.
 * ``conflicts`` -- supervisor-side detection and resolution of trajectory
