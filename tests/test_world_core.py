@@ -1,0 +1,154 @@
+"""The simulator core against brute force: motion, contacts, sensing, metrics, moving obstacles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from world.core import Disc, Wall, World, ragged_arange
+
+
+def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float = 1.5) -> World:
+    rng = np.random.default_rng(seed)
+    world = World(sensor_range=sensor_range)
+    world.add_robots([f"r{i}" for i in range(n)],
+                     np.c_[rng.uniform(0, side, (n, 2)), rng.uniform(-math.pi, math.pi, n)],
+                     rng.uniform(0.1, 0.4, n))
+    for k in range(8):
+        world.put_disc(Disc(f"d{k}", *rng.uniform(-1, side + 1, 2), float(rng.uniform(0.2, 2.0))))
+    world.walls = [Wall("w0", 0, 0, side, 0), Wall("w1", 2, 3, 7, 9), Wall("w2", side, side, side, -1)]
+    return world
+
+
+def brute(world: World):
+    """Every reading and contact, by looking at every pair."""
+    n = len(world.names)
+    xy, r = world.pose[:, :2], world.radius
+    robots, touching_robots = set(), set()
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                centre = float(np.hypot(*(xy[i] - xy[j])))
+                if centre - r[j] <= world.sensor_range:
+                    robots.add((i, j))
+                if i < j and centre < r[i] + r[j]:
+                    touching_robots.add((i, j))
+    discs, touching_discs = set(), set()
+    for i in range(n):
+        for k, d in enumerate(world.discs.values()):
+            gap = float(np.hypot(xy[i, 0] - d.x, xy[i, 1] - d.y)) - d.radius
+            if gap <= world.sensor_range:
+                discs.add((i, k))
+            if gap < r[i]:
+                touching_discs.add((i, k))
+    walls = set()
+    for i in range(n):
+        for k, w in enumerate(world.walls):
+            a, b = np.array([w.x0, w.y0]), np.array([w.x1, w.y1])
+            u = np.clip(np.dot(xy[i] - a, b - a) / np.dot(b - a, b - a), 0, 1)
+            if np.linalg.norm(xy[i] - (a + u * (b - a))) <= world.sensor_range:
+                walls.add((i, k))
+    return robots, touching_robots, discs, touching_discs, walls
+
+
+def test_ragged_arange():
+    owners, offsets = ragged_arange(np.array([2, 0, 3]))
+    assert owners.tolist() == [0, 0, 2, 2, 2] and offsets.tolist() == [0, 1, 0, 1, 2]
+
+
+def test_straight_motion_and_path_length():
+    world = World()
+    world.add_robot("a", 1.0, 2.0, math.pi / 2)
+    for _ in range(10):
+        world.step(0.1, [0.5], [0.0])
+    assert np.allclose(world.pose[0], [1.0, 2.5, math.pi / 2])
+    assert math.isclose(world.t, 1.0) and world.steps == 10
+    assert math.isclose(world.metrics.path_length[0], 0.5)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_sensing_and_contacts_match_brute_force(seed):
+    world = random_world(seed)
+    s = world.sense()
+    robots, touching_robots, discs, touching_discs, walls = brute(world)
+    assert set(zip(s.robot_observer.tolist(), s.robot_other.tolist())) == robots
+    assert set(zip(s.disc_observer.tolist(), s.disc_index.tolist())) == discs
+    assert set(zip(s.wall_observer.tolist(), s.wall_index.tolist())) == walls
+    assert np.all(s.robot_distance <= world.sensor_range)
+    # Sorted by observer, nearest first, and the CSR offsets frame each observer's slice.
+    n = len(world.names)
+    for i in range(n):
+        part = slice(s.robot_offsets[i], s.robot_offsets[i + 1])
+        assert np.all(s.robot_observer[part] == i)
+        assert np.all(np.diff(s.robot_distance[part]) >= 0)
+    # Every contact present at the first look counts once, for each robot involved.
+    expected = np.zeros(n, int)
+    for i, j in touching_robots:
+        expected[i] += 1
+        expected[j] += 1
+    assert world.metrics.collisions_robot.tolist() == expected.tolist()
+    expected = np.zeros(n, int)
+    for i, _ in touching_discs:
+        expected[i] += 1
+    assert np.all(world.metrics.collisions_obstacle >= expected)  # walls may add to it
+
+
+def test_a_lasting_contact_counts_once_and_metrics_accumulate():
+    world = World(sensor_range=5.0)
+    world.add_robot("a", 0.0, 0.0, 0.0, radius=0.5)
+    world.add_robot("b", 3.0, 0.0, math.pi, radius=0.5)
+    world.put_disc(Disc("rock", 0.0, 3.0, 1.0))
+    world.sense()  # metrics sample every look: this one is the initial state, as the world process takes it
+    # Head on at 1 m/s each: the gap of 2 m closes after 1 s; keep pushing for 1 more second.
+    for _ in range(20):
+        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert world.metrics.collisions_robot.tolist() == [1, 1]
+    assert np.allclose(world.metrics.path_length, [2.0, 2.0])
+    # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s.
+    assert np.allclose(world.metrics.min_separation, 0.0, atol=1e-9)
+    # Closest to the rock: a at (0, 0) -> gap 3 - 1 - 0.5 = 1.5; b at (1.5, 0) at t = 1.5 s.
+    assert math.isclose(world.metrics.min_clearance[0], 1.5)
+    assert math.isclose(world.metrics.min_clearance[1], math.hypot(1.5, 3.0) - 1.5, rel_tol=1e-9)
+    for _ in range(20):
+        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert world.metrics.collisions_robot.tolist() == [1, 1]  # they separated; no new onset
+
+
+def test_moving_obstacles_move():
+    world = World()
+    world.put_disc(Disc("cart", 0.0, 0.0, 0.5, vx=1.0, vy=-2.0))
+    world.put_disc(Disc("loop", 0.0, 0.0, 0.5, waypoints=[(0, 0), (4, 0), (4, 3)], speed=2.0))
+    for _ in range(10):
+        world.step(0.1, [], [])
+    cart, loop = world.discs["cart"], world.discs["loop"]
+    assert math.isclose(cart.x, 1.0) and math.isclose(cart.y, -2.0)
+    assert math.isclose(loop.x, 2.0) and math.isclose(loop.y, 0.0)
+    for _ in range(30):  # 4 m more: 2 m to the corner, then 2 m up
+        world.step(0.1, [], [])
+    assert math.isclose(loop.x, 4.0) and math.isclose(loop.y, 2.0) and math.isclose(loop.vy, 2.0)
+    for _ in range(30):  # the loop is 12 m long: at 14 m it is back on the first leg, 2 m along
+        world.step(0.1, [], [])
+    assert math.isclose(loop.x, 2.0, abs_tol=1e-9) and math.isclose(loop.y, 0.0, abs_tol=1e-9)
+
+
+def test_an_obstacle_added_in_front_is_sensed_and_removed_is_not():
+    world = World(sensor_range=2.0)
+    world.add_robot("a", 0.0, 0.0)
+    world.put_disc(Disc("x", 2.0, 0.0, 0.25, known=False))
+    s = world.step(0.05, [0.0], [0.0])
+    assert s.disc_index.tolist() == [0] and math.isclose(s.disc_distance[0], 1.75)
+    world.remove_disc("x")
+    assert len(world.step(0.05, [0.0], [0.0]).disc_index) == 0
+
+
+def test_large_world_stays_consistent_with_brute_force_on_a_sample():
+    world = random_world(42, n=2000, side=90.0)
+    s = world.sense()
+    xy, r = world.pose[:, :2], world.radius
+    for i in np.random.default_rng(0).choice(len(xy), 25, replace=False):
+        d = np.hypot(*(xy - xy[i]).T) - r
+        d[i] = np.inf
+        expected = set(np.flatnonzero(d <= world.sensor_range).tolist())
+        assert set(s.robot_other[s.robot_offsets[i]:s.robot_offsets[i + 1]].tolist()) == expected
