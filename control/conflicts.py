@@ -1,0 +1,303 @@
+"""Supervisor conflict resolution between planned paths (thesis ch. 7, algorithm 2).
+
+Model
+-----
+Robot ``i`` asks to follow path ``P_i``.  The supervisor time-parameterises it
+at a constant speed ``v`` from a start time ``τ`` (before ``τ`` the robot waits
+at its start, after arrival it stays at its goal — it is still there):
+
+    p_i(t) = P_i(clip(v (t - τ), 0, L_i))      (arc-length parameterisation).
+
+Every robot carries a *safety disc* of radius ``r`` (0.7 m in the thesis:
+"intersections de leurs zones de sécurité (rayon de 70 cm autour des
+robots)").  Two robots **conflict** when their discs intersect at the same
+time:
+
+    |p_i(t) - p_j(t)| < 2 r     for some t.
+
+Resolution (FIFO)
+-----------------
+Requests are served in arrival order.  The first is granted at ``v_max``.
+Each later one is checked against all granted ones; if it conflicts, its
+speed is lowered: the discrete levels ``v_max·k/K`` (``k = K … 1``) are tried
+from the top and the first conflict-free level ``v_k`` is refined by bisection
+on ``[v_k, v_{k+1}]`` (the largest conflict-free speed below the first
+conflicting one, to ``speed_tolerance``).  If no level works, the start is
+delayed by multiples of ``delay_step`` (each with the same speed search), up to
+the time by which every granted robot has arrived; after that the world is
+static, so a remaining conflict (a granted robot parked on the path, or two
+overlapping starts) cannot be solved by timing: the request is **refused**
+(the robot stays at its start, and later requests must avoid it there).
+
+Certified, not just sampled
+---------------------------
+Positions are compared on a time grid of step ``dt``.  ``|p_i - p_j|`` changes
+at most at rate ``v_i + v_j <= 2 V``, so between two samples it can dip at most
+``V·dt`` below the sampled values; a candidate is accepted only if every
+sampled distance is ``>= 2r + V·dt``, which guarantees ``>= 2r`` in continuous
+time.
+
+Neighbour search
+----------------
+Granted paths whose bounding boxes (grown by ``2r``) do not overlap the new
+path's box are skipped; :func:`neighbour_pairs` finds all pairs of robots
+closer than a radius at a same sample by spatial hashing of ``(t, cell)`` keys
+(cells of the radius' size, the 3×3 cells around), ``O(N T)`` instead of
+``O(N² T)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from control.planning import path_length, time_parameterise
+from control.tracking import Trajectory
+
+SAFETY_RADIUS = 0.7
+"""Thesis safety radius around each robot [m]; discs conflict below ``2 * SAFETY_RADIUS``."""
+
+__all__ = [
+    "SAFETY_RADIUS",
+    "Conflict",
+    "Grant",
+    "Resolution",
+    "positions",
+    "neighbour_pairs",
+    "brute_force_pairs",
+    "detect_conflicts",
+    "resolve",
+]
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """Robots ``i < j`` closer than ``2r`` from ``t_start`` to ``t_end``; closest ``min_distance`` at ``t_min``."""
+
+    i: int
+    j: int
+    t_start: float
+    t_end: float
+    min_distance: float
+    t_min: float
+    where: tuple[float, float]  # midpoint of the two robots at ``t_min``
+
+
+@dataclass(frozen=True)
+class Grant:
+    """The supervisor's answer to one request (index ``robot`` in FIFO order)."""
+
+    robot: int
+    status: Literal["granted", "slowed", "delayed", "refused"]
+    speed: float  # 0.0 when refused
+    delay: float
+    trajectory: Trajectory  # what the robot will do (a robot refused stays at its start)
+    conflicts: tuple[Conflict, ...] = ()  # conflicts its path had at v_max, start 0, with earlier grants
+
+
+@dataclass(frozen=True)
+class Resolution:
+    grants: list[Grant]
+    conflicts: list[Conflict] = field(default_factory=list)  # all conflicts found at v_max (the "yellow zones")
+
+    @property
+    def speeds(self) -> NDArray[np.float64]:
+        return np.array([g.speed for g in self.grants])
+
+
+# --------------------------------------------------------------------------- sampling and neighbours
+
+
+def positions(trajectories: Sequence[Trajectory], times: ArrayLike) -> NDArray[np.float64]:
+    """Positions ``(N, T, 2)`` of every trajectory at ``times`` (held still outside their span)."""
+    t = np.asarray(times, dtype=float)
+    return np.stack([np.column_stack([np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y)]) for tr in trajectories])
+
+
+def brute_force_pairs(P: ArrayLike, radius: float) -> NDArray[np.int64]:
+    """Pairs ``(K, 2)``, ``i < j``, with ``min_t |P_i(t) - P_j(t)| < radius`` — all pairs, ``O(N² T)``."""
+    P = np.asarray(P, dtype=float)
+    i, j = np.triu_indices(len(P), 1)
+    if len(i) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    d = np.linalg.norm(P[i] - P[j], axis=-1).min(-1)
+    return np.column_stack([i, j])[d < radius]
+
+
+def neighbour_pairs(P: ArrayLike, radius: float) -> NDArray[np.int64]:
+    """Same result as :func:`brute_force_pairs` by spatial hashing of ``(time, cell)``.
+
+    Cell size = ``radius``: two points closer than ``radius`` lie in the same
+    or adjacent cells.  Samples are sorted by key ``(k, cx, cy)``; for each of
+    the 9 neighbouring offsets the matching key range is found with
+    ``searchsorted`` and the candidate pairs are expanded, then checked exactly.
+    """
+    P = np.asarray(P, dtype=float)
+    N, T = P.shape[:2]
+    if N < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    c = np.floor(P / radius).astype(np.int64)
+    c -= c.reshape(-1, 2).min(0) - 1  # >= 1, so offsets -1 stay >= 0
+    wx, wy = int(c[..., 0].max()) + 2, int(c[..., 1].max()) + 2
+    robot = np.repeat(np.arange(N), T)
+    k = np.tile(np.arange(T), N)
+    cx, cy = c[..., 0].ravel(), c[..., 1].ravel()
+    key = (k * wx + cx) * wy + cy
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    found = []
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            q = (k * wx + cx + dx) * wy + cy + dy
+            lo, hi = np.searchsorted(skey, q, "left"), np.searchsorted(skey, q, "right")
+            n = hi - lo
+            a = np.repeat(np.arange(len(q)), n)
+            # Position inside each range: 0..n-1, via a running index minus each range's start.
+            within = np.arange(len(a)) - np.repeat(np.cumsum(n) - n, n)
+            b = order[np.repeat(lo, n) + within]
+            keep = robot[a] < robot[b]
+            a, b = a[keep], b[keep]
+            close = np.linalg.norm(P[robot[a], k[a]] - P[robot[b], k[b]], axis=-1) < radius
+            found.append(np.column_stack([robot[a][close], robot[b][close]]))
+    pairs = np.concatenate(found)
+    return np.unique(pairs, axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
+
+
+def _conflict(i: int, j: int, times: NDArray[np.float64], Pi: NDArray[np.float64], Pj: NDArray[np.float64], limit: float) -> Conflict | None:
+    d = np.linalg.norm(Pi - Pj, axis=-1)
+    bad = np.flatnonzero(d < limit)
+    if len(bad) == 0:
+        return None
+    m = int(np.argmin(d))
+    mid = (Pi[m] + Pj[m]) / 2.0
+    return Conflict(min(i, j), max(i, j), float(times[bad[0]]), float(times[bad[-1]]), float(d[m]), float(times[m]), (float(mid[0]), float(mid[1])))
+
+
+def _time_grid(t_end: float, dt: float) -> NDArray[np.float64]:
+    n = max(2, int(np.ceil(t_end / dt)) + 1)
+    return np.linspace(0.0, max(t_end, dt), n)
+
+
+def detect_conflicts(
+    trajectories: Sequence[Trajectory], safety_radius: float = SAFETY_RADIUS, dt: float | None = None
+) -> list[Conflict]:
+    """All pairs whose safety discs intersect at a same time (sampled every ``dt``), via :func:`neighbour_pairs`."""
+    if len(trajectories) < 2:
+        return []
+    vmax = max(float(np.max(tr.v)) for tr in trajectories) or 1.0
+    step = dt if dt is not None else 0.1 * safety_radius / vmax
+    times = _time_grid(max(float(tr.t[-1]) for tr in trajectories), step)
+    P = positions(trajectories, times)
+    out = []
+    for i, j in neighbour_pairs(P, 2.0 * safety_radius):
+        c = _conflict(int(i), int(j), times, P[i], P[j], 2.0 * safety_radius)
+        if c is not None:
+            out.append(c)
+    return out
+
+
+# --------------------------------------------------------------------------- FIFO resolution
+
+
+def _box(path: NDArray[np.float64], grow: float) -> NDArray[np.float64]:
+    return np.concatenate([path.min(0) - grow, path.max(0) + grow])
+
+
+def resolve(
+    paths: Sequence[ArrayLike],
+    v_max: float | ArrayLike,
+    safety_radius: float = SAFETY_RADIUS,
+    *,
+    levels: int = 20,
+    speed_tolerance: float = 1e-3,
+    delay_step: float | None = None,
+    dt: float | None = None,
+) -> Resolution:
+    """FIFO supervisor: grant ``paths`` (``(N_i, >=2)`` each, in request order) with the largest safe speed.
+
+    ``v_max`` is one speed or one per robot.  ``speed_tolerance`` is relative
+    to ``v_max``.  ``delay_step`` defaults to a tenth of the granted robots'
+    latest arrival time.  The result's trajectories are conflict-free with
+    each other (certified as described in the module docstring).
+    """
+    pts = [np.asarray(p, dtype=float)[:, :2] for p in paths]
+    n = len(pts)
+    vm = np.broadcast_to(np.asarray(v_max, dtype=float), (n,))
+    V = float(vm.max())
+    limit = 2.0 * safety_radius
+    step = dt if dt is not None else 0.05 * safety_radius / V
+    margin = V * step  # Lipschitz bound on the dip between samples (see module docstring)
+    boxes = np.array([_box(p, limit) for p in pts]) if n else np.zeros((0, 4))
+    grants: list[Grant] = []
+    found: list[Conflict] = []
+    granted: list[Trajectory] = []
+    granted_ids: list[int] = []
+
+    for r in range(n):
+        p, L = pts[r], path_length(pts[r])
+        # Bounding-box prefilter: only granted robots whose swept boxes overlap can conflict.
+        near = [
+            (g, tr)
+            for g, tr in zip(granted_ids, granted)
+            if not (boxes[g, 2] < boxes[r, 0] or boxes[r, 2] < boxes[g, 0] or boxes[g, 3] < boxes[r, 1] or boxes[r, 3] < boxes[g, 1])
+        ]
+        t_granted = max((float(tr.t[-1]) for _, tr in near), default=0.0)
+
+        def trajectory(speed: float, delay: float) -> Trajectory:
+            if L <= 1e-12 or speed <= 0.0:
+                return Trajectory(np.array([0.0]), p[:1, 0], p[:1, 1], np.zeros(1), np.zeros(1), np.zeros(1))
+            return time_parameterise(p, speed, t0=delay, ds=max(speed * step, L / 2000.0))
+
+        def clashes(tr: Trajectory, margin_: float) -> list[Conflict]:
+            if not near:
+                return []
+            times = _time_grid(max(t_granted, float(tr.t[-1])), step)
+            Pn = positions([tr], times)[0]
+            Pg = positions([t for _, t in near], times)
+            out = []
+            for (g, _), Pgi in zip(near, Pg):
+                c = _conflict(g, r, times, Pgi, Pn, limit + margin_)
+                if c is not None:
+                    out.append(c)
+            return out
+
+        at_full = clashes(trajectory(float(vm[r]), 0.0), 0.0)
+        found.extend(at_full)
+
+        def free(speed: float, delay: float) -> bool:
+            return not clashes(trajectory(speed, delay), margin)
+
+        choice: tuple[float, float] | None = None
+        delays = [0.0]
+        if near:
+            d_step = delay_step if delay_step is not None else max(t_granted / 10.0, step)
+            delays += list(np.arange(1, int(np.ceil(t_granted / d_step)) + 1) * d_step)
+        for delay in delays:
+            speeds = vm[r] * np.arange(levels, 0, -1) / levels
+            for k, v in enumerate(speeds):
+                if free(float(v), delay):
+                    lo, hi = float(v), float(speeds[k - 1]) if k > 0 else float(v)
+                    # Refine between the first free level and the conflicting one above it.
+                    while hi - lo > speed_tolerance * vm[r]:
+                        mid = 0.5 * (lo + hi)
+                        lo, hi = (mid, hi) if free(mid, delay) else (lo, mid)
+                    choice = (lo, delay)
+                    break
+            if choice is not None:
+                break
+
+        if choice is None:
+            tr = trajectory(0.0, 0.0)
+            grants.append(Grant(r, "refused", 0.0, 0.0, tr, tuple(at_full)))
+        else:
+            speed, delay = choice
+            status = "delayed" if delay > 0 else ("granted" if speed >= vm[r] else "slowed")
+            tr = trajectory(speed, delay)
+            grants.append(Grant(r, status, speed, delay, tr, tuple(at_full)))
+        granted.append(tr)
+        granted_ids.append(r)
+    return Resolution(grants, found)
