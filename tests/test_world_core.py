@@ -108,9 +108,9 @@ def test_a_lasting_contact_counts_once_and_metrics_accumulate():
     assert np.allclose(world.metrics.path_length, [2.0, 2.0])
     # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s.
     assert np.allclose(world.metrics.min_separation, 0.0, atol=1e-9)
-    # Closest to the rock: a at (0, 0) -> gap 3 - 1 - 0.5 = 1.5; b at (1.5, 0) at t = 1.5 s.
+    # Closest to the rock: a at its start (0, 0), gap 3 - 1 - 0.5 = 1.5; b at its end (1, 0).
     assert math.isclose(world.metrics.min_clearance[0], 1.5)
-    assert math.isclose(world.metrics.min_clearance[1], math.hypot(1.5, 3.0) - 1.5, rel_tol=1e-9)
+    assert math.isclose(world.metrics.min_clearance[1], math.hypot(1.0, 3.0) - 1.5, rel_tol=1e-9)
     for _ in range(20):
         world.step(0.1, [1.0, 1.0], [0.0, 0.0])
     assert world.metrics.collisions_robot.tolist() == [1, 1]  # they separated; no new onset
@@ -125,10 +125,10 @@ def test_moving_obstacles_move():
     cart, loop = world.discs["cart"], world.discs["loop"]
     assert math.isclose(cart.x, 1.0) and math.isclose(cart.y, -2.0)
     assert math.isclose(loop.x, 2.0) and math.isclose(loop.y, 0.0)
-    for _ in range(30):  # 4 m more: 2 m to the corner, then 2 m up
+    for _ in range(20):  # 4 m more: 2 m to the corner, then 2 m up
         world.step(0.1, [], [])
     assert math.isclose(loop.x, 4.0) and math.isclose(loop.y, 2.0) and math.isclose(loop.vy, 2.0)
-    for _ in range(30):  # the loop is 12 m long: at 14 m it is back on the first leg, 2 m along
+    for _ in range(40):  # the loop is 12 m long: at 14 m it is back on the first leg, 2 m along
         world.step(0.1, [], [])
     assert math.isclose(loop.x, 2.0, abs_tol=1e-9) and math.isclose(loop.y, 0.0, abs_tol=1e-9)
 
