@@ -30,7 +30,8 @@ def naive(ss: StructuralSpec, reading: Reading, agents: int | None = None, time_
     """
     start = time.perf_counter()
     st = instantiate(ss)
-    n = agents if agents is not None else sum(s.min for s in st.slots)
+    bounds = st.agent_bounds()
+    n = agents if agents is not None else sum(s.min for s in st.slots) + sum(b.lo for b in bounds)
     m = cp_model.CpModel()
     x = [[m.new_bool_var(f"x{s}_{a}") for a in range(n)] for s in range(len(st.slots))]
     used = [m.new_bool_var(f"u{a}") for a in range(n)]
@@ -45,6 +46,15 @@ def naive(ss: StructuralSpec, reading: Reading, agents: int | None = None, time_
             if not st.compatible(st.slots[s], st.slots[t], reading):
                 for a in range(n):
                     m.add_bool_or([x[s][a].negated(), x[t][a].negated()])
+    for b in bounds:  # in[a] = OR_{s in G} x[s,a];  l_G <= sum_a in[a] <= h_G
+        inside = []
+        for a in range(n):
+            v = m.new_bool_var("")
+            m.add_max_equality(v, [x[s][a] for s in b.slots] or [0])
+            inside.append(v)
+        m.add(sum(inside) >= b.lo)
+        if b.hi is not None:
+            m.add(sum(inside) <= b.hi)
     m.minimize(sum(used))
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = time_limit_s
@@ -65,6 +75,8 @@ def brute_force(ss: StructuralSpec, reading: Reading, limit: int = 12) -> int | 
     st = instantiate(ss)
     if st.problems:
         return None
+    if st.agent_bounds():
+        return _brute_force_bounded(st, reading, limit)
     units = [s for s, slot in enumerate(st.slots) for _ in range(slot.min)]
     ok = [[st.compatible(a, b, reading) for b in st.slots] for a in st.slots]
     return next((k for k in range(limit + 1) if _deal(st, units, ok, k)), None)
@@ -91,3 +103,40 @@ def _deal(st: Structure, units: list[int], ok: list[list[bool]], k: int) -> bool
         return False
 
     return place(0)
+
+
+def _brute_force_bounded(st: Structure, reading: Reading, limit: int) -> int | None:
+    """With agent bounds: smallest k such that some multiset of k non-empty bundles (sets of pairwise
+    compatible slots) holds each slot l..h times and meets every bound. Tiny cases only."""
+    n = len(st.slots)
+    ok = [[st.compatible(a, b, reading) for b in st.slots] for a in st.slots]
+    bundles = [frozenset(u for u in range(n) if mask >> u & 1) for mask in range(1, 1 << n)]
+    bundles = [b for b in bundles if all(ok[u][v] for u in b for v in b if u != v)]
+    bounds = [(b.lo, b.hi, set(b.slots)) for b in st.agent_bounds()]
+    hi = [s.max if s.max is not None else limit for s in st.slots]
+
+    def good(chosen: list[frozenset[int]]) -> bool:
+        count = [sum(u in b for b in chosen) for u in range(n)]
+        if any(not st.slots[u].min <= count[u] <= hi[u] for u in range(n)):
+            return False
+        return all(lo <= sum(1 for b in chosen if b & slots) <= (h if h is not None else limit)
+                   for lo, h, slots in bounds)
+
+    def search(k: int, start: int, chosen: list[frozenset[int]], count: list[int]) -> bool:
+        if len(chosen) == k:
+            return good(chosen)
+        for i in range(start, len(bundles)):
+            b = bundles[i]
+            if any(count[u] >= hi[u] for u in b):
+                continue
+            for u in b:
+                count[u] += 1
+            chosen.append(b)
+            if search(k, i, chosen, count):
+                return True
+            chosen.pop()
+            for u in b:
+                count[u] -= 1
+        return False
+
+    return next((k for k in range(limit + 1) if search(k, 0, [], [0] * n)), None)

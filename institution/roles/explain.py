@@ -84,3 +84,16 @@ def too_few_agents(needed: int, available: int, witness: Sequence[Slot], witness
                      + ("(roles in different group instances never conflict there)" if other == "group"
                         else ""))
     return Explanation([reason], needed, available, [h.rstrip() for h in hints])
+
+
+def agent_bounds_unmet(reasons: list[str], bounds: Sequence, status: str, reading: Reading) -> Explanation:
+    """The agent bounds of groups (``r:min-agents`` / ``r:max-agents``) cannot all be met."""
+    if status not in ("INFEASIBLE", "MODEL_INVALID"):
+        reasons = reasons or [f"no role distribution meeting the agent bounds was found in time ({status})"]
+    if not reasons:
+        listed = ", ".join(f"'{b.group}' {b.lo}..{'*' if b.hi is None else b.hi}" for b in bounds)
+        reasons = [f"the agent bounds of the groups ({listed}) cannot all be met together with the role "
+                   f"cardinalities and compatibilities ({reading} reading)"]
+    hints = ["raise r:max-agents / lower r:min-agents of the groups named, or make more of their roles "
+             "compatible (or change the role cardinalities)"]
+    return Explanation(reasons, hints=hints)

@@ -42,8 +42,18 @@ When agents join or leave, every still-present agent keeps each (role, group) it
 re-solved: the lexicographic objective is (1) keep everything keepable, (2) fewest agents,
 (3) fewest roles added to kept agents — so a departing agent's roles go to idle agents or,
 when compatible, to agents already playing, and no one else is reshuffled. If the kept
-roles leave too few agents for the rest, the distribution is recomputed from scratch
-(``stability="reset"``).
+roles leave too few agents for the rest (or break an agent bound), the distribution is
+recomputed from scratch (``stability="reset"``).
+
+Agent bounds (``GroupSpec.agents``, thesis constraint (3))
+-----------------------------------------------------------
+``l_G <= A(X_G) + sum_i minA(X_Gi) <= h_G``: for every instance of a group whose spec has
+``agents``, the number of distinct agents holding at least one slot of the instance or of
+its sub-group instances (recursively) lies within the bounds, under either reading. A lower
+bound may take extra agents (an agent playing a role of G beyond the role minimums, within
+the role maximums); an upper bound may make the problem infeasible, explained per group.
+With any bound the organisation is solved as one program (also under ``"group"``, where
+an agent's footprint across instances matters); without, exactly as before.
 """
 
 from __future__ import annotations
@@ -55,8 +65,12 @@ from collections.abc import Iterator, Mapping, Sequence
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from institution.roles.cover import Cover, Partial, Quotient, Vertex, solve_cover, witness
-from institution.roles.explain import Explanation, Infeasible, spec_problems, too_few_agents
+from institution.roles.cover import (
+    Cover, Partial, Quotient, Vertex, incompatible_clique, quotient, solve_bounded_cover, solve_cover, witness,
+)
+from institution.roles.explain import (
+    Explanation, Infeasible, agent_bounds_unmet, describe_slots, spec_problems, too_few_agents,
+)
 from institution.roles.structure import Reading, Slot, Structure, instantiate
 from institution.spec.model import StructuralSpec
 
@@ -184,6 +198,9 @@ class _Run:
             for u in us:
                 held[u] += 1
         self.need = [max(0, s.min - held[u]) for u, s in enumerate(st.slots)]
+        self.room = [None if s.max is None else max(0, s.max - held[u]) for u, s in enumerate(st.slots)]
+        self.bounds = st.agent_bounds()
+        self.unmet: Cover | None = None  # the cover that found no way to meet the agent bounds
         self.worst: tuple[int, Cover, str | None, list[int]] | None = None  # scope needing most bundles
         self.given: dict[str, list[int]] = {}
 
@@ -192,7 +209,7 @@ class _Run:
 
     def scopes(self) -> list[tuple[str | None, list[int]]]:
         """global: one scope, every slot; group: one per instance (roles of different instances never conflict)."""
-        if self.reading == "global":
+        if self.reading == "global" or self.bounds:
             return [(None, list(range(len(self.st.slots))))]
         by_group: dict[str, list[int]] = defaultdict(list)
         for u, s in enumerate(self.st.slots):
@@ -201,6 +218,8 @@ class _Run:
 
     def cover(self, scope: str | None, slots: list[int], cache: dict) -> Cover:
         """Cover one scope's missing demand; vertices are (role, ctx) classes (globally) or slots (per instance)."""
+        if self.bounds:
+            return self.bounded_cover(slots)
         local = [u for u in slots if self.need[u] > 0]
         partials = []
         for agent, mine in self.kept.items():
@@ -224,14 +243,30 @@ class _Run:
             cache[key] = (cover, slots)
         return cover
 
-    def _vertices(self, local: list[int]) -> list[Vertex]:
+    def bounded_cover(self, slots: list[int]) -> Cover:
+        """The whole organisation in one program with its agent bounds (any slot with room may take agents)."""
+        local = [u for u in slots if self.need[u] > 0 or self.room[u] is None or self.room[u] > 0]
+        partials = [Partial(agent, [u for u in local if u not in mine and all(self.compatible(u, v) for v in mine)],
+                            list(mine)) for agent, mine in self.kept.items()]
+        label = defaultdict(tuple)
+        for k, b in enumerate(self.bounds):
+            for u in b.slots:
+                label[u] += (k,)
+        vertices = [Vertex(v.members, v.kind, label[v.members[0]])
+                    for v in self._vertices(local, lambda u: label[u])]
+        return solve_bounded_cover(vertices, self.compatible, self.need, self.room,
+                                   [(b.lo, b.hi, frozenset(b.slots)) for b in self.bounds], partials,
+                                   time_limit_s=max(0.05, self.deadline - time.perf_counter()),
+                                   max_bundles=min(self.max_bundles, 20_000))
+
+    def _vertices(self, local: list[int], key=lambda u: None) -> list[Vertex]:
         """Slots of one role and one compatibility context are twins: true if the role is compatible with itself."""
-        classes: dict[tuple[str, int], list[int]] = defaultdict(list)
+        classes: dict[tuple[str, int, object], list[int]] = defaultdict(list)
         for u in local:
             s = self.st.slots[u]
-            classes[s.role, s.ctx].append(u)
+            classes[s.role, s.ctx, key(u)].append(u)
         return [Vertex(us, "clique" if self.st.roles_compatible(ctx, role, role) else "stable")
-                for (role, ctx), us in classes.items()]
+                for (role, ctx, _), us in classes.items()]
 
     def distribute(self) -> list[Cover] | None:
         """Solve every scope and give bundles to agents; ``None`` if the pool runs out."""
@@ -243,7 +278,10 @@ class _Run:
             given[a] += us
         covers, cache = [], {}
         for scope, slots in self.scopes():
-            c = self.cover(scope, slots, cache)  # always a cover: first fit if nothing better in time
+            c = self.cover(scope, slots, cache)  # always a cover (first fit) unless agent bounds are unmet
+            if not c.feasible:
+                self.unmet = c
+                return None
             covers.append(c)
             if self.worst is None or len(c.bundles) > len(self.worst[1].bundles):
                 self.worst = (len(c.bundles), c, scope, slots)
@@ -265,6 +303,8 @@ class _Run:
 
     def explain(self) -> Explanation:
         """Too few agents: the scope that needs the most, its pairwise-incompatible slots, the other reading."""
+        if self.unmet is not None:
+            return self.explain_bounds()
         assert self.worst is not None
         _, c, scope, _ = self.worst
         needed = self._needed(self.reading)
@@ -273,6 +313,26 @@ class _Run:
         return too_few_agents(needed, len(self.pool.names), [self.st.slots[u] for u in slots],
                               [self.need[u] for u in slots],
                               c.optimal, self.reading, scope, other)
+
+    def explain_bounds(self) -> Explanation:
+        """No distribution meets the agent bounds: for each group, whether its own roles already rule it out."""
+        reasons = []
+        for b in self.bounds:
+            slots = [u for u in b.slots if self.st.slots[u].min > 0]
+            mins = [s.min for s in self.st.slots]
+            if b.hi is not None and slots:
+                q = quotient([Vertex([u], "clique") for u in slots], self.compatible, mins)
+                need, chosen = incompatible_clique(q)
+                if need > b.hi:
+                    ws = [u for w in chosen for u in q.vertices[w].members]
+                    reasons.append(f"group '{b.group}' may have at most {b.hi} agent(s) but its roles need {need} "
+                                   f"pairwise-incompatible agents ({describe_slots([self.st.slots[u] for u in ws], [mins[u] for u in ws])})")
+                    continue
+            caps = [self.st.slots[u].max for u in b.slots]
+            if None not in caps and sum(caps) < b.lo:
+                reasons.append(f"group '{b.group}' must have at least {b.lo} agent(s) but its roles can be "
+                               f"played by at most {sum(caps)} (the sum of their maximum cardinalities)")
+        return agent_bounds_unmet(reasons, self.bounds, self.unmet.status, self.reading)
 
     def _needed(self, reading: Reading) -> int | None:
         """Agents the spec needs under ``reading`` (no pool limit, no previous)."""

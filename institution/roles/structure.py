@@ -120,6 +120,29 @@ class Structure:
     def slot_index(self) -> dict[tuple[str, str], int]:
         return {(s.role, s.group): i for i, s in enumerate(self.slots)}
 
+    def agent_bounds(self) -> list[AgentBound]:
+        """Every instance whose spec bounds its agents (``GroupSpec.agents``), with the slots it counts."""
+        parent = {i.id: i.parent for i in self.instances}
+        within: dict[str, list[int]] = {i.id: [] for i in self.instances}
+        for u, s in enumerate(self.slots):
+            g: str | None = s.group
+            while g is not None:
+                within[g].append(u)
+                g = parent[g]
+        return [AgentBound(i.id, i.spec.id, i.spec.agents.min, i.spec.agents.max, tuple(within[i.id]))
+                for i in self.instances if i.spec.agents is not None]
+
+
+@dataclass(frozen=True)
+class AgentBound:
+    """``lo <= distinct agents holding a slot of `slots` <= hi``: group instance ``group`` and its sub-groups."""
+
+    group: str
+    spec: str
+    lo: int
+    hi: int | None
+    slots: tuple[int, ...]
+
 
 def ancestors(ss: StructuralSpec) -> dict[str, frozenset[str]]:
     """anc*(r): the role and every role it extends, transitively (cycles tolerated)."""
@@ -154,6 +177,10 @@ def instantiate(ss: StructuralSpec, instances: Mapping[str, int] | None = None) 
 
     def visit(spec: GroupSpec, iid: str, parent: str | None, inherited: list[Compatibility]) -> None:
         ctx = ctx_of(inherited + spec.compatibilities)
+        bound = spec.agents
+        if (bound is not None and bound.max is not None and bound.min > bound.max
+                and all(i.spec is not spec for i in out.instances)):  # once per group spec
+            out.problems.append(f"group '{spec.id}': min-agents {bound.min} > max-agents {bound.max}")
         out.instances.append(Instance(iid, spec, ctx, parent))
         merged: dict[str, tuple[int, int | None]] = {}
         for slot in spec.roles:

@@ -38,6 +38,10 @@ def violations(ss: StructuralSpec, a: Assignment, reading: Reading | None = None
                 if not st.compatible(s, t, reading):
                     out.append(f"{agent} plays '{s.role}' in '{s.group}' and '{t.role}' in '{t.group}', "
                                f"which are incompatible ({reading} reading)")
+    for b in st.agent_bounds():
+        n = sum(1 for us in mine.values() if not set(us).isdisjoint(b.slots))
+        if n < b.lo or (b.hi is not None and n > b.hi):
+            out.append(f"group '{b.group}' has {n} agent(s), not {b.lo}..{'*' if b.hi is None else b.hi}")
     if a.agents_used != len(mine):
         out.append(f"agents_used is {a.agents_used} but {len(mine)} agents play a role")
     return out
