@@ -107,6 +107,13 @@ async def test_malformed_obstacles_are_reported_and_the_world_goes_on(processes,
         assert report["agent"] == "world" and report["key"] == add and report["kind"] == "invalid-message"
         assert any(f["field"] == field for f in report["fields"]), report
         assert report["payload_excerpt"] == payload.decode()
+    # A command for a robot the world does not know is reported too; once it joins, it is in the poses.
+    router_bus.put(wkeys.command(run_id, "r9"), b'{"v": 1, "omega": 0}')
+    report = await errors.next()
+    assert report["key"] == wkeys.command(run_id, "r9") and "r9" in report["reason"]
+    router_bus.put(wkeys.join(run_id), json.dumps({"name": "r9", "x": 5.0, "y": 5.0}).encode())
+    joined = await poses.until(lambda m: "r9" in m["robots"])
+    assert joined["robots"]["r9"]["x"] == 5.0
     poses.drain()
     first = await poses.next()
     later = await poses.until(lambda m: m["t"] > first["t"])
