@@ -92,6 +92,8 @@ def maze(rng: np.random.Generator, size: float, cell: float = 2.0, thickness: fl
                 obstacles.append(wall(x + cell, y, x + cell, y + cell, thickness))
             if j < n - 1 and not open_n[i, j]:
                 obstacles.append(wall(x, y + cell, x + cell, y + cell, thickness))
+    # The outer wall, so nothing can go round the maze.
+    obstacles += [wall(0, 0, L, 0, thickness), wall(L, 0, L, L, thickness), wall(L, L, 0, L, thickness), wall(0, L, 0, 0, thickness)]
     start = np.array([cell / 2, cell / 2, 0.0])
     goal = np.array([L - cell / 2, L - cell / 2, 0.0])
     return "maze", obstacles, start, goal, (0.0, 0.0, L, L)

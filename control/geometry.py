@@ -89,6 +89,44 @@ def bounds_of(obstacles: Sequence[Obstacle]) -> tuple[float, float, float, float
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
+# --------------------------------------------------------------------------- packed form
+
+
+@dataclass(frozen=True)
+class ObstacleSet:
+    """All obstacles packed into arrays, so distances are computed for every obstacle at once.
+
+    ``discs (K, 3)`` rows ``(x, y, r)``; polygon edges ``a, b (E, 2)``;
+    polygon ``m`` owns edges ``starts[m] : starts[m + 1]``; ``closed (M,)``.
+    Build it once with :func:`obstacle_set` when distances are queried many times.
+    """
+
+    discs: Array
+    a: Array
+    b: Array
+    starts: NDArray[np.int64]
+    closed: NDArray[np.bool_]
+
+
+def obstacle_set(obstacles: Sequence[Obstacle] | ObstacleSet) -> ObstacleSet:
+    """Pack obstacles (returned unchanged if already packed)."""
+    if isinstance(obstacles, ObstacleSet):
+        return obstacles
+    discs = np.array([[o.x, o.y, o.r] for o in obstacles if isinstance(o, Disc)], dtype=float).reshape(-1, 3)
+    polys = [o for o in obstacles if isinstance(o, Polygon)]
+    edges = [o.edges for o in polys]
+    a = np.concatenate([e[0] for e in edges]) if edges else np.zeros((0, 2))
+    b = np.concatenate([e[1] for e in edges]) if edges else np.zeros((0, 2))
+    counts = np.array([len(e[0]) for e in edges], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if edges else np.zeros(0, np.int64)
+    closed = np.array([o.closed for o in polys], dtype=bool)
+    return ObstacleSet(discs, a, b, starts, closed)
+
+
+Obstacles = Sequence[Obstacle] | ObstacleSet
+_CHUNK = 1 << 19  # points x edges per block: bounds the temporary arrays to a few MB
+
+
 # --------------------------------------------------------------------------- points
 
 
@@ -104,49 +142,62 @@ def _point_segment_distance(p: Array, a: Array, b: Array) -> Array:
     return np.linalg.norm(ap - u[..., None] * ab, axis=-1)
 
 
-def _inside(p: Array, a: Array, b: Array) -> NDArray[np.bool_]:
-    """Even-odd (ray crossing) test of points ``p (..., 1, 2)`` against closed edges -> ``(...)``."""
+def _crossings(p: Array, a: Array, b: Array) -> NDArray[np.bool_]:
+    """Whether the ray from ``p (P, 1, 2)`` towards +x crosses each edge -> ``(P, E)`` (even-odd rule)."""
     px, py = p[..., 0], p[..., 1]
     ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
     straddles = (ay > py) != (by > py)
     with np.errstate(divide="ignore", invalid="ignore"):
         x_cross = ax + (py - ay) * (bx - ax) / (by - ay)
-    return np.count_nonzero(straddles & (px < x_cross), axis=-1) % 2 == 1
+    return straddles & (px < x_cross)
 
 
-def signed_distance(points: ArrayLike, obstacles: Sequence[Obstacle]) -> Array:
+def _polygon_signed(d_edges: Array, p: Array, s: ObstacleSet) -> Array:
+    """Per-polygon signed distance ``(P, M)`` from edge distances ``(P, E)``: ``-d`` inside a closed polygon."""
+    d = np.minimum.reduceat(d_edges, s.starts, axis=1)
+    inside = np.add.reduceat(_crossings(p, s.a, s.b).astype(np.int64), s.starts, axis=1) % 2 == 1
+    return np.where(inside & s.closed, -d, d)
+
+
+def signed_distance(points: ArrayLike, obstacles: Obstacles) -> Array:
     """Signed distance from ``points (..., 2)`` to the nearest obstacle (``inf`` if none).
 
     Negative inside an obstacle.  Exact for discs and polygons.
     """
+    s = obstacle_set(obstacles)
     p = np.asarray(points, dtype=float)
-    out = np.full(p.shape[:-1], np.inf)
-    for o in obstacles:
-        if isinstance(o, Disc):
-            d = np.hypot(p[..., 0] - o.x, p[..., 1] - o.y) - o.r
-        else:
-            a, b = o.edges
-            d = _point_segment_distance(p[..., None, :], a, b).min(-1)
-            if o.closed:
-                d = np.where(_inside(p[..., None, :], a, b), -d, d)
-        out = np.minimum(out, d)
-    return out
+    flat = p.reshape(-1, 2)
+    out = np.full(len(flat), np.inf)
+    if len(s.discs):
+        out = np.hypot(flat[:, None, 0] - s.discs[:, 0], flat[:, None, 1] - s.discs[:, 1]).__sub__(s.discs[:, 2]).min(1)
+    if len(s.a):
+        step = max(1, _CHUNK // len(s.a))
+        for k in range(0, len(flat), step):
+            q = flat[k : k + step, None, :]
+            d = _polygon_signed(_point_segment_distance(q, s.a, s.b), q, s).min(1)
+            out[k : k + step] = np.minimum(out[k : k + step], d)
+    return out.reshape(p.shape[:-1])
 
 
-def distance_gradient(points: ArrayLike, obstacles: Sequence[Obstacle], h: float = 1e-5) -> Array:
+def distance_gradient(points: ArrayLike, obstacles: Obstacles, h: float = 1e-5) -> Array:
     """Gradient ``∇d`` of the signed distance at ``points (..., 2)`` (central differences).
 
     ``d`` is 1-Lipschitz and smooth away from the medial axis, where the
     central difference still gives a usable (bounded) direction.
     """
+    s = obstacle_set(obstacles)
     p = np.asarray(points, dtype=float)
-    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
-    gx = signed_distance(p + ex, obstacles) - signed_distance(p - ex, obstacles)
-    gy = signed_distance(p + ey, obstacles) - signed_distance(p - ey, obstacles)
-    return np.stack([gx, gy], axis=-1) / (2.0 * h)
+    e = np.array([[h, 0.0], [-h, 0.0], [0.0, h], [0.0, -h]])
+    d = signed_distance(p[..., None, :] + e, s)
+    return np.stack([d[..., 0] - d[..., 1], d[..., 2] - d[..., 3]], axis=-1) / (2.0 * h)
 
 
 # --------------------------------------------------------------------------- segments
+
+
+def _endpoint_to_segments(q: Array, p0: Array, p1: Array) -> Array:
+    """Distance from each point ``q (E, 2)`` to each segment ``[p0, p1] (S, 2)`` -> ``(S, E)``."""
+    return _point_segment_distance(q[None, :, None, :], p0[:, None, None, :], p1[:, None, None, :])[..., 0]
 
 
 def _segment_segment_distance(p0: Array, p1: Array, a: Array, b: Array) -> Array:
@@ -167,48 +218,43 @@ def _segment_segment_distance(p0: Array, p1: Array, a: Array, b: Array) -> Array
     def cross(u: Array, v: Array) -> Array:
         return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
-    r, s = P1 - P0, (b - a)[None]
-    den = cross(r, s)
+    r, sv = P1 - P0, (b - a)[None]
+    den = cross(r, sv)
     qp = a[None] - P0
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = cross(qp, s) / den
+        t = cross(qp, sv) / den
         u = cross(qp, r) / den
     crossing = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
     return np.where(crossing, 0.0, d)
 
 
-def _endpoint_to_segments(q: Array, p0: Array, p1: Array) -> Array:
-    """Distance from each point ``q (E, 2)`` to each segment ``[p0, p1] (S, 2)`` -> ``(S, E)``."""
-    return _point_segment_distance(q[None, :, None, :], p0[:, None, None, :], p1[:, None, None, :])[..., 0]
+def segment_clearance(p0: ArrayLike, p1: ArrayLike, obstacles: Obstacles) -> Array:
+    """Smallest signed obstacle distance along segments ``[p0, p1]`` (``(S, 2)`` each).
 
-
-def segment_clearance(p0: ArrayLike, p1: ArrayLike, obstacles: Sequence[Obstacle]) -> Array:
-    """Exact smallest signed distance to the obstacles along segments ``[p0, p1]`` (``(S, 2)`` each).
-
-    For a disc: distance from the centre to the segment minus ``r``.  For a
-    polygon: the segment-to-edges distance, or ``<= 0`` if the segment touches
-    the inside (an endpoint inside, or an edge crossing).
+    Exact when the segment stays outside every obstacle (disc: distance from
+    the centre to the segment minus ``r``; polygon: segment-to-edges
+    distance).  A segment that touches or crosses an obstacle gets a value
+    ``<= 0`` (``0`` when it crosses an edge, ``-depth`` of its start when it
+    lies wholly inside a polygon) — enough to reject it, not its penetration.
     """
+    s = obstacle_set(obstacles)
     a0 = np.atleast_2d(np.asarray(p0, dtype=float))
     a1 = np.atleast_2d(np.asarray(p1, dtype=float))
     out = np.full(len(a0), np.inf)
-    for o in obstacles:
-        if isinstance(o, Disc):
-            c = np.array([[o.x, o.y]])
-            d = _endpoint_to_segments(c, a0, a1)[:, 0] - o.r
-        else:
-            a, b = o.edges
-            d = _segment_segment_distance(a0, a1, a, b).min(-1)
-            if o.closed:
-                # Not crossing any edge, so the segment is wholly inside or outside.
-                inside = _inside(a0[:, None, :], a, b)
-                d = np.where(inside, -d, d)
-        out = np.minimum(out, d)
+    if len(s.discs):
+        out = _endpoint_to_segments(s.discs[:, :2], a0, a1).__sub__(s.discs[:, 2]).min(1)
+    if len(s.a):
+        step = max(1, _CHUNK // (4 * len(s.a)))
+        for k in range(0, len(a0), step):
+            q0, q1 = a0[k : k + step], a1[k : k + step]
+            # A segment crossing no edge is wholly inside or outside: the sign of its start decides.
+            d = _polygon_signed(_segment_segment_distance(q0, q1, s.a, s.b), q0[:, None, :], s).min(1)
+            out[k : k + step] = np.minimum(out[k : k + step], d)
     return out
 
 
-def path_clearance(points: ArrayLike, obstacles: Sequence[Obstacle]) -> float:
-    """Exact smallest signed obstacle distance along a polyline ``(N, 2)``."""
+def path_clearance(points: ArrayLike, obstacles: Obstacles) -> float:
+    """Smallest signed obstacle distance along a polyline ``(N, 2+)`` (exact while positive)."""
     p = np.asarray(points, dtype=float)[:, :2]
     if len(p) == 1:
         return float(signed_distance(p, obstacles)[0])

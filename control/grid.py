@@ -35,13 +35,12 @@ on the grid, the reference of the benchmark.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from control.geometry import Array, Obstacle, signed_distance
+from control.geometry import Array, Obstacles, signed_distance
 
 SQRT2 = float(np.sqrt(2.0))
 #: 8-neighbourhood: (di, dj, step length in cells).
@@ -77,7 +76,7 @@ class OccupancyGrid:
 
 
 def occupancy_grid(
-    obstacles: Sequence[Obstacle],
+    obstacles: Obstacles,
     bounds: tuple[float, float, float, float],
     resolution: float,
     inflation: float,

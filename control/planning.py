@@ -42,7 +42,20 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from control.geometry import Array, Disc, Obstacle, Polygon, bounds_of, distance_gradient, segment_clearance, signed_distance, wall
+from control.geometry import (
+    Array,
+    Disc,
+    Obstacle,
+    Obstacles,
+    ObstacleSet,
+    Polygon,
+    bounds_of,
+    distance_gradient,
+    obstacle_set,
+    segment_clearance,
+    signed_distance,
+    wall,
+)
 from control.grid import OccupancyGrid, astar, descend, navigation_function, occupancy_grid
 from control.tracking import Trajectory
 
@@ -117,7 +130,7 @@ def _as_pose(p: ArrayLike) -> Array:
 def plan_potential_field(
     start: ArrayLike,
     goal: ArrayLike,
-    obstacles: Sequence[Obstacle],
+    obstacles: Obstacles,
     robot_radius: float,
     clearance: float = 0.0,
     *,
@@ -141,6 +154,7 @@ def plan_potential_field(
     * the descent comes closer than ``R + c`` to an obstacle: ``"clearance violated"``.
     """
     s, g = _as_pose(start), _as_pose(goal)
+    obstacles = obstacle_set(obstacles)  # packed once: U is evaluated at every step
     tol = step if goal_tolerance is None else goal_tolerance
     need = robot_radius + clearance
     q = s[:2].copy()
@@ -182,7 +196,7 @@ def plan_potential_field(
 # --------------------------------------------------------------------------- smoothing
 
 
-def shortcut(points: ArrayLike, obstacles: Sequence[Obstacle], required: float) -> Array:
+def shortcut(points: ArrayLike, obstacles: Obstacles, required: float) -> Array:
     """Greedy string pulling: keep the farthest vertex reachable by a straight free segment.
 
     From vertex ``i`` all chords ``[p_i, p_j], j > i`` are checked at once
@@ -190,6 +204,7 @@ def shortcut(points: ArrayLike, obstacles: Sequence[Obstacle], required: float) 
     ``j = i + 1`` is always free for an input path that is itself free.
     """
     p = np.asarray(points, dtype=float)[:, :2]
+    obstacles = obstacle_set(obstacles)
     keep = [0]
     i = 0
     while i < len(p) - 1:
@@ -202,7 +217,7 @@ def shortcut(points: ArrayLike, obstacles: Sequence[Obstacle], required: float) 
 
 
 def cut_corners(
-    points: ArrayLike, obstacles: Sequence[Obstacle], required: float, iterations: int = 3, t: float = 0.25
+    points: ArrayLike, obstacles: Obstacles, required: float, iterations: int = 3, t: float = 0.25
 ) -> Array:
     """Chaikin corner cutting that keeps clearance ``required``.
 
@@ -212,6 +227,7 @@ def cut_corners(
     too close keep their old vertex.  Ends are kept.
     """
     p = np.asarray(points, dtype=float)[:, :2]
+    obstacles = obstacle_set(obstacles)
     for _ in range(iterations):
         if len(p) < 3:
             break
@@ -237,7 +253,7 @@ class _Problem:
     goal: Array
     grid: OccupancyGrid
     need: float
-    obstacles: Sequence[Obstacle]
+    obstacles: ObstacleSet
 
 
 def _problem(
@@ -251,6 +267,8 @@ def _problem(
 ) -> _Problem:
     s, g = _as_pose(start), _as_pose(goal)
     need = robot_radius + clearance
+    if isinstance(obstacles, ObstacleSet):
+        raise TypeError("pass the obstacles themselves (the planning bounds are computed from them)")
     for name, p in (("start", s), ("goal", g)):
         d = float(signed_distance(p[:2], obstacles))
         if d < need:
@@ -267,7 +285,8 @@ def _problem(
         )
     if not all(bounds[0] + need <= p[0] <= bounds[2] - need and bounds[1] + need <= p[1] <= bounds[3] - need for p in (s, g)):
         raise NoPath("start or goal is outside the planning bounds (minus R + c)")
-    return _Problem(s, g, occupancy_grid(obstacles, bounds, resolution, need), need, obstacles)
+    packed = obstacle_set(obstacles)
+    return _Problem(s, g, occupancy_grid(packed, bounds, resolution, need), need, packed)
 
 
 def _attach(pb: _Problem, point: Array, radius_cells: int = 3) -> tuple[np.ndarray, Array]:
