@@ -178,8 +178,7 @@ def _conflict(i: int, j: int, times: NDArray[np.float64], Pi: NDArray[np.float64
 
 
 def _time_grid(t_end: float, dt: float) -> NDArray[np.float64]:
-    n = max(2, int(np.ceil(t_end / dt)) + 1)
-    return np.linspace(0.0, max(t_end, dt), n)
+    return np.arange(max(2, int(np.ceil(t_end / dt)) + 1)) * dt
 
 
 def detect_conflicts(
@@ -246,30 +245,36 @@ def resolve(
             if not (boxes[g, 2] < boxes[r, 0] or boxes[r, 2] < boxes[g, 0] or boxes[g, 3] < boxes[r, 1] or boxes[r, 3] < boxes[g, 1])
         ]
         t_granted = max((float(tr.t[-1]) for _, tr in near), default=0.0)
+        # The granted robots are sampled once per request; after t_granted they all stand still.
+        k_granted = int(np.ceil(t_granted / step)) + 1
+        Pg = positions([tr for _, tr in near], np.arange(k_granted) * step) if near else np.zeros((0, 1, 2))
 
         def trajectory(speed: float, delay: float) -> Trajectory:
             if L <= 1e-12 or speed <= 0.0:
                 return Trajectory(np.array([0.0]), p[:1, 0], p[:1, 1], np.zeros(1), np.zeros(1), np.zeros(1))
-            return time_parameterise(p, speed, t0=delay, ds=max(speed * step, L / 2000.0))
+            # Constant speed: the vertices alone interpolate exactly.
+            return time_parameterise(p, speed, t0=delay, ds=L)
 
-        def clashes(tr: Trajectory, margin_: float) -> list[Conflict]:
+        def gaps(tr: Trajectory) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+            """Times ``(T,)``, new robot's positions ``(T, 2)``, distances to the near granted ones ``(G, T)``."""
+            times = np.arange(max(k_granted, int(np.ceil(float(tr.t[-1]) / step)) + 1)) * step
+            Pn = positions([tr], times)[0]
+            held = np.concatenate([Pg, np.repeat(Pg[:, -1:], len(times) - k_granted, axis=1)], axis=1)
+            return times, Pn, np.linalg.norm(held - Pn, axis=-1)
+
+        def clashes(tr: Trajectory) -> list[Conflict]:
             if not near:
                 return []
-            times = _time_grid(max(t_granted, float(tr.t[-1])), step)
-            Pn = positions([tr], times)[0]
-            Pg = positions([t for _, t in near], times)
-            out = []
-            for (g, _), Pgi in zip(near, Pg):
-                c = _conflict(g, r, times, Pgi, Pn, limit + margin_)
-                if c is not None:
-                    out.append(c)
-            return out
-
-        at_full = clashes(trajectory(float(vm[r]), 0.0), 0.0)
-        found.extend(at_full)
+            times, Pn, d = gaps(tr)
+            held = positions([t for _, t in near], times)
+            found_ = [_conflict(g, r, times, held[k], Pn, limit) for k, (g, _) in enumerate(near)]
+            return [c for c in found_ if c is not None]
 
         def free(speed: float, delay: float) -> bool:
-            return not clashes(trajectory(speed, delay), margin)
+            return not near or bool(gaps(trajectory(speed, delay))[2].min() >= limit + margin)
+
+        at_full = clashes(trajectory(float(vm[r]), 0.0))
+        found.extend(at_full)
 
         choice: tuple[float, float] | None = None
         delays = [0.0]
