@@ -27,21 +27,28 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from control.geometry import Disc, Obstacle, path_clearance, signed_distance, wall  # noqa: E402
-from control.planning import plan_astar, plan_navigation_function, plan_potential_field  # noqa: E402
+from control.geometry import Disc, Obstacle, path_clearance, signed_distance, wall
+from control.planning import plan_astar, plan_navigation_function, plan_potential_field
 
 ROBOT_RADIUS, CLEARANCE = 0.2, 0.1
-Map = tuple[str, list[Obstacle], np.ndarray, np.ndarray, tuple[float, float, float, float]]
+Map = tuple[
+    str, list[Obstacle], np.ndarray, np.ndarray, tuple[float, float, float, float]
+]
 
 
-def random_discs(rng: np.random.Generator, size: float, count: int | None = None) -> Map:
+def random_discs(
+    rng: np.random.Generator, size: float, count: int | None = None
+) -> Map:
     """Discs of radius 0.3–1.2 m; start and goal near opposite corners (kept clear)."""
     start, goal = np.array([1.0, 1.0, 0.0]), np.array([size - 1.0, size - 1.0, 0.0])
     obstacles: list[Obstacle] = []
     for _ in range(count if count is not None else int(size * size / 8)):
         x, y, r = rng.uniform(0, size), rng.uniform(0, size), rng.uniform(0.3, 1.2)
         d = Disc(float(x), float(y), float(r))
-        if signed_distance(np.stack([start[:2], goal[:2]]), [d]).min() > ROBOT_RADIUS + CLEARANCE + 0.3:
+        if (
+            signed_distance(np.stack([start[:2], goal[:2]]), [d]).min()
+            > ROBOT_RADIUS + CLEARANCE + 0.3
+        ):
             obstacles.append(d)
     return "discs", obstacles, start, goal, (0.0, 0.0, size, size)
 
@@ -61,7 +68,9 @@ def u_trap(rng: np.random.Generator, size: float) -> Map:
     return "u_trap", obstacles, start, goal, (0.0, 0.0, size, size)
 
 
-def maze(rng: np.random.Generator, size: float, cell: float = 2.0, thickness: float = 0.1) -> Map:
+def maze(
+    rng: np.random.Generator, size: float, cell: float = 2.0, thickness: float = 0.1
+) -> Map:
     """A perfect maze of ``cell``-metre corridors (randomised depth-first carving), start and goal at opposite corners."""
     n = max(2, int(size // cell))
     # open_[i, j, d]: the wall of cell (i, j) towards d = 0 east, 1 north is removed.
@@ -72,7 +81,11 @@ def maze(rng: np.random.Generator, size: float, cell: float = 2.0, thickness: fl
     seen[0, 0] = True
     while stack:
         i, j = stack[-1]
-        nxt = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)) if 0 <= i + di < n and 0 <= j + dj < n and not seen[i + di, j + dj]]
+        nxt = [
+            (i + di, j + dj)
+            for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= i + di < n and 0 <= j + dj < n and not seen[i + di, j + dj]
+        ]
         if not nxt:
             stack.pop()
             continue
@@ -93,7 +106,12 @@ def maze(rng: np.random.Generator, size: float, cell: float = 2.0, thickness: fl
             if j < n - 1 and not open_n[i, j]:
                 obstacles.append(wall(x, y + cell, x + cell, y + cell, thickness))
     # The outer wall, so nothing can go round the maze.
-    obstacles += [wall(0, 0, L, 0, thickness), wall(L, 0, L, L, thickness), wall(L, L, 0, L, thickness), wall(0, L, 0, 0, thickness)]
+    obstacles += [
+        wall(0, 0, L, 0, thickness),
+        wall(L, 0, L, L, thickness),
+        wall(L, L, 0, L, thickness),
+        wall(0, L, 0, 0, thickness),
+    ]
     start = np.array([cell / 2, cell / 2, 0.0])
     goal = np.array([L - cell / 2, L - cell / 2, 0.0])
     return "maze", obstacles, start, goal, (0.0, 0.0, L, L)
@@ -107,11 +125,15 @@ def run(maps: int, size: float, seed: int, resolution: float) -> dict[str, float
         kind, obstacles, start, goal, bounds = makers[m % 3](rng, size)
         kw = {"resolution": resolution, "bounds": bounds}
         t0 = time.perf_counter()
-        nf = plan_navigation_function(start, goal, obstacles, ROBOT_RADIUS, CLEARANCE, **kw)
+        nf = plan_navigation_function(
+            start, goal, obstacles, ROBOT_RADIUS, CLEARANCE, **kw
+        )
         t1 = time.perf_counter()
         a = plan_astar(start, goal, obstacles, ROBOT_RADIUS, CLEARANCE, **kw)
         t2 = time.perf_counter()
-        pf = plan_potential_field(start, goal, obstacles, ROBOT_RADIUS, CLEARANCE, max_iterations=3000)
+        pf = plan_potential_field(
+            start, goal, obstacles, ROBOT_RADIUS, CLEARANCE, max_iterations=3000
+        )
         row = {
             "kind": kind,
             "exists": a.ok,
@@ -120,7 +142,10 @@ def run(maps: int, size: float, seed: int, resolution: float) -> dict[str, float
             "nf_ms": (t1 - t0) * 1e3,
             "astar_ms": (t2 - t1) * 1e3,
             "ratio": nf.length / a.length if nf.ok and a.ok else float("nan"),
-            "clear": path_clearance(nf.path, obstacles) >= ROBOT_RADIUS + CLEARANCE - 1e-9 if nf.ok else True,
+            "clear": path_clearance(nf.path, obstacles)
+            >= ROBOT_RADIUS + CLEARANCE - 1e-9
+            if nf.ok
+            else True,
         }
         rows.append(row)
         print(
@@ -136,8 +161,12 @@ def run(maps: int, size: float, seed: int, resolution: float) -> dict[str, float
         "success_rate": float(np.mean([r["nf_ok"] for r in exists])) if exists else 1.0,
         "false_success": int(sum(r["nf_ok"] and not r["exists"] for r in rows)),
         "clearance_violations": int(sum(not r["clear"] for r in rows)),
-        "potential_field_success_rate": float(np.mean([r["pf_ok"] for r in exists])) if exists else 1.0,
-        "length_ratio_median": float(np.median(ratios)) if len(ratios) else float("nan"),
+        "potential_field_success_rate": float(np.mean([r["pf_ok"] for r in exists]))
+        if exists
+        else 1.0,
+        "length_ratio_median": float(np.median(ratios))
+        if len(ratios)
+        else float("nan"),
         "length_ratio_max": float(np.max(ratios)) if len(ratios) else float("nan"),
         "plan_ms_median": float(np.median([r["nf_ms"] for r in rows])),
         "astar_ms_median": float(np.median([r["astar_ms"] for r in rows])),

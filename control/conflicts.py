@@ -66,10 +66,10 @@ __all__ = [
     "Conflict",
     "Grant",
     "Resolution",
-    "positions",
-    "neighbour_pairs",
     "brute_force_pairs",
     "detect_conflicts",
+    "neighbour_pairs",
+    "positions",
     "resolve",
 ]
 
@@ -95,14 +95,20 @@ class Grant:
     status: Literal["granted", "slowed", "delayed", "refused"]
     speed: float  # 0.0 when refused
     delay: float
-    trajectory: Trajectory  # what the robot will do (a robot refused stays at its start)
-    conflicts: tuple[Conflict, ...] = ()  # conflicts its path had at v_max, start 0, with earlier grants
+    trajectory: (
+        Trajectory  # what the robot will do (a robot refused stays at its start)
+    )
+    conflicts: tuple[
+        Conflict, ...
+    ] = ()  # conflicts its path had at v_max, start 0, with earlier grants
 
 
 @dataclass(frozen=True)
 class Resolution:
     grants: list[Grant]
-    conflicts: list[Conflict] = field(default_factory=list)  # all conflicts found at v_max (the "yellow zones")
+    conflicts: list[Conflict] = field(
+        default_factory=list
+    )  # all conflicts found at v_max (the "yellow zones")
 
     @property
     def speeds(self) -> NDArray[np.float64]:
@@ -112,10 +118,17 @@ class Resolution:
 # --------------------------------------------------------------------------- sampling and neighbours
 
 
-def positions(trajectories: Sequence[Trajectory], times: ArrayLike) -> NDArray[np.float64]:
+def positions(
+    trajectories: Sequence[Trajectory], times: ArrayLike
+) -> NDArray[np.float64]:
     """Positions ``(N, T, 2)`` of every trajectory at ``times`` (held still outside their span)."""
     t = np.asarray(times, dtype=float)
-    return np.stack([np.column_stack([np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y)]) for tr in trajectories])
+    return np.stack(
+        [
+            np.column_stack([np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y)])
+            for tr in trajectories
+        ]
+    )
 
 
 def brute_force_pairs(P: ArrayLike, radius: float) -> NDArray[np.int64]:
@@ -161,20 +174,37 @@ def neighbour_pairs(P: ArrayLike, radius: float) -> NDArray[np.int64]:
             b = order[np.repeat(lo, n) + within]
             keep = robot[a] < robot[b]
             a, b = a[keep], b[keep]
-            close = np.linalg.norm(P[robot[a], k[a]] - P[robot[b], k[b]], axis=-1) < radius
+            close = (
+                np.linalg.norm(P[robot[a], k[a]] - P[robot[b], k[b]], axis=-1) < radius
+            )
             found.append(np.column_stack([robot[a][close], robot[b][close]]))
     pairs = np.concatenate(found)
     return np.unique(pairs, axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
 
 
-def _conflict(i: int, j: int, times: NDArray[np.float64], Pi: NDArray[np.float64], Pj: NDArray[np.float64], limit: float) -> Conflict | None:
+def _conflict(
+    i: int,
+    j: int,
+    times: NDArray[np.float64],
+    Pi: NDArray[np.float64],
+    Pj: NDArray[np.float64],
+    limit: float,
+) -> Conflict | None:
     d = np.linalg.norm(Pi - Pj, axis=-1)
     bad = np.flatnonzero(d < limit)
     if len(bad) == 0:
         return None
     m = int(np.argmin(d))
     mid = (Pi[m] + Pj[m]) / 2.0
-    return Conflict(min(i, j), max(i, j), float(times[bad[0]]), float(times[bad[-1]]), float(d[m]), float(times[m]), (float(mid[0]), float(mid[1])))
+    return Conflict(
+        min(i, j),
+        max(i, j),
+        float(times[bad[0]]),
+        float(times[bad[-1]]),
+        float(d[m]),
+        float(times[m]),
+        (float(mid[0]), float(mid[1])),
+    )
 
 
 def _time_grid(t_end: float, dt: float) -> NDArray[np.float64]:
@@ -182,7 +212,9 @@ def _time_grid(t_end: float, dt: float) -> NDArray[np.float64]:
 
 
 def detect_conflicts(
-    trajectories: Sequence[Trajectory], safety_radius: float = SAFETY_RADIUS, dt: float | None = None
+    trajectories: Sequence[Trajectory],
+    safety_radius: float = SAFETY_RADIUS,
+    dt: float | None = None,
 ) -> list[Conflict]:
     """All pairs whose safety discs intersect at a same time (sampled every ``dt``), via :func:`neighbour_pairs`."""
     if len(trajectories) < 2:
@@ -229,80 +261,152 @@ def resolve(
     V = float(vm.max())
     limit = 2.0 * safety_radius
     step = dt if dt is not None else 0.05 * safety_radius / V
-    margin = V * step  # Lipschitz bound on the dip between samples (see module docstring)
-    boxes = np.array([_box(p, limit) for p in pts]) if n else np.zeros((0, 4))
+    margin = (
+        V * step
+    )  # Lipschitz bound on the dip between samples (see module docstring)
+    # Each box grown by half the accepted distance: boxes apart means never that close.
+    boxes = (
+        np.array([_box(p, (limit + margin) / 2) for p in pts])
+        if n
+        else np.zeros((0, 4))
+    )
     grants: list[Grant] = []
     found: list[Conflict] = []
     granted: list[Trajectory] = []
     granted_ids: list[int] = []
 
     for r in range(n):
-        p, L = pts[r], path_length(pts[r])
         # Bounding-box prefilter: only granted robots whose swept boxes overlap can conflict.
-        near = [
-            (g, tr)
-            for g, tr in zip(granted_ids, granted)
-            if not (boxes[g, 2] < boxes[r, 0] or boxes[r, 2] < boxes[g, 0] or boxes[g, 3] < boxes[r, 1] or boxes[r, 3] < boxes[g, 1])
-        ]
-        t_granted = max((float(tr.t[-1]) for _, tr in near), default=0.0)
-        # The granted robots are sampled once per request; after t_granted they all stand still.
-        k_granted = int(np.ceil(t_granted / step)) + 1
-        Pg = positions([tr for _, tr in near], np.arange(k_granted) * step) if near else np.zeros((0, 1, 2))
-
-        def trajectory(speed: float, delay: float) -> Trajectory:
-            if L <= 1e-12 or speed <= 0.0:
-                return Trajectory(np.array([0.0]), p[:1, 0], p[:1, 1], np.zeros(1), np.zeros(1), np.zeros(1))
-            # Constant speed: the vertices alone interpolate exactly.
-            return time_parameterise(p, speed, t0=delay, ds=L)
-
-        def gaps(tr: Trajectory) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-            """Times ``(T,)``, new robot's positions ``(T, 2)``, distances to the near granted ones ``(G, T)``."""
-            times = np.arange(max(k_granted, int(np.ceil(float(tr.t[-1]) / step)) + 1)) * step
-            Pn = positions([tr], times)[0]
-            held = np.concatenate([Pg, np.repeat(Pg[:, -1:], len(times) - k_granted, axis=1)], axis=1)
-            return times, Pn, np.linalg.norm(held - Pn, axis=-1)
-
-        def clashes(tr: Trajectory) -> list[Conflict]:
-            if not near:
-                return []
-            times, Pn, d = gaps(tr)
-            held = positions([t for _, t in near], times)
-            found_ = [_conflict(g, r, times, held[k], Pn, limit) for k, (g, _) in enumerate(near)]
-            return [c for c in found_ if c is not None]
-
-        def free(speed: float, delay: float) -> bool:
-            return not near or bool(gaps(trajectory(speed, delay))[2].min() >= limit + margin)
-
-        at_full = clashes(trajectory(float(vm[r]), 0.0))
+        lo, hi = boxes[granted_ids, :2], boxes[granted_ids, 2:]
+        overlap = (
+            np.all((lo <= boxes[r, 2:]) & (boxes[r, :2] <= hi), axis=1)
+            if granted_ids
+            else np.zeros(0, bool)
+        )
+        near = [(granted_ids[k], granted[k]) for k in np.flatnonzero(overlap)]
+        req = _Request(r, pts[r], near, step, limit)
+        at_full = req.clashes(req.trajectory(float(vm[r]), 0.0))
         found.extend(at_full)
-
-        choice: tuple[float, float] | None = None
         delays = [0.0]
         if near:
-            d_step = delay_step if delay_step is not None else max(t_granted / 10.0, step)
-            delays += list(np.arange(1, int(np.ceil(t_granted / d_step)) + 1) * d_step)
-        for delay in delays:
-            speeds = vm[r] * np.arange(levels, 0, -1) / levels
-            for k, v in enumerate(speeds):
-                if free(float(v), delay):
-                    lo, hi = float(v), float(speeds[k - 1]) if k > 0 else float(v)
-                    # Refine between the first free level and the conflicting one above it.
-                    while hi - lo > speed_tolerance * vm[r]:
-                        mid = 0.5 * (lo + hi)
-                        lo, hi = (mid, hi) if free(mid, delay) else (lo, mid)
-                    choice = (lo, delay)
-                    break
-            if choice is not None:
-                break
-
+            d_step = (
+                delay_step
+                if delay_step is not None
+                else max(req.t_granted / 10.0, step)
+            )
+            delays += list(
+                np.arange(1, int(np.ceil(req.t_granted / d_step)) + 1) * d_step
+            )
+        choice = _largest_free_speed(
+            req, float(vm[r]), delays, levels, speed_tolerance, limit + margin
+        )
         if choice is None:
-            tr = trajectory(0.0, 0.0)
+            tr = req.trajectory(0.0, 0.0)
             grants.append(Grant(r, "refused", 0.0, 0.0, tr, tuple(at_full)))
         else:
             speed, delay = choice
-            status = "delayed" if delay > 0 else ("granted" if speed >= vm[r] else "slowed")
-            tr = trajectory(speed, delay)
+            status = (
+                "delayed" if delay > 0 else ("granted" if speed >= vm[r] else "slowed")
+            )
+            tr = req.trajectory(speed, delay)
             grants.append(Grant(r, status, speed, delay, tr, tuple(at_full)))
         granted.append(tr)
         granted_ids.append(r)
     return Resolution(grants, found)
+
+
+class _Request:
+    """One request checked against the granted robots ``near`` it (sampled once, every ``step``)."""
+
+    def __init__(
+        self,
+        robot: int,
+        path: NDArray[np.float64],
+        near: list[tuple[int, Trajectory]],
+        step: float,
+        limit: float,
+    ) -> None:
+        self.robot, self.path, self.near, self.step, self.limit = (
+            robot,
+            path,
+            near,
+            step,
+            limit,
+        )
+        self.length = path_length(path)
+        self.t_granted = max((float(tr.t[-1]) for _, tr in near), default=0.0)
+        # After t_granted every granted robot stands still at its last sample.
+        self.k_granted = int(np.ceil(self.t_granted / step)) + 1
+        times = np.arange(self.k_granted) * step
+        self.Pg = (
+            positions([tr for _, tr in near], times) if near else np.zeros((0, 1, 2))
+        )
+
+    def trajectory(self, speed: float, delay: float) -> Trajectory:
+        p = self.path
+        if self.length <= 1e-12 or speed <= 0.0:
+            return Trajectory(
+                np.array([0.0]),
+                p[:1, 0],
+                p[:1, 1],
+                np.zeros(1),
+                np.zeros(1),
+                np.zeros(1),
+            )
+        # Constant speed: the vertices alone interpolate exactly.
+        return time_parameterise(p, speed, t0=delay, ds=self.length)
+
+    def gaps(
+        self, tr: Trajectory
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Times ``(T,)``, the new robot's positions ``(T, 2)``, its distances to the near granted ones ``(G, T)``."""
+        times = (
+            np.arange(
+                max(self.k_granted, int(np.ceil(float(tr.t[-1]) / self.step)) + 1)
+            )
+            * self.step
+        )
+        Pn = positions([tr], times)[0]
+        held = np.concatenate(
+            [self.Pg, np.repeat(self.Pg[:, -1:], len(times) - self.k_granted, axis=1)],
+            axis=1,
+        )
+        return times, Pn, np.linalg.norm(held - Pn, axis=-1)
+
+    def clashes(self, tr: Trajectory) -> list[Conflict]:
+        if not self.near:
+            return []
+        times, Pn, _ = self.gaps(tr)
+        held = positions([t for _, t in self.near], times)
+        found = [
+            _conflict(g, self.robot, times, held[k], Pn, self.limit)
+            for k, (g, _) in enumerate(self.near)
+        ]
+        return [c for c in found if c is not None]
+
+    def free(self, speed: float, delay: float, threshold: float) -> bool:
+        return not self.near or bool(
+            self.gaps(self.trajectory(speed, delay))[2].min() >= threshold
+        )
+
+
+def _largest_free_speed(
+    req: _Request,
+    v_max: float,
+    delays: list[float],
+    levels: int,
+    tolerance: float,
+    threshold: float,
+) -> tuple[float, float] | None:
+    """``(speed, delay)``: for the first delay with a free level, the largest free speed (levels, then bisection)."""
+    speeds = v_max * np.arange(levels, 0, -1) / levels
+    for delay in delays:
+        for k, v in enumerate(speeds):
+            if req.free(float(v), delay, threshold):
+                lo, hi = float(v), float(speeds[k - 1]) if k > 0 else float(v)
+                # Refine between the first free level and the conflicting one above it.
+                while hi - lo > tolerance * v_max:
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if req.free(mid, delay, threshold) else (lo, mid)
+                return lo, delay
+    return None

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 Shape = Literal["triangle", "line", "column"]
 
-__all__ = ["offsets", "slots", "allocate", "allocate_serial", "formation_error"]
+__all__ = ["allocate", "allocate_serial", "formation_error", "offsets", "slots"]
 
 
 def offsets(shape: Shape, n: int, spacing: float) -> NDArray[np.float64]:
@@ -59,7 +59,9 @@ def offsets(shape: Shape, n: int, spacing: float) -> NDArray[np.float64]:
     raise ValueError(f"unknown formation shape {shape!r} (triangle, line or column)")
 
 
-def slots(leader: ArrayLike, shape: Shape = "triangle", n: int = 2, spacing: float = 1.0) -> NDArray[np.float64]:
+def slots(
+    leader: ArrayLike, shape: Shape = "triangle", n: int = 2, spacing: float = 1.0
+) -> NDArray[np.float64]:
     """Slot poses ``(..., n, 3)`` for leader poses ``(..., 3)``: ``s = p_L + R(θ_L) o``, heading ``θ_L``."""
     L = np.asarray(leader, dtype=float)
     o = offsets(shape, n, spacing)
@@ -115,7 +117,9 @@ def robots_of_slots(slot_of: ArrayLike, n_slots: int) -> NDArray[np.int64]:
     return robot_of
 
 
-def allocate_serial(distances: ArrayLike, ranks: ArrayLike | None = None) -> NDArray[np.int64]:
+def allocate_serial(
+    distances: ArrayLike, ranks: ArrayLike | None = None
+) -> NDArray[np.int64]:
     """Reference: in rank order each robot takes its nearest free slot (same result as :func:`allocate`)."""
     D = np.asarray(distances, dtype=float)
     R, S = D.shape
@@ -136,9 +140,15 @@ def slot_distances(positions: ArrayLike, slot_poses: ArrayLike) -> NDArray[np.fl
     return np.linalg.norm(p[:, None, :2] - s[None, :, :2], axis=-1)
 
 
-def formation_error(positions: ArrayLike, slot_poses: ArrayLike, slot_of: ArrayLike) -> NDArray[np.float64]:
+def formation_error(
+    positions: ArrayLike, slot_poses: ArrayLike, slot_of: ArrayLike
+) -> NDArray[np.float64]:
     """Per-robot distance to its allocated slot ``(R,)`` (``nan`` for a robot without one)."""
-    p, s, so = np.asarray(positions, dtype=float), np.asarray(slot_poses, dtype=float), np.asarray(slot_of)
+    p, s, so = (
+        np.asarray(positions, dtype=float),
+        np.asarray(slot_poses, dtype=float),
+        np.asarray(slot_of),
+    )
     err = np.full(len(p), np.nan)
     has = so >= 0
     err[has] = np.linalg.norm(p[has, :2] - s[so[has], :2], axis=-1)

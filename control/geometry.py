@@ -85,7 +85,10 @@ def bounds_of(obstacles: Sequence[Obstacle]) -> tuple[float, float, float, float
             c = np.array([o.x, o.y])
             lo, hi = np.minimum(lo, c - o.r), np.maximum(hi, c + o.r)
         else:
-            lo, hi = np.minimum(lo, o.vertices.min(0)), np.maximum(hi, o.vertices.max(0))
+            lo, hi = (
+                np.minimum(lo, o.vertices.min(0)),
+                np.maximum(hi, o.vertices.max(0)),
+            )
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
@@ -112,13 +115,19 @@ def obstacle_set(obstacles: Sequence[Obstacle] | ObstacleSet) -> ObstacleSet:
     """Pack obstacles (returned unchanged if already packed)."""
     if isinstance(obstacles, ObstacleSet):
         return obstacles
-    discs = np.array([[o.x, o.y, o.r] for o in obstacles if isinstance(o, Disc)], dtype=float).reshape(-1, 3)
+    discs = np.array(
+        [[o.x, o.y, o.r] for o in obstacles if isinstance(o, Disc)], dtype=float
+    ).reshape(-1, 3)
     polys = [o for o in obstacles if isinstance(o, Polygon)]
     edges = [o.edges for o in polys]
     a = np.concatenate([e[0] for e in edges]) if edges else np.zeros((0, 2))
     b = np.concatenate([e[1] for e in edges]) if edges else np.zeros((0, 2))
     counts = np.array([len(e[0]) for e in edges], dtype=np.int64)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if edges else np.zeros(0, np.int64)
+    starts = (
+        np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        if edges
+        else np.zeros(0, np.int64)
+    )
     closed = np.array([o.closed for o in polys], dtype=bool)
     return ObstacleSet(discs, a, b, starts, closed)
 
@@ -155,7 +164,10 @@ def _crossings(p: Array, a: Array, b: Array) -> NDArray[np.bool_]:
 def _polygon_signed(d_edges: Array, p: Array, s: ObstacleSet) -> Array:
     """Per-polygon signed distance ``(P, M)`` from edge distances ``(P, E)``: ``-d`` inside a closed polygon."""
     d = np.minimum.reduceat(d_edges, s.starts, axis=1)
-    inside = np.add.reduceat(_crossings(p, s.a, s.b).astype(np.int64), s.starts, axis=1) % 2 == 1
+    inside = (
+        np.add.reduceat(_crossings(p, s.a, s.b).astype(np.int64), s.starts, axis=1) % 2
+        == 1
+    )
     return np.where(inside & s.closed, -d, d)
 
 
@@ -169,7 +181,11 @@ def signed_distance(points: ArrayLike, obstacles: Obstacles) -> Array:
     flat = p.reshape(-1, 2)
     out = np.full(len(flat), np.inf)
     if len(s.discs):
-        out = np.hypot(flat[:, None, 0] - s.discs[:, 0], flat[:, None, 1] - s.discs[:, 1]).__sub__(s.discs[:, 2]).min(1)
+        out = (
+            np.hypot(flat[:, None, 0] - s.discs[:, 0], flat[:, None, 1] - s.discs[:, 1])
+            .__sub__(s.discs[:, 2])
+            .min(1)
+        )
     if len(s.a):
         step = max(1, _CHUNK // len(s.a))
         for k in range(0, len(flat), step):
@@ -179,7 +195,9 @@ def signed_distance(points: ArrayLike, obstacles: Obstacles) -> Array:
     return out.reshape(p.shape[:-1])
 
 
-def distance_gradient(points: ArrayLike, obstacles: Obstacles, h: float = 1e-5) -> Array:
+def distance_gradient(
+    points: ArrayLike, obstacles: Obstacles, h: float = 1e-5
+) -> Array:
     """Gradient ``∇d`` of the signed distance at ``points (..., 2)`` (central differences).
 
     ``d`` is 1-Lipschitz and smooth away from the medial axis, where the
@@ -197,7 +215,9 @@ def distance_gradient(points: ArrayLike, obstacles: Obstacles, h: float = 1e-5) 
 
 def _endpoint_to_segments(q: Array, p0: Array, p1: Array) -> Array:
     """Distance from each point ``q (E, 2)`` to each segment ``[p0, p1] (S, 2)`` -> ``(S, E)``."""
-    return _point_segment_distance(q[None, :, None, :], p0[:, None, None, :], p1[:, None, None, :])[..., 0]
+    return _point_segment_distance(
+        q[None, :, None, :], p0[:, None, None, :], p1[:, None, None, :]
+    )[..., 0]
 
 
 def _segment_segment_distance(p0: Array, p1: Array, a: Array, b: Array) -> Array:
@@ -242,13 +262,17 @@ def segment_clearance(p0: ArrayLike, p1: ArrayLike, obstacles: Obstacles) -> Arr
     a1 = np.atleast_2d(np.asarray(p1, dtype=float))
     out = np.full(len(a0), np.inf)
     if len(s.discs):
-        out = _endpoint_to_segments(s.discs[:, :2], a0, a1).__sub__(s.discs[:, 2]).min(1)
+        out = (
+            _endpoint_to_segments(s.discs[:, :2], a0, a1).__sub__(s.discs[:, 2]).min(1)
+        )
     if len(s.a):
         step = max(1, _CHUNK // (4 * len(s.a)))
         for k in range(0, len(a0), step):
             q0, q1 = a0[k : k + step], a1[k : k + step]
             # A segment crossing no edge is wholly inside or outside: the sign of its start decides.
-            d = _polygon_signed(_segment_segment_distance(q0, q1, s.a, s.b), q0[:, None, :], s).min(1)
+            d = _polygon_signed(
+                _segment_segment_distance(q0, q1, s.a, s.b), q0[:, None, :], s
+            ).min(1)
             out[k : k + step] = np.minimum(out[k : k + step], d)
     return out
 

@@ -44,7 +44,12 @@ from control.geometry import Array, Obstacles, signed_distance
 
 SQRT2 = float(np.sqrt(2.0))
 #: 8-neighbourhood: (di, dj, step length in cells).
-NEIGHBOURS = tuple((di, dj, SQRT2 if di and dj else 1.0) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+NEIGHBOURS = tuple(
+    (di, dj, SQRT2 if di and dj else 1.0)
+    for di in (-1, 0, 1)
+    for dj in (-1, 0, 1)
+    if di or dj
+)
 
 
 @dataclass(frozen=True)
@@ -64,7 +69,10 @@ class OccupancyGrid:
         """World coordinates of cell centres ``cells (..., 2)`` as ``(i, j)``."""
         c = np.asarray(cells)
         return np.stack(
-            [self.origin[0] + (c[..., 1] + 0.5) * self.resolution, self.origin[1] + (c[..., 0] + 0.5) * self.resolution],
+            [
+                self.origin[0] + (c[..., 1] + 0.5) * self.resolution,
+                self.origin[1] + (c[..., 0] + 0.5) * self.resolution,
+            ],
             axis=-1,
         )
 
@@ -99,7 +107,9 @@ def occupancy_grid(
     return OccupancyGrid((xmin, ymin), resolution, free, d)
 
 
-def navigation_function(grid: OccupancyGrid, goal: tuple[int, int], cell_cost: Array | None = None) -> Array:
+def navigation_function(
+    grid: OccupancyGrid, goal: tuple[int, int], cell_cost: Array | None = None
+) -> Array:
     """Dijkstra wavefront ``D`` (in metres) from ``goal`` over free cells; ``inf`` where unreachable.
 
     ``cell_cost (rows, cols) >= 1`` optionally multiplies the length of a step
@@ -108,7 +118,11 @@ def navigation_function(grid: OccupancyGrid, goal: tuple[int, int], cell_cost: A
     """
     rows, cols = grid.shape
     free = grid.free.ravel()
-    cost = np.ones(rows * cols) if cell_cost is None else np.asarray(cell_cost, dtype=float).ravel()
+    cost = (
+        np.ones(rows * cols)
+        if cell_cost is None
+        else np.asarray(cell_cost, dtype=float).ravel()
+    )
     D = np.full(rows * cols, np.inf)
     g = goal[0] * cols + goal[1]
     if not free[g]:
@@ -136,7 +150,9 @@ def navigation_function(grid: OccupancyGrid, goal: tuple[int, int], cell_cost: A
     return np.array(D_l).reshape(rows, cols) * grid.resolution
 
 
-def descend(D: Array, start: tuple[int, int], max_steps: int | None = None) -> NDArray[np.int64]:
+def descend(
+    D: Array, start: tuple[int, int], max_steps: int | None = None
+) -> NDArray[np.int64]:
     """Steepest descent on a navigation function: cells ``(K, 2)`` from ``start`` to the minimum.
 
     At each cell move to the 8-neighbour with the smallest ``D``; stops when
@@ -159,7 +175,9 @@ def descend(D: Array, start: tuple[int, int], max_steps: int | None = None) -> N
     return np.array(path)
 
 
-def astar(grid: OccupancyGrid, start: tuple[int, int], goal: tuple[int, int]) -> NDArray[np.int64] | None:
+def astar(
+    grid: OccupancyGrid, start: tuple[int, int], goal: tuple[int, int]
+) -> NDArray[np.int64] | None:
     """Optimal 8-connected path of free cells ``(K, 2)`` from ``start`` to ``goal``, or ``None``.
 
     ``f = g + h`` with the octile heuristic (admissible and consistent, so the

@@ -56,23 +56,29 @@ from control.geometry import (
     signed_distance,
     wall,
 )
-from control.grid import OccupancyGrid, astar, descend, navigation_function, occupancy_grid
+from control.grid import (
+    OccupancyGrid,
+    astar,
+    descend,
+    navigation_function,
+    occupancy_grid,
+)
 from control.tracking import Trajectory
 
 __all__ = [
     "Disc",
-    "Polygon",
-    "wall",
     "NoPath",
     "PlanResult",
-    "plan_potential_field",
-    "plan_navigation_function",
-    "plan_astar",
-    "plan",
-    "shortcut",
+    "Polygon",
     "cut_corners",
     "path_length",
+    "plan",
+    "plan_astar",
+    "plan_navigation_function",
+    "plan_potential_field",
+    "shortcut",
     "time_parameterise",
+    "wall",
 ]
 
 
@@ -115,7 +121,11 @@ def _poses(points: Array, start: Array, goal: Array) -> Array:
     """Poses along ``points (N, 2)``: start/goal headings at the ends, the direction of travel between."""
     seg = np.diff(points, axis=0)
     heading = np.arctan2(seg[:, 1], seg[:, 0]) if len(seg) else np.zeros(0)
-    theta = np.concatenate([[start[2]], heading[1:], [goal[2]]]) if len(points) > 1 else np.array([goal[2]])
+    theta = (
+        np.concatenate([[start[2]], heading[1:], [goal[2]]])
+        if len(points) > 1
+        else np.array([goal[2]])
+    )
     return np.column_stack([points, theta])
 
 
@@ -164,7 +174,10 @@ def plan_potential_field(
         return PlanResult(False, _poses(np.array(trail), s, g), reason, k)
 
     if signed_distance(q, obstacles) < need:
-        return fail(f"start ({q[0]:.2f}, {q[1]:.2f}) is closer than R + c = {need:.2f} to an obstacle", 0)
+        return fail(
+            f"start ({q[0]:.2f}, {q[1]:.2f}) is closer than R + c = {need:.2f} to an obstacle",
+            0,
+        )
     for k in range(1, max_iterations + 1):
         e = q - g[:2]
         dist = float(np.hypot(*e))
@@ -178,17 +191,26 @@ def plan_potential_field(
         grad = k_att * e if dist <= d_star else k_att * d_star * e / dist
         rho = float(signed_distance(q, obstacles)) - robot_radius
         if rho < rho0:
-            grad = grad - eta * (1.0 / rho - 1.0 / rho0) / rho**2 * distance_gradient(q, obstacles)
+            grad = grad - eta * (1.0 / rho - 1.0 / rho0) / rho**2 * distance_gradient(
+                q, obstacles
+            )
         norm = float(np.hypot(*grad))
         if norm < 1e-9:
-            return fail(f"local minimum at ({q[0]:.2f}, {q[1]:.2f}): the gradient vanishes {dist:.2f} m from the goal", k)
+            return fail(
+                f"local minimum at ({q[0]:.2f}, {q[1]:.2f}): the gradient vanishes {dist:.2f} m from the goal",
+                k,
+            )
         q = q - step * min(1.0, dist / step) * grad / norm
         if signed_distance(q, obstacles) < need:
             return fail(f"clearance violated at ({q[0]:.2f}, {q[1]:.2f})", k)
         trail.append(q.copy())
-        if k >= stall_window and np.hypot(*(q - trail[-1 - stall_window])) < stall_window * step / 10.0:
+        if (
+            k >= stall_window
+            and np.hypot(*(q - trail[-1 - stall_window])) < stall_window * step / 10.0
+        ):
             return fail(
-                f"local minimum at ({q[0]:.2f}, {q[1]:.2f}): the descent oscillates {dist:.2f} m from the goal", k
+                f"local minimum at ({q[0]:.2f}, {q[1]:.2f}): the descent oscillates {dist:.2f} m from the goal",
+                k,
             )
     return fail(f"iteration limit ({max_iterations}) reached", max_iterations)
 
@@ -209,15 +231,24 @@ def shortcut(points: ArrayLike, obstacles: Obstacles, required: float) -> Array:
     i = 0
     while i < len(p) - 1:
         j = np.arange(i + 1, len(p))
-        ok = segment_clearance(np.repeat(p[i : i + 1], len(j), 0), p[j], obstacles) >= required
-        ok[0] = True  # the input's own segment (guards against round-off on a tight path)
+        ok = (
+            segment_clearance(np.repeat(p[i : i + 1], len(j), 0), p[j], obstacles)
+            >= required
+        )
+        ok[0] = (
+            True  # the input's own segment (guards against round-off on a tight path)
+        )
         i = int(j[np.flatnonzero(ok)[-1]])
         keep.append(i)
     return p[keep]
 
 
 def cut_corners(
-    points: ArrayLike, obstacles: Obstacles, required: float, iterations: int = 3, t: float = 0.25
+    points: ArrayLike,
+    obstacles: Obstacles,
+    required: float,
+    iterations: int = 3,
+    t: float = 0.25,
 ) -> Array:
     """Chaikin corner cutting that keeps clearance ``required``.
 
@@ -268,14 +299,20 @@ def _problem(
     s, g = _as_pose(start), _as_pose(goal)
     need = robot_radius + clearance
     if isinstance(obstacles, ObstacleSet):
-        raise TypeError("pass the obstacles themselves (the planning bounds are computed from them)")
+        raise TypeError(
+            "pass the obstacles themselves (the planning bounds are computed from them)"
+        )
     for name, p in (("start", s), ("goal", g)):
         d = float(signed_distance(p[:2], obstacles))
         if d < need:
-            raise NoPath(f"{name} ({p[0]:.2f}, {p[1]:.2f}) is {d:.2f} m from an obstacle, less than R + c = {need:.2f}")
+            raise NoPath(
+                f"{name} ({p[0]:.2f}, {p[1]:.2f}) is {d:.2f} m from an obstacle, less than R + c = {need:.2f}"
+            )
     if bounds is None:
         # The obstacles' box, the start and the goal, plus room to go round.
-        xmin, ymin, xmax, ymax = bounds_of(obstacles) if obstacles else (s[0], s[1], s[0], s[1])
+        xmin, ymin, xmax, ymax = (
+            bounds_of(obstacles) if obstacles else (s[0], s[1], s[0], s[1])
+        )
         pad = 2.0 * need + 2.0 * resolution
         bounds = (
             min(xmin, s[0], g[0]) - pad,
@@ -283,37 +320,63 @@ def _problem(
             max(xmax, s[0], g[0]) + pad,
             max(ymax, s[1], g[1]) + pad,
         )
-    if not all(bounds[0] + need <= p[0] <= bounds[2] - need and bounds[1] + need <= p[1] <= bounds[3] - need for p in (s, g)):
+    if not all(
+        bounds[0] + need <= p[0] <= bounds[2] - need
+        and bounds[1] + need <= p[1] <= bounds[3] - need
+        for p in (s, g)
+    ):
         raise NoPath("start or goal is outside the planning bounds (minus R + c)")
     packed = obstacle_set(obstacles)
-    return _Problem(s, g, occupancy_grid(packed, bounds, resolution, need), need, packed)
+    return _Problem(
+        s, g, occupancy_grid(packed, bounds, resolution, need), need, packed
+    )
 
 
-def _attach(pb: _Problem, point: Array, radius_cells: int = 3) -> tuple[np.ndarray, Array]:
+def _attach(
+    pb: _Problem, point: Array, radius_cells: int = 3
+) -> tuple[np.ndarray, Array]:
     """Free cells near ``point`` joined to it by a free straight segment: ``(cells (K, 2), distances (K,))``."""
     i0, j0 = pb.grid.cell_of(point)
     r = radius_cells
     ii, jj = np.mgrid[i0 - r : i0 + r + 1, j0 - r : j0 + r + 1]
     cells = np.stack([ii.ravel(), jj.ravel()], axis=1)
     rows, cols = pb.grid.shape
-    inside = (cells[:, 0] >= 0) & (cells[:, 0] < rows) & (cells[:, 1] >= 0) & (cells[:, 1] < cols)
+    inside = (
+        (cells[:, 0] >= 0)
+        & (cells[:, 0] < rows)
+        & (cells[:, 1] >= 0)
+        & (cells[:, 1] < cols)
+    )
     cells = cells[inside]
     cells = cells[pb.grid.free[cells[:, 0], cells[:, 1]]]
     if len(cells) == 0:
         return cells, np.zeros(0)
     centres = pb.grid.centres(cells)
-    ok = segment_clearance(np.repeat(point[None, :2], len(cells), 0), centres, pb.obstacles) >= pb.need
+    ok = (
+        segment_clearance(
+            np.repeat(point[None, :2], len(cells), 0), centres, pb.obstacles
+        )
+        >= pb.need
+    )
     cells, centres = cells[ok], centres[ok]
     return cells, np.linalg.norm(centres - point[:2], axis=1)
 
 
-def _finish(pb: _Problem, cells: np.ndarray, smooth: bool, iterations: int, info: dict[str, float]) -> PlanResult:
+def _finish(
+    pb: _Problem,
+    cells: np.ndarray,
+    smooth: bool,
+    iterations: int,
+    info: dict[str, float],
+) -> PlanResult:
     pts = np.vstack([pb.start[:2], pb.grid.centres(cells), pb.goal[:2]])
     if smooth:
         pts = shortcut(pts, pb.obstacles, pb.need)
         pts = cut_corners(pts, pb.obstacles, pb.need)
     # Drop repeated points (e.g. a start exactly on a cell centre).
-    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12])
+    keep = np.concatenate(
+        [[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12]
+    )
     keep[-1] = True
     pts = pts[keep]
     return PlanResult(True, _poses(pts, pb.start, pb.goal), "", iterations, info)
@@ -340,12 +403,18 @@ def plan_navigation_function(
     nothing: failures come back as ``ok=False`` with the reason.
     """
     try:
-        pb = _problem(start, goal, obstacles, robot_radius, clearance, bounds, resolution)
+        pb = _problem(
+            start, goal, obstacles, robot_radius, clearance, bounds, resolution
+        )
     except NoPath as e:
         return PlanResult(False, np.zeros((0, 3)), str(e))
     goal_cells, goal_d = _attach(pb, pb.goal)
     if len(goal_cells) == 0:
-        return PlanResult(False, np.zeros((0, 3)), "no free grid cell can be joined to the goal (refine the resolution)")
+        return PlanResult(
+            False,
+            np.zeros((0, 3)),
+            "no free grid cell can be joined to the goal (refine the resolution)",
+        )
     gcell = tuple(goal_cells[np.argmin(goal_d)])
     cost = None
     if obstacle_weight > 0.0:
@@ -354,7 +423,11 @@ def plan_navigation_function(
     D = navigation_function(pb.grid, gcell, cost)  # type: ignore[arg-type]
     start_cells, start_d = _attach(pb, pb.start)
     if len(start_cells) == 0:
-        return PlanResult(False, np.zeros((0, 3)), "no free grid cell can be joined to the start (refine the resolution)")
+        return PlanResult(
+            False,
+            np.zeros((0, 3)),
+            "no free grid cell can be joined to the start (refine the resolution)",
+        )
     total = D[start_cells[:, 0], start_cells[:, 1]] + start_d
     k = int(np.argmin(total))
     if not np.isfinite(total[k]):
@@ -366,7 +439,9 @@ def plan_navigation_function(
         )
     cells = descend(D, tuple(start_cells[k]))
     if tuple(cells[-1]) != gcell:  # cannot happen for a Dijkstra field; guard anyway
-        return PlanResult(False, np.zeros((0, 3)), "steepest descent stopped before the goal")
+        return PlanResult(
+            False, np.zeros((0, 3)), "steepest descent stopped before the goal"
+        )
     return _finish(pb, cells, smooth, len(cells), {"cells": float(pb.grid.free.size)})
 
 
@@ -383,15 +458,25 @@ def plan_astar(
 ) -> PlanResult:
     """Optimal 8-connected path on the same configuration-space grid (raw unless ``smooth``)."""
     try:
-        pb = _problem(start, goal, obstacles, robot_radius, clearance, bounds, resolution)
+        pb = _problem(
+            start, goal, obstacles, robot_radius, clearance, bounds, resolution
+        )
     except NoPath as e:
         return PlanResult(False, np.zeros((0, 3)), str(e))
     (sc, sd), (gc, gd) = _attach(pb, pb.start), _attach(pb, pb.goal)
     if len(sc) == 0 or len(gc) == 0:
-        return PlanResult(False, np.zeros((0, 3)), "no free grid cell can be joined to the start or the goal")
+        return PlanResult(
+            False,
+            np.zeros((0, 3)),
+            "no free grid cell can be joined to the start or the goal",
+        )
     cells = astar(pb.grid, tuple(sc[np.argmin(sd)]), tuple(gc[np.argmin(gd)]))
     if cells is None:
-        return PlanResult(False, np.zeros((0, 3)), "the goal is not reachable from the start on the grid")
+        return PlanResult(
+            False,
+            np.zeros((0, 3)),
+            "the goal is not reachable from the start on the grid",
+        )
     return _finish(pb, cells, smooth, len(cells), {})
 
 
@@ -426,8 +511,14 @@ def time_parameterise(
     keep = np.concatenate([[True], np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-12])
     p = p[keep]
     if len(p) == 1:
-        th = float(np.asarray(path, dtype=float)[0, 2]) if np.asarray(path).shape[1] > 2 else 0.0
-        return Trajectory(np.array([t0]), p[:, 0], p[:, 1], np.array([th]), np.zeros(1), np.zeros(1))
+        th = (
+            float(np.asarray(path, dtype=float)[0, 2])
+            if np.asarray(path).shape[1] > 2
+            else 0.0
+        )
+        return Trajectory(
+            np.array([t0]), p[:, 0], p[:, 1], np.array([th]), np.zeros(1), np.zeros(1)
+        )
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     s_vert = np.concatenate([[0.0], np.cumsum(seg)])
     L = s_vert[-1]
@@ -475,6 +566,12 @@ def plan(
 ) -> Trajectory:
     """Plan with the navigation function and time-parameterise; :class:`NoPath` if there is none."""
     path = plan_navigation_function(
-        start, goal, obstacles, robot_radius, clearance, resolution=resolution, bounds=bounds
+        start,
+        goal,
+        obstacles,
+        robot_radius,
+        clearance,
+        resolution=resolution,
+        bounds=bounds,
     ).unwrap()
     return time_parameterise(path, v_max, a_max=a_max, omega_max=omega_max)

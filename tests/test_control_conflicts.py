@@ -9,7 +9,13 @@ import time
 import numpy as np
 import pytest
 
-from control.conflicts import SAFETY_RADIUS, brute_force_pairs, detect_conflicts, neighbour_pairs, resolve
+from control.conflicts import (
+    SAFETY_RADIUS,
+    brute_force_pairs,
+    detect_conflicts,
+    neighbour_pairs,
+    resolve,
+)
 from control.planning import time_parameterise
 from control.tracking import Trajectory
 
@@ -60,11 +66,15 @@ def test_parked_robot_on_the_path_gets_the_later_request_refused():
     b = np.array([[0.0, 0.0], [10.0, 0.0]])
     res = resolve([a, b], v_max=1.0)
     assert res.grants[1].status == "refused" and res.grants[1].speed == 0.0
-    np.testing.assert_allclose(res.grants[1].trajectory.poses[:, :2], [[0.0, 0.0]])  # stays at its start
+    np.testing.assert_allclose(
+        res.grants[1].trajectory.poses[:, :2], [[0.0, 0.0]]
+    )  # stays at its start
 
 
 def test_head_on_until_the_other_turns_away_is_a_delay():
-    a = np.array([[10.0, 0.0], [2.0, 0.0], [2.0, 10.0]])  # comes head-on, turns away 2 m before b's start
+    a = np.array(
+        [[10.0, 0.0], [2.0, 0.0], [2.0, 10.0]]
+    )  # comes head-on, turns away 2 m before b's start
     b = np.array([[0.0, 0.0], [10.0, 0.0]])
     res = resolve([a, b], v_max=[1.0, 20.0])
     g = res.grants[1]
@@ -76,7 +86,10 @@ def test_random_requests_leave_no_conflict():
     rng = np.random.default_rng(7)
     n = 25
     starts = rng.uniform(0, 40, (n, 2))
-    paths = [np.vstack([s, s + rng.uniform(-8, 8, 2), s + rng.uniform(-12, 12, 2)]) for s in starts]
+    paths = [
+        np.vstack([s, s + rng.uniform(-8, 8, 2), s + rng.uniform(-12, 12, 2)])
+        for s in starts
+    ]
     v_max = rng.uniform(1.0, 3.0, n)
     res = resolve(paths, v_max)
     assert res.grants[0].speed == v_max[0]
@@ -108,16 +121,26 @@ def test_neighbour_search_equals_brute_force(seed, radius):
     rng = np.random.default_rng(seed)
     n, T = 60, 40
     # Random walks, some of them crowded around the same place.
-    P = np.cumsum(rng.normal(0, 0.5, (n, T, 2)), axis=1) + rng.uniform(-15, 15, (n, 1, 2)) * (rng.random((n, 1, 1)) < 0.7)
-    np.testing.assert_array_equal(neighbour_pairs(P, radius), brute_force_pairs(P, radius))
+    P = np.cumsum(rng.normal(0, 0.5, (n, T, 2)), axis=1) + rng.uniform(
+        -15, 15, (n, 1, 2)
+    ) * (rng.random((n, 1, 1)) < 0.7)
+    np.testing.assert_array_equal(
+        neighbour_pairs(P, radius), brute_force_pairs(P, radius)
+    )
 
 
 def test_detect_conflicts_finds_the_brute_force_pairs():
     rng = np.random.default_rng(3)
-    trs = [time_parameterise(rng.uniform(0, 12, (3, 2)), rng.uniform(0.5, 2.0)) for _ in range(30)]
+    trs = [
+        time_parameterise(rng.uniform(0, 12, (3, 2)), rng.uniform(0.5, 2.0))
+        for _ in range(30)
+    ]
     found = {(c.i, c.j) for c in detect_conflicts(trs)}
     expected = {
-        (i, j) for i in range(30) for j in range(i + 1, 30) if min_separation(trs[i], trs[j], dt=0.01) < LIMIT - 0.02
+        (i, j)
+        for i in range(30)
+        for j in range(i + 1, 30)
+        if min_separation(trs[i], trs[j], dt=0.01) < LIMIT - 0.02
     }
     assert expected <= found
     for c in detect_conflicts(trs):

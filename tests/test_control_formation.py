@@ -29,7 +29,9 @@ def test_triangle_is_equilateral_behind_the_leader(theta):
     np.testing.assert_allclose(s[:, 2], theta)
     heading = np.array([np.cos(theta), np.sin(theta)])
     rel = s[:, :2] - leader[:2]
-    np.testing.assert_allclose(rel @ heading, -1.5 * np.sqrt(3) / 2)  # both behind, at the same depth
+    np.testing.assert_allclose(
+        rel @ heading, -1.5 * np.sqrt(3) / 2
+    )  # both behind, at the same depth
     left = np.array([-heading[1], heading[0]])
     np.testing.assert_allclose(np.sort(rel @ left), [-0.75, 0.75])  # one on each side
 
@@ -39,7 +41,9 @@ def test_larger_triangle_is_a_triangular_lattice():
     pts = np.vstack([[0, 0], o])
     d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
     np.fill_diagonal(d, np.inf)
-    np.testing.assert_allclose(d.min(1), 2.0)  # every point has a neighbour at the spacing, none closer
+    np.testing.assert_allclose(
+        d.min(1), 2.0
+    )  # every point has a neighbour at the spacing, none closer
     assert len(np.unique(np.round(pts, 9), axis=0)) == 10
 
 
@@ -49,10 +53,14 @@ def test_line_and_column(theta):
     heading = np.array([np.cos(theta), np.sin(theta)])
     line = slots(leader, "line", 4, spacing=2.0)[:, :2]
     np.testing.assert_allclose(line @ heading, 0.0, atol=1e-12)  # abreast
-    np.testing.assert_allclose(np.sort(np.abs(line @ np.array([-heading[1], heading[0]]))), [2, 2, 4, 4])
+    np.testing.assert_allclose(
+        np.sort(np.abs(line @ np.array([-heading[1], heading[0]]))), [2, 2, 4, 4]
+    )
     col = slots(leader, "column", 3, spacing=2.0)[:, :2]
     np.testing.assert_allclose(col @ heading, [-2, -4, -6])  # in file behind
-    np.testing.assert_allclose(np.abs(col @ np.array([-heading[1], heading[0]])), 0.0, atol=1e-12)
+    np.testing.assert_allclose(
+        np.abs(col @ np.array([-heading[1], heading[0]])), 0.0, atol=1e-12
+    )
 
 
 def test_slots_are_vectorised_over_leaders():
@@ -83,8 +91,12 @@ def test_allocation_properties(n_robots, n_slots, seed):
     ranks = rng.permutation(n_robots)
     slot_of = allocate(D, ranks)
     given_slots = slot_of[slot_of >= 0]
-    assert len(np.unique(given_slots)) == len(given_slots)  # a slot to at most one robot
-    assert len(given_slots) == min(n_robots, n_slots)  # nobody left out while a slot is free
+    assert len(np.unique(given_slots)) == len(
+        given_slots
+    )  # a slot to at most one robot
+    assert len(given_slots) == min(
+        n_robots, n_slots
+    )  # nobody left out while a slot is free
     # Rank respected: a robot that prefers another robot's slot is always outranked by that robot.
     robot_of = robots_of_slots(slot_of, n_slots)
     for r in range(n_robots):
@@ -100,5 +112,7 @@ def test_formation_error():
     robots = s[::-1, :2] + np.array([[0.1, 0.0], [0.0, 0.0]])
     slot_of = allocate(slot_distances(robots, s))
     np.testing.assert_array_equal(slot_of, [1, 0])
-    np.testing.assert_allclose(formation_error(robots, s, slot_of), [0.1, 0.0], atol=1e-12)
+    np.testing.assert_allclose(
+        formation_error(robots, s, slot_of), [0.1, 0.0], atol=1e-12
+    )
     assert np.isnan(formation_error(robots, s, np.array([-1, 0]))[0])

@@ -4,11 +4,20 @@ failures when no path exists, and a time parameterisation that respects v_max.""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 from bench.planner import maze, random_discs, u_trap
-from control.geometry import Disc, Polygon, path_clearance, segment_clearance, signed_distance, wall
+from control.geometry import (
+    Disc,
+    Polygon,
+    path_clearance,
+    segment_clearance,
+    signed_distance,
+    wall,
+)
 from control.grid import astar, navigation_function, occupancy_grid
 from control.planning import (
     NoPath,
@@ -26,7 +35,7 @@ def dense_min_distance(path: np.ndarray, obstacles, step: float = 0.01) -> float
     """Independent check: sample every polyline segment every ``step`` m, signed distance of the samples."""
     p = np.asarray(path)[:, :2]
     pts = [p[:1]]
-    for a, b in zip(p[:-1], p[1:]):
+    for a, b in itertools.pairwise(p):
         n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
         pts.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
     return float(signed_distance(np.concatenate(pts), obstacles).min())
@@ -45,7 +54,12 @@ def assert_valid(result, start, goal, obstacles) -> None:
 
 def test_exact_segment_clearance_matches_dense_sampling():
     rng = np.random.default_rng(3)
-    obstacles = [Disc(2, 2, 1), Polygon([[5, 0], [7, 1], [6, 3]]), wall(0, 5, 8, 6), wall(1, -2, 3, -1, 0.3)]
+    obstacles = [
+        Disc(2, 2, 1),
+        Polygon([[5, 0], [7, 1], [6, 3]]),
+        wall(0, 5, 8, 6),
+        wall(1, -2, 3, -1, 0.3),
+    ]
     a, b = rng.uniform(-2, 9, (200, 2)), rng.uniform(-2, 9, (200, 2))
     exact = segment_clearance(a, b, obstacles)
     u = np.linspace(0, 1, 2001)[:, None, None]
@@ -70,7 +84,7 @@ def test_potential_field_reaches_goal_in_open_space():
 
 
 def test_potential_field_reports_local_minimum_in_u_trap():
-    name, obstacles, start, goal, _ = u_trap(np.random.default_rng(0), 12.0)
+    _, obstacles, start, goal, _ = u_trap(np.random.default_rng(0), 12.0)
     r = plan_potential_field(start, goal, obstacles, R, C)
     assert not r.ok
     assert r.reason.startswith("local minimum")
@@ -93,14 +107,19 @@ def test_potential_field_never_loops_forever():
 
 
 def test_navigation_function_has_no_local_minimum():
-    _, obstacles, start, goal, bounds = maze(np.random.default_rng(1), 8.0)
+    _, obstacles, _, goal, bounds = maze(np.random.default_rng(1), 8.0)
     grid = occupancy_grid(obstacles, bounds, 0.1, R + C)
     D = navigation_function(grid, grid.cell_of(goal))
     finite = np.isfinite(D)
     pad = np.pad(D, 1, constant_values=np.inf)
     rows, cols = D.shape
     neigh = np.stack(
-        [pad[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols] for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj]
+        [
+            pad[1 + di : 1 + di + rows, 1 + dj : 1 + dj + cols]
+            for di in (-1, 0, 1)
+            for dj in (-1, 0, 1)
+            if di or dj
+        ]
     ).min(0)
     is_min = finite & (neigh >= D)
     assert np.count_nonzero(is_min) == 1 and is_min[grid.cell_of(goal)]
@@ -114,7 +133,9 @@ def test_navigation_function_plans_are_clear_and_reach_goal(maker, seed):
     assert_valid(r, start, goal, obstacles)
     # Where the thesis' planner gets trapped, this one does not.
     if maker is u_trap:
-        assert plan_potential_field(start, goal, obstacles, R, C).reason.startswith("local minimum")
+        assert plan_potential_field(start, goal, obstacles, R, C).reason.startswith(
+            "local minimum"
+        )
 
 
 @pytest.mark.parametrize("maker", [u_trap, maze])
@@ -124,28 +145,43 @@ def test_length_close_to_astar(maker):
     a = plan_astar(start, goal, obstacles, R, C, bounds=bounds)
     assert a.ok and nf.ok
     assert nf.length <= 1.1 * a.length
-    assert dense_min_distance(a.path, obstacles) >= R + C - 1e-9  # the raw grid path is safe too
+    assert (
+        dense_min_distance(a.path, obstacles) >= R + C - 1e-9
+    )  # the raw grid path is safe too
 
 
 def test_obstacle_weight_keeps_more_clearance_and_stays_valid():
     _, obstacles, start, goal, bounds = u_trap(np.random.default_rng(0), 10.0)
-    plain = plan_navigation_function(start, goal, obstacles, R, C, bounds=bounds, smooth=False)
-    weighted = plan_navigation_function(start, goal, obstacles, R, C, bounds=bounds, smooth=False, obstacle_weight=5.0)
+    plain = plan_navigation_function(
+        start, goal, obstacles, R, C, bounds=bounds, smooth=False
+    )
+    weighted = plan_navigation_function(
+        start, goal, obstacles, R, C, bounds=bounds, smooth=False, obstacle_weight=5.0
+    )
     assert_valid(weighted, start, goal, obstacles)
-    mean_gap = lambda p: signed_distance(p[:, :2], obstacles).mean()  # noqa: E731
+    mean_gap = lambda p: signed_distance(p[:, :2], obstacles).mean()
     assert mean_gap(weighted.path) > mean_gap(plain.path)
 
 
 def test_poses_carry_start_and_goal_headings():
     r = plan_navigation_function((1, 1, 0.3), (6, 4, -2.0), [Disc(3.5, 2.5, 0.8)], R, C)
-    assert r.ok and r.path[0, 2] == pytest.approx(0.3) and r.path[-1, 2] == pytest.approx(-2.0)
+    assert (
+        r.ok
+        and r.path[0, 2] == pytest.approx(0.3)
+        and r.path[-1, 2] == pytest.approx(-2.0)
+    )
 
 
 # ------------------------------------------------------------------ no path
 
 
 def enclosed_goal():
-    box = [wall(8, 0, 8, 10, 0.2), wall(8, 10, 12, 10, 0.2), wall(12, 10, 12, 0, 0.2), wall(12, 0, 8, 0, 0.2)]
+    box = [
+        wall(8, 0, 8, 10, 0.2),
+        wall(8, 10, 12, 10, 0.2),
+        wall(12, 10, 12, 0, 0.2),
+        wall(12, 0, 8, 0, 0.2),
+    ]
     return (1, 5, 0), (10, 5, 0), box
 
 
@@ -161,7 +197,12 @@ def test_no_path_is_a_clear_failure_never_a_partial_success():
 
 def test_gap_narrower_than_robot_is_no_path():
     # Two walls leave a 0.4 m gap: too narrow for a 0.2 m robot keeping 0.1 m.
-    walls = [wall(5, -10, 5, -0.2, 0.1), wall(5, 0.2, 5, 10, 0.1), wall(-1, -10, -1, 10), wall(11, -10, 11, 10)]
+    walls = [
+        wall(5, -10, 5, -0.2, 0.1),
+        wall(5, 0.2, 5, 10, 0.1),
+        wall(-1, -10, -1, 10),
+        wall(11, -10, 11, 10),
+    ]
     with pytest.raises(NoPath):
         plan((2, 0), (8, 0), walls, R, v_max=1.0, clearance=C, bounds=(-1, -10, 11, 10))
 
@@ -186,7 +227,9 @@ def test_astar_on_grid_is_optimal_in_open_space():
 @pytest.mark.parametrize(("a_max", "omega_max"), [(None, None), (0.5, 1.0)])
 def test_time_parameterisation_respects_limits(a_max, omega_max):
     _, obstacles, start, goal, bounds = u_trap(np.random.default_rng(0), 10.0)
-    path = plan_navigation_function(start, goal, obstacles, R, C, bounds=bounds).unwrap()
+    path = plan_navigation_function(
+        start, goal, obstacles, R, C, bounds=bounds
+    ).unwrap()
     v_max = 1.5
     tr = time_parameterise(path, v_max, a_max=a_max, omega_max=omega_max)
     assert np.all(np.diff(tr.t) > 0)
@@ -194,7 +237,9 @@ def test_time_parameterisation_respects_limits(a_max, omega_max):
     # Actual speed between samples never exceeds v_max; the samples follow the path.
     dist = np.hypot(np.diff(tr.x), np.diff(tr.y))
     assert np.all(dist / np.diff(tr.t) <= v_max + 1e-9)
-    assert dist.sum() == pytest.approx(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum())
+    assert dist.sum() == pytest.approx(
+        np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum()
+    )
     # Interpolated positions stay on the path, hence keep its clearance.
     pose, _, _ = tr.at(np.linspace(tr.t[0], tr.t[-1], 3000))
     assert dense_min_distance(pose, obstacles) >= R + C - 1e-9
