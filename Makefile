@@ -33,6 +33,8 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --peers-python $(PEERS)/bin/python
 	$(BIN)/python bench/presence.py
 	$(BIN)/python bench/roles.py --suite
+	$(BIN)/python bench/world.py --suite
+	$(BIN)/python bench/planner.py
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python

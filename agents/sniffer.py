@@ -5,7 +5,7 @@ run's error key. A message sent to several receivers is one delivery per
 receiver, so it shows once per receiver (``a -> b`` then ``a -> c``), the way
 JADE's sniffer draws one arrow each. Once subscribed it holds a liveliness
 token at ``robotopia/<run>/sniffer/<id>``: a program that sees that token knows
-the sniffer will see what it sends next.
+the sniffer will see what *it* sends next (other sessions may learn a moment later).
 """
 
 from __future__ import annotations

@@ -154,15 +154,25 @@ async def test_sniffer_prints_the_messages_of_a_run(processes, router, router_bu
     sniffer = processes.spawn("sniffer", ["python", "launch.py", "sniff", "--run-id", run_id, "--connect", router],
                               stdout_pipe=True)
     await me.presence.wait_for("ping", timeout=20)
-    # The sniffer's token is its readiness handshake: once seen, it sees what follows.
+    # The sniffer's token says its subscription reached *our* session; the ping agent's session may learn
+    # of it a moment later, so the reply of the first exchange can go unseen: exchange until both show.
     async with asyncio.timeout(20):
         while not await router_bus.alive(f"{keys.run_prefix(run_id)}/sniffer/*"):
             await asyncio.sleep(0.05)
-    await request(me, "ping", "ping", performative=Performative.QUERY_REF, timeout=10, conversation_id="sniffed")
-    line_query = await asyncio.to_thread(processes.read_line, "sniffer", "query-ref", 20)
-    line_reply = await asyncio.to_thread(processes.read_line, "sniffer", "inform", 20)
-    assert "tester -> ping" in line_query and "[sniffed]" in line_query and "'ping'" in line_query
-    assert "ping -> tester" in line_reply and "'pong'" in line_reply
+    for attempt in range(20):
+        conversation = f"sniffed-{attempt}"
+        await request(me, "ping", "ping", performative=Performative.QUERY_REF, timeout=10,
+                      conversation_id=conversation)
+        try:
+            line_query = await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 5)
+            line_reply = await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 1)
+        except TimeoutError:
+            continue
+        break
+    else:
+        raise AssertionError("the sniffer never showed a whole exchange")
+    assert "query-ref" in line_query and "tester -> ping" in line_query and "'ping'" in line_query
+    assert "inform" in line_reply and "ping -> tester" in line_reply and "'pong'" in line_reply
     assert sniffer.poll() is None
 
 
