@@ -40,7 +40,15 @@ from numpy.typing import ArrayLike, NDArray
 
 Shape = Literal["triangle", "line", "column"]
 
-__all__ = ["allocate", "allocate_serial", "formation_error", "offsets", "slots"]
+__all__ = [
+    "allocate",
+    "allocate_serial",
+    "formation_error",
+    "offsets",
+    "robots_of_slots",
+    "slot_distances",
+    "slots",
+]
 
 
 def offsets(shape: Shape, n: int, spacing: float) -> NDArray[np.float64]:

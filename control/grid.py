@@ -35,12 +35,13 @@ on the grid, the reference of the benchmark.
 from __future__ import annotations
 
 import heapq
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from control.geometry import Array, Obstacles, signed_distance
+from control.geometry import Array, Obstacle, bounds_of, signed_distance
 
 SQRT2 = float(np.sqrt(2.0))
 #: 8-neighbourhood: (di, dj, step length in cells).
@@ -59,7 +60,7 @@ class OccupancyGrid:
     origin: tuple[float, float]
     resolution: float
     free: NDArray[np.bool_]  # (rows, cols)
-    distance: Array  # exact signed obstacle distance at each cell centre
+    distance: Array  # signed obstacle distance at each cell centre, capped (see occupancy_grid)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -84,37 +85,60 @@ class OccupancyGrid:
 
 
 def occupancy_grid(
-    obstacles: Obstacles,
+    obstacles: Sequence[Obstacle],
     bounds: tuple[float, float, float, float],
     resolution: float,
     inflation: float,
+    reach: float = 0.0,
 ) -> OccupancyGrid:
     """Grid over ``bounds = (xmin, ymin, xmax, ymax)``; free iff ``d(centre) >= inflation + h/√2``.
 
     Cells whose robot disc would leave the bounds are occupied too, so the
-    bounds act as a wall.
+    bounds act as a wall.  Each obstacle is only evaluated on the cells of its
+    bounding box grown by ``cap = inflation + h/√2 + reach``: ``distance`` is
+    exact where it is below ``cap`` and ``cap`` elsewhere (all a planner needs,
+    at a cost that grows with the obstacles' size, not with the grid's).
     """
     xmin, ymin, xmax, ymax = bounds
-    cols = max(1, int(np.ceil((xmax - xmin) / resolution)))
-    rows = max(1, int(np.ceil((ymax - ymin) / resolution)))
-    xs = xmin + (np.arange(cols) + 0.5) * resolution
-    ys = ymin + (np.arange(rows) + 0.5) * resolution
+    h = resolution
+    cols = max(1, int(np.ceil((xmax - xmin) / h)))
+    rows = max(1, int(np.ceil((ymax - ymin) / h)))
+    xs = xmin + (np.arange(cols) + 0.5) * h
+    ys = ymin + (np.arange(rows) + 0.5) * h
+    margin = inflation + h / SQRT2
+    cap = margin + reach
+    d = np.full((rows, cols), cap)
+    for o in obstacles:
+        lo_x, lo_y, hi_x, hi_y = bounds_of([o])
+        j0, j1 = np.searchsorted(xs, [lo_x - cap, hi_x + cap])
+        i0, i1 = np.searchsorted(ys, [lo_y - cap, hi_y + cap])
+        if j0 < j1 and i0 < i1:
+            X, Y = np.meshgrid(xs[j0:j1], ys[i0:i1])
+            local = signed_distance(np.stack([X, Y], axis=-1), [o])
+            d[i0:i1, j0:j1] = np.minimum(d[i0:i1, j0:j1], local)
     X, Y = np.meshgrid(xs, ys)
-    d = signed_distance(np.stack([X, Y], axis=-1), obstacles)
-    margin = inflation + resolution / SQRT2
     to_border = np.minimum.reduce([X - xmin, xmax - X, Y - ymin, ymax - Y])
     free = (d >= margin) & (to_border >= inflation)
-    return OccupancyGrid((xmin, ymin), resolution, free, d)
+    return OccupancyGrid((xmin, ymin), h, free, d)
 
 
 def navigation_function(
-    grid: OccupancyGrid, goal: tuple[int, int], cell_cost: Array | None = None
+    grid: OccupancyGrid,
+    goal: tuple[int, int],
+    cell_cost: Array | None = None,
+    stop_at: Sequence[tuple[int, int]] | None = None,
 ) -> Array:
     """Dijkstra wavefront ``D`` (in metres) from ``goal`` over free cells; ``inf`` where unreachable.
 
     ``cell_cost (rows, cols) >= 1`` optionally multiplies the length of a step
     entering a cell (e.g. to prefer cells far from obstacles); ``D`` stays
     free of local minima for any positive cost.
+
+    ``stop_at``: stop the wavefront once these cells are settled (a single
+    query needs no more).  ``D`` is then exact on every cell with
+    ``D <= max D(stop_at)`` and an upper bound (or ``inf``) elsewhere, which
+    keeps steepest descent from the ``stop_at`` cells exact: it only visits
+    lower, settled cells.
     """
     rows, cols = grid.shape
     free = grid.free.ravel()
@@ -129,14 +153,19 @@ def navigation_function(
         return D.reshape(rows, cols)
     D[g] = 0.0
     heap = [(0.0, g)]
-    done = np.zeros(rows * cols, dtype=bool)
     # Python lists are much faster than numpy scalars in this inner loop.
     D_l, free_l, cost_l = D.tolist(), free.tolist(), cost.tolist()
+    done = [False] * (rows * cols)
+    pending = {i * cols + j for i, j in stop_at} if stop_at is not None else set()
     while heap:
         dk, k = heapq.heappop(heap)
         if done[k]:
             continue
         done[k] = True
+        if stop_at is not None:
+            pending.discard(k)
+            if not pending:
+                break
         i, j = divmod(k, cols)
         for di, dj, step in NEIGHBOURS:
             ni, nj = i + di, j + dj

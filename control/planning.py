@@ -40,7 +40,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from control.geometry import (
     Array,
@@ -219,26 +219,48 @@ def plan_potential_field(
 
 
 def shortcut(points: ArrayLike, obstacles: Obstacles, required: float) -> Array:
-    """Greedy string pulling: keep the farthest vertex reachable by a straight free segment.
+    """String pulling: from each kept vertex jump to a far vertex reachable by a free chord.
 
-    From vertex ``i`` all chords ``[p_i, p_j], j > i`` are checked at once
-    (exact segment clearance ``>= required``); the largest free ``j`` is kept.
-    ``j = i + 1`` is always free for an input path that is itself free.
+    Two passes, both keeping only chords whose exact segment clearance is
+    ``>= required`` (``[p_i, p_{i+1}]`` is taken as free: the input path is).
+
+    1. Galloping on the dense input: from ``i`` test ``j = i + 1, i + 2, i + 4, …``
+       at once, then bisect between the last free and the first blocked
+       offset — ``O(log N)`` chords per kept vertex instead of ``O(N)``.
+    2. Greedy on the (short) result: from ``i`` all later vertices are tested
+       at once and the farthest free one is kept.
     """
     p = np.asarray(points, dtype=float)[:, :2]
     obstacles = obstacle_set(obstacles)
-    keep = [0]
-    i = 0
+
+    def free(i: int, js: NDArray[np.int64]) -> NDArray[np.bool_]:
+        src = np.repeat(p[i : i + 1], len(js), 0)
+        return (js == i + 1) | (segment_clearance(src, p[js], obstacles) >= required)
+
+    keep, i, n = [0], 0, len(p)
+    while i < n - 1:
+        steps = 2 ** np.arange(int(np.log2(n - 1 - i)) + 1)
+        ok = free(i, i + steps)
+        if ok.all():
+            lo, hi = (
+                int(steps[-1]),
+                n - i,
+            )  # last free offset, first offset known blocked (or past the end)
+            if free(i, np.array([n - 1]))[0]:
+                lo = hi = n - 1 - i
+        else:
+            k = int(np.argmin(ok))  # first blocked offset
+            lo, hi = int(steps[k - 1]), int(steps[k])
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if free(i, np.array([i + mid]))[0] else (lo, mid)
+        i += lo
+        keep.append(i)
+    p = p[keep]
+    keep, i = [0], 0
     while i < len(p) - 1:
         j = np.arange(i + 1, len(p))
-        ok = (
-            segment_clearance(np.repeat(p[i : i + 1], len(j), 0), p[j], obstacles)
-            >= required
-        )
-        ok[0] = (
-            True  # the input's own segment (guards against round-off on a tight path)
-        )
-        i = int(j[np.flatnonzero(ok)[-1]])
+        i = int(j[np.flatnonzero(free(i, j))[-1]])
         keep.append(i)
     return p[keep]
 
@@ -295,6 +317,7 @@ def _problem(
     clearance: float,
     bounds: tuple[float, float, float, float] | None,
     resolution: float,
+    reach: float = 0.0,
 ) -> _Problem:
     s, g = _as_pose(start), _as_pose(goal)
     need = robot_radius + clearance
@@ -326,10 +349,8 @@ def _problem(
         for p in (s, g)
     ):
         raise NoPath("start or goal is outside the planning bounds (minus R + c)")
-    packed = obstacle_set(obstacles)
-    return _Problem(
-        s, g, occupancy_grid(packed, bounds, resolution, need), need, packed
-    )
+    grid = occupancy_grid(obstacles, bounds, resolution, need, reach)
+    return _Problem(s, g, grid, need, obstacle_set(obstacles))
 
 
 def _attach(
@@ -403,8 +424,9 @@ def plan_navigation_function(
     nothing: failures come back as ``ok=False`` with the reason.
     """
     try:
+        reach = influence if obstacle_weight > 0.0 else 0.0
         pb = _problem(
-            start, goal, obstacles, robot_radius, clearance, bounds, resolution
+            start, goal, obstacles, robot_radius, clearance, bounds, resolution, reach
         )
     except NoPath as e:
         return PlanResult(False, np.zeros((0, 3)), str(e))
@@ -420,7 +442,6 @@ def plan_navigation_function(
     if obstacle_weight > 0.0:
         gap = pb.grid.distance - pb.need
         cost = 1.0 + obstacle_weight * np.clip(1.0 - gap / influence, 0.0, 1.0)
-    D = navigation_function(pb.grid, gcell, cost)  # type: ignore[arg-type]
     start_cells, start_d = _attach(pb, pb.start)
     if len(start_cells) == 0:
         return PlanResult(
@@ -428,6 +449,8 @@ def plan_navigation_function(
             np.zeros((0, 3)),
             "no free grid cell can be joined to the start (refine the resolution)",
         )
+    stop = [(int(i), int(j)) for i, j in start_cells]
+    D = navigation_function(pb.grid, gcell, cost, stop_at=stop)  # type: ignore[arg-type]
     total = D[start_cells[:, 0], start_cells[:, 1]] + start_d
     k = int(np.argmin(total))
     if not np.isfinite(total[k]):

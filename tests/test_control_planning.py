@@ -18,7 +18,7 @@ from control.geometry import (
     signed_distance,
     wall,
 )
-from control.grid import astar, navigation_function, occupancy_grid
+from control.grid import astar, descend, navigation_function, occupancy_grid
 from control.planning import (
     NoPath,
     plan,
@@ -256,3 +256,14 @@ def test_plan_returns_trajectory_in_clearance():
     tr = plan(start, goal, obstacles, R, v_max=2.0, clearance=C, bounds=bounds)
     assert path_clearance(tr.poses, obstacles) >= R + C - 1e-9
     np.testing.assert_allclose(tr.poses[-1, :2], goal[:2])
+
+
+def test_wavefront_stopped_at_the_start_descends_like_the_full_field():
+    _, obstacles, start, goal, bounds = maze(np.random.default_rng(5), 10.0)
+    grid = occupancy_grid(obstacles, bounds, 0.1, R + C)
+    g, s = grid.cell_of(goal), grid.cell_of(start)
+    full = navigation_function(grid, g)
+    stopped = navigation_function(grid, g, stop_at=[s])
+    assert np.count_nonzero(np.isfinite(stopped)) <= np.count_nonzero(np.isfinite(full))
+    np.testing.assert_array_equal(descend(stopped, s), descend(full, s))
+    assert stopped[s] == pytest.approx(full[s])
