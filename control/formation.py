@@ -47,6 +47,7 @@ __all__ = [
     "offsets",
     "robots_of_slots",
     "slot_distances",
+    "slot_to_robot",
     "slots",
 ]
 
@@ -123,6 +124,14 @@ def robots_of_slots(slot_of: ArrayLike, n_slots: int) -> NDArray[np.int64]:
     has = so >= 0
     robot_of[so[has]] = np.flatnonzero(has)
     return robot_of
+
+
+def slot_to_robot(
+    distances: ArrayLike, ranks: ArrayLike | None = None
+) -> NDArray[np.int64]:
+    """The allocation read per slot: ``robot_of[s]`` (``-1`` for an empty slot), see :func:`allocate`."""
+    D = np.asarray(distances, dtype=float)
+    return robots_of_slots(allocate(D, ranks), D.shape[1])
 
 
 def allocate_serial(

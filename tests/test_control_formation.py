@@ -15,6 +15,7 @@ from control.formation import (
     offsets,
     robots_of_slots,
     slot_distances,
+    slot_to_robot,
     slots,
 )
 
@@ -81,6 +82,7 @@ def test_contested_slot_goes_to_the_higher_rank_and_the_loser_reclaims():
     D = np.array([[1.0, 5.0, 9.0], [2.0, 3.0, 9.0]])
     slot_of = allocate(D, ranks=[1, 0])
     assert slot_of.tolist() == [1, 0]
+    assert slot_to_robot(D, ranks=[1, 0]).tolist() == [1, 0, -1]
 
 
 @settings(max_examples=300, deadline=None)
