@@ -12,7 +12,8 @@ import importlib
 import logging
 import os
 import signal
-from collections.abc import Coroutine, Sequence
+from collections.abc import Callable, Coroutine, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +50,19 @@ def run(main: Coroutine[Any, Any, Any]) -> Any:
         return runner.run(main)
 
 
+@contextmanager
+def on_signals(callback: Callable[[], None]) -> Iterator[None]:
+    """Call ``callback`` on SIGTERM / SIGINT while the block runs (a clean stop, not a traceback)."""
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, callback)
+    try:
+        yield
+    finally:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            loop.remove_signal_handler(sig)
+
+
 def load_class(path: str) -> type[Agent]:
     """Import ``module:Class`` and check it is an :class:`Agent`."""
     module_name, sep, class_name = path.partition(":")
@@ -76,23 +90,19 @@ async def run_agents(specs: Sequence[AgentSpec], run_id: str, options: ZenohOpti
     names = [a.name for a in agents]
     if len(set(names)) != len(names):
         raise ValueError(f"agent names must be unique in a container, got {names}")
-    loop = asyncio.get_running_loop()
 
     def stop_all() -> None:
         for agent in agents:
             agent.stop()
 
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        loop.add_signal_handler(sig, stop_all)
-    bus = Bus.open(options)
-    try:
-        async with asyncio.TaskGroup() as group:
-            for agent in agents:
-                group.create_task(_run_one(agent, bus, stop_all), name=agent.name)
-    finally:
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            loop.remove_signal_handler(sig)
-        bus.close()
+    with on_signals(stop_all):
+        bus = Bus.open(options)
+        try:
+            async with asyncio.TaskGroup() as group:
+                for agent in agents:
+                    group.create_task(_run_one(agent, bus, stop_all), name=agent.name)
+        finally:
+            bus.close()
 
 
 async def _run_one(agent: Agent, bus: Bus, stop_all: Any) -> None:
@@ -106,13 +116,11 @@ async def _run_one(agent: Agent, bus: Bus, stop_all: Any) -> None:
 async def run_router(options: ZenohOptions, on_ready: Any = None) -> None:
     """A Zenoh router in this process, until SIGTERM / SIGINT; ``on_ready()`` once it listens."""
     stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        loop.add_signal_handler(sig, stop.set)
-    bus = Bus.open(options)
-    try:
-        if on_ready is not None:
-            on_ready()
-        await stop.wait()
-    finally:
-        bus.close()
+    with on_signals(stop.set):
+        bus = Bus.open(options)
+        try:
+            if on_ready is not None:
+                on_ready()
+            await stop.wait()
+        finally:
+            bus.close()

@@ -11,13 +11,12 @@ from __future__ import annotations
 import argparse
 import asyncio
 import logging
-import signal
 import sys
 from pathlib import Path
 
 from agents.__main__ import add_zenoh_arguments, zenoh_options
 from agents.processes import ROOT
-from agents.runner import run
+from agents.runner import on_signals, run
 from agents.transport import Bus, ZenohOptions
 from world.process import Settings, WorldProcess, load_scenario, world_from_scenario
 from world.recording import Recorder
@@ -26,14 +25,13 @@ from world.recording import Recorder
 async def serve(run_id: str, options: ZenohOptions, settings: Settings, scenario: Path | None,
                 recorder: Recorder | None) -> None:
     stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        loop.add_signal_handler(sig, stop.set)
-    bus = Bus.open(options)
-    try:
-        await WorldProcess(bus, run_id, world_from_scenario(load_scenario(scenario)), settings, recorder).run(stop)
-    finally:
-        bus.close()
+    with on_signals(stop.set):
+        bus = Bus.open(options)
+        try:
+            await WorldProcess(bus, run_id, world_from_scenario(load_scenario(scenario)), settings,
+                               recorder).run(stop)
+        finally:
+            bus.close()
 
 
 def main(argv: list[str] | None = None) -> int:
