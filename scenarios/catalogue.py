@@ -1,0 +1,129 @@
+"""The scenarios shipped in ``specs/scenarios/``: find, load and check them; look one up by name.
+
+:func:`load_file` is the one entry point that runs every check (see :mod:`scenarios.model`), including
+the organisation's: the specification must validate and its roles must be playable by the scenario's
+robots plus one ``supervisor`` agent (the RoleManager's own solver decides). Robots the organisation
+leaves without a role are not an error (the solver may need fewer agents than the scenario has) but
+are reported as warnings, because such robots would only stand still.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from institution.roles import Infeasible, solve
+from institution.spec.model import GroupSpec, OrganisationSpec
+from institution.spec.validate import all_scenes, validate
+from scenarios.model import Problem, ScenarioError, ScenarioFile, check_world, parse
+
+#: Where the shipped scenarios live (``specs/scenarios`` at the repository root).
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "specs" / "scenarios"
+#: The agent that plays the supervisor's role next to the robots.
+SUPERVISOR = "supervisor"
+
+
+@dataclass
+class Entry:
+    """A scenario that passed every check, where it came from, and what deserves a look."""
+
+    path: Path
+    scenario: ScenarioFile
+    spec: OrganisationSpec
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+
+def load_file(path: str | Path) -> Entry:
+    """Parse and check one scenario file; :class:`ScenarioError` lists every problem (file, field, message)."""
+    path = Path(path)
+    scenario = parse(path)
+    problems = check_world(scenario)
+    if scenario.name != path.stem:
+        problems.append(Problem("name", f"{scenario.name!r} differs from the file's name {path.stem!r}: "
+                                        "rename one (run NAME finds the file by its name)"))
+    spec, more, warnings = check_organisation(scenario, path)
+    problems += more
+    if problems or spec is None:
+        raise ScenarioError(str(path), problems)
+    return Entry(path=path, scenario=scenario, spec=spec, warnings=warnings)
+
+
+def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec | None, list[Problem], list[str]]:
+    """The specification, the problems that forbid running the scenario with it, and warnings."""
+    where = "organisation"
+    spec_path = s.organisation_path(source)
+    if not spec_path.is_file():
+        return None, [Problem(where, f"{s.organisation!r} is not a file (resolved to {spec_path}); give the "
+                                     "specification's path relative to the scenario file")], []
+    spec, spec_problems = validate(spec_path)
+    if spec_problems or spec is None:
+        first = "; ".join(str(p) for p in spec_problems[:3])
+        return None, [Problem(where, f"{s.organisation!r} is not a valid specification ({len(spec_problems)} "
+                                     f"problem(s), e.g. {first}); run: python launch.py validate {spec_path}")], []
+    problems: list[Problem] = []
+    warnings: list[str] = []
+    robots = [r.name for r in s.robots]
+    if SUPERVISOR in robots:
+        problems.append(Problem("robots", f"a robot is named {SUPERVISOR!r}, the supervisor agent's name: rename it"))
+    try:
+        assignment = solve(spec.structural, robots + [SUPERVISOR])
+    except Infeasible as e:
+        problems.append(Problem("robots", f"the roles of {s.organisation!r} cannot be played by these "
+                                          f"{len(robots)} robot(s) and {SUPERVISOR!r}: {e}"))
+    else:
+        playing = {a.agent for a in assignment.assignment}
+        idle = [name for name in robots if name not in playing]
+        if idle:
+            warnings.append(f"{len(idle)} robot(s) play no role in {s.organisation!r} and would stand still: "
+                            f"{_shorten(idle)}")
+    transitions = {t.id for scene in all_scenes(spec.contextual.scenes) for t in scene.transitions}
+    for robot, ids in s.expected.transitions.items():
+        for k, tid in enumerate(ids):
+            if tid not in transitions:
+                problems.append(Problem(f"expected.transitions.{robot}[{k}]",
+                                        f"{s.organisation!r} has no transition {tid!r}"))
+    if s.mode == "heterogeneous":
+        groups = _group_ids(spec.structural.root)
+        for i, r in enumerate(s.robots):
+            if r.group is not None and r.group not in groups:
+                problems.append(Problem(f"robots[{i}].group", f"{s.organisation!r} has no group {r.group!r} "
+                                                              f"(it has {', '.join(sorted(groups))})"))
+    return spec, problems, warnings
+
+
+def _group_ids(root: GroupSpec | None) -> set[str]:
+    return set() if root is None else {g.id for g in root.walk()}
+
+
+def _shorten(names: list[str], keep: int = 5) -> str:
+    return ", ".join(names[:keep]) + (f" ... (+{len(names) - keep})" if len(names) > keep else "")
+
+
+def discover(directory: str | Path = SCENARIO_DIR) -> tuple[list[Entry], list[ScenarioError]]:
+    """Every ``*.json`` of ``directory``, by name: those that load, and the errors of those that do not."""
+    entries: list[Entry] = []
+    errors: list[ScenarioError] = []
+    for path in sorted(Path(directory).glob("*.json")):
+        try:
+            entries.append(load_file(path))
+        except ScenarioError as e:
+            errors.append(e)
+    return sorted(entries, key=lambda e: e.name), errors
+
+
+def load(name_or_path: str | Path, directory: str | Path = SCENARIO_DIR) -> Entry:
+    """A scenario by name (``warehouse``: ``<directory>/warehouse.json``) or by path to its file."""
+    text = str(name_or_path)
+    candidate = Path(text)
+    if candidate.suffix == ".json" or candidate.is_file():
+        return load_file(candidate)
+    path = Path(directory) / f"{text}.json"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in Path(directory).glob("*.json"))) or "none"
+        raise ScenarioError(text, [Problem("(name)", f"no scenario named {text!r} in {directory} "
+                                                     f"(known: {known}); or give the path to a .json file")])
+    return load_file(path)
