@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from institution.roles import Infeasible, solve
-from institution.spec.model import GroupSpec, OrganisationSpec
+from institution.roles import Assignment, Infeasible, solve
+from institution.spec.model import GroupSpec, OrganisationSpec, RoleDef
 from institution.spec.validate import all_scenes, validate
 from scenarios.model import Problem, ScenarioError, ScenarioFile, check_world, parse
 
@@ -21,6 +21,9 @@ from scenarios.model import Problem, ScenarioError, ScenarioFile, check_world, p
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "specs" / "scenarios"
 #: The agent that plays the supervisor's role next to the robots.
 SUPERVISOR = "supervisor"
+#: The roles the navigation specifications (specs/nav-*.xml) give the supervisor and formation leaders.
+SUPERVISOR_ROLE = "rSupervisor"
+LEADER_ROLE = "rLeader"
 
 
 @dataclass
@@ -70,11 +73,14 @@ def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec 
     if SUPERVISOR in robots:
         problems.append(Problem("robots", f"a robot is named {SUPERVISOR!r}, the supervisor agent's name: rename it"))
     try:
-        assignment = solve(spec.structural, robots + [SUPERVISOR])
+        # the solver fills roles in the order agents are given: the supervisor first takes rSupervisor,
+        # then the robots in file order (a formation's leader before its followers)
+        assignment = solve(spec.structural, [SUPERVISOR] + robots)
     except Infeasible as e:
         problems.append(Problem("robots", f"the roles of {s.organisation!r} cannot be played by these "
                                           f"{len(robots)} robot(s) and {SUPERVISOR!r}: {e}"))
     else:
+        problems += _check_assignment(s, spec, assignment)
         playing = {a.agent for a in assignment.assignment}
         idle = [name for name in robots if name not in playing]
         if idle:
@@ -93,6 +99,44 @@ def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec 
                 problems.append(Problem(f"robots[{i}].group", f"{s.organisation!r} has no group {r.group!r} "
                                                               f"(it has {', '.join(sorted(groups))})"))
     return spec, problems, warnings
+
+
+def _check_assignment(s: ScenarioFile, spec: OrganisationSpec, assignment: Assignment) -> list[Problem]:
+    """The supervisor plays rSupervisor; a leader plays a leader role, in its own group."""
+    problems: list[Problem] = []
+    roles = spec.structural.roles
+    held: dict[str, list[tuple[str, str]]] = {}
+    for a in assignment.assignment:
+        held.setdefault(a.agent, []).append((a.role, a.group))
+    if any(role != SUPERVISOR_ROLE for role, _ in held.get(SUPERVISOR, [])) or SUPERVISOR not in held:
+        problems.append(Problem("organisation", f"{s.organisation!r} does not give {SUPERVISOR!r} exactly the "
+                                                f"role {SUPERVISOR_ROLE!r} (it gives {held.get(SUPERVISOR, [])})"))
+    for i, r in enumerate(s.robots):
+        mine = held.get(r.name, [])
+        if r.leader and LEADER_ROLE in roles and not any(_is_a(roles, role, LEADER_ROLE) for role, _ in mine):
+            problems.append(Problem(f"robots[{i}].leader", f"the organisation makes {r.name!r} play {mine}, not a "
+                                                           f"{LEADER_ROLE} role: list each leader before its "
+                                                           "followers"))
+        if s.mode == "heterogeneous" and r.group is not None and not any(
+                g.split("/")[-1] == r.group for _, g in mine):
+            problems.append(Problem(f"robots[{i}].group", f"the organisation puts {r.name!r} in "
+                                                          f"{sorted({g for _, g in mine})}, not {r.group!r}: "
+                                                          "list the robots group by group, as the groups are "
+                                                          "in the specification"))
+    return problems
+
+
+def _is_a(roles: dict[str, RoleDef], role: str, ancestor: str) -> bool:
+    """``role`` is ``ancestor`` or inherits from it (Moise ``<extends>``)."""
+    seen, todo = set(), [role]
+    while todo:
+        r = todo.pop()
+        if r == ancestor:
+            return True
+        if r in roles and r not in seen:
+            seen.add(r)
+            todo += roles[r].extends
+    return False
 
 
 def _group_ids(root: GroupSpec | None) -> set[str]:
