@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from world.core import Disc, Wall, World, ragged_arange
+from world.core import Disc, Wall, World, _Grid, _loop_path, _loop_position, ragged_arange
 
 
 def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float = 1.5) -> World:
@@ -152,3 +152,36 @@ def test_large_world_stays_consistent_with_brute_force_on_a_sample():
         d[i] = np.inf
         expected = set(np.flatnonzero(d <= world.sensor_range).tolist())
         assert set(s.robot_other[s.robot_offsets[i]:s.robot_offsets[i + 1]].tolist()) == expected
+
+
+@pytest.mark.parametrize("spread", [False, True])
+def test_grid_neighbours_are_the_3x3_box_query_dense_table_or_binary_search(spread):
+    world = random_world(7, n=300, side=30.0)
+    if spread:  # two clusters far apart: too many empty cells for the dense table
+        world.pose[:150, :2] += 1e5
+    grid = _Grid(world.pose[:, :2], world.cell_size())
+    assert (grid.start is None) == spread
+    qi, qj = grid.neighbours()
+    bi, bj = grid.query(grid.cells - 1, grid.cells + 1)
+    assert np.array_equal(qi, bi) and np.array_equal(qj, bj)
+    s = world.sense()
+    robots, *_ = brute(world)
+    assert set(zip(s.robot_observer.tolist(), s.robot_other.tolist())) == robots
+
+
+def test_cached_loop_path_is_loop_position_and_follows_edited_waypoints():
+    rng = np.random.default_rng(3)
+    disc = Disc("loop", 0.0, 0.0, 0.5, waypoints=[tuple(p) for p in rng.uniform(-5, 5, (5, 2))], speed=1.0)
+    for s in rng.uniform(0, 100, 200).tolist() + [0.0]:
+        assert _loop_path(disc).position(s) == _loop_position(np.asarray(disc.waypoints, float), s)
+    disc.waypoints[2] = (9.0, 9.0)  # edited in place: the cache notices
+    assert _loop_path(disc).position(7.0) == _loop_position(np.asarray(disc.waypoints, float), 7.0)
+
+
+def test_a_lasting_wall_contact_counts_once():
+    world = World(sensor_range=1.0)
+    world.add_robot("a", 0.0, 0.1, 0.0, radius=0.2)
+    world.walls = [Wall("w", -5, 0, 5, 0)]
+    for _ in range(10):
+        world.step(0.1, [1.0], [0.0])
+    assert world.metrics.collisions_obstacle.tolist() == [1]

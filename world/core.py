@@ -33,6 +33,7 @@ Everything within ``h`` of a robot is found; nothing farther is looked at.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -93,6 +94,42 @@ def _loop_position(waypoints: FloatArray, s: float) -> tuple[float, float, float
     direction = (ends[k] - waypoints[k]) / max(lengths[k], 1e-12)
     point = waypoints[k] + direction * (s - cumulative[k])
     return float(point[0]), float(point[1]), float(direction[0]), float(direction[1])
+
+
+class _LoopPath:
+    """A closed polyline's geometry, computed once (as :func:`_loop_position` does) and read per step in plain floats.
+
+    ``position(s)`` is ``_loop_position(waypoints, s)``, the same arithmetic
+    without rebuilding the arrays each step.
+    """
+
+    def __init__(self, waypoints: FloatArray):
+        ends = np.roll(waypoints, -1, axis=0)
+        lengths = np.linalg.norm(ends - waypoints, axis=1)
+        self.total = float(lengths.sum())
+        self.first = (float(waypoints[0, 0]), float(waypoints[0, 1]))
+        self.cumulative = np.concatenate(([0.0], np.cumsum(lengths))).tolist()
+        direction = (ends - waypoints) / np.maximum(lengths, 1e-12)[:, None]
+        self.segments = [(float(p[0]), float(p[1]), float(d[0]), float(d[1]), c)
+                         for p, d, c in zip(waypoints, direction, self.cumulative)]
+
+    def position(self, s: float) -> tuple[float, float, float, float]:
+        if self.total <= 0.0:
+            return self.first[0], self.first[1], 0.0, 0.0
+        s = s % self.total
+        k = min(bisect_right(self.cumulative, s) - 1, len(self.segments) - 1)
+        px, py, dx, dy, c = self.segments[k]
+        return px + dx * (s - c), py + dy * (s - c), dx, dy
+
+
+def _loop_path(disc: Disc) -> _LoopPath:
+    """The disc's cached :class:`_LoopPath`, rebuilt whenever its waypoints change."""
+    key = tuple(map(tuple, disc.waypoints))  # type: ignore[arg-type]
+    cached = getattr(disc, "_loop_path", None)
+    if cached is None or cached[0] != key:
+        cached = (key, _LoopPath(np.asarray(disc.waypoints, float)))
+        disc._loop_path = cached  # type: ignore[attr-defined]
+    return cached[1]
 
 
 # -- results of a tick -------------------------------------------------------------
@@ -174,6 +211,14 @@ def _by_observer(observer: IntArray, distance: FloatArray) -> IntArray:
     return np.argsort(observer + squashed, kind="stable")
 
 
+def _fresh(keys: IntArray, previous: IntArray) -> IntArray:
+    """The ``keys`` not in ``previous`` (sorted), in their order: ``keys[~np.isin(keys, previous)]``, cheaper."""
+    if not len(previous) or not len(keys):
+        return keys
+    at = np.minimum(np.searchsorted(previous, keys), len(previous) - 1)
+    return keys[previous.take(at) != keys]
+
+
 def _offsets(observer: IntArray, n: int) -> IntArray:
     """CSR offsets of a sorted ``observer`` array over ``n`` observers."""
     return np.searchsorted(observer, np.arange(n + 1)).astype(np.int64)
@@ -189,18 +234,52 @@ def _segment_nearest(p: FloatArray, a: FloatArray, b: FloatArray) -> tuple[Float
 
 
 class _Grid:
-    """Robots bucketed by cell; answers "which robots lie in this box of cells" in bulk."""
+    """Robots bucketed by cell; answers "which robots lie in this box of cells" in bulk.
+
+    The grid is padded by one empty cell on every side, so a robot's 3 x 3 block
+    never leaves it (:meth:`neighbours` needs no clamping). When the cells are
+    not many more than the robots, a dense table ``start[key]`` (first sorted
+    robot in cell ``key``) replaces the binary searches; otherwise (robots spread
+    over a huge, mostly empty area) the lookups are ``searchsorted`` on the
+    sorted keys. Both answer the same.
+    """
 
     def __init__(self, xy: FloatArray, h: float):
         self.h = h
         cells = np.floor(xy / h).astype(np.int64)
-        self.lo = cells.min(axis=0)
-        self.hi = cells.max(axis=0)
+        self.lo = cells.min(axis=0) - 1
+        self.hi = cells.max(axis=0) + 1
         self.rows = int(self.hi[1] - self.lo[1] + 1)
-        keys = (cells[:, 0] - self.lo[0]) * self.rows + (cells[:, 1] - self.lo[1])
-        self.order = np.argsort(keys, kind="stable")
+        columns = int(self.hi[0] - self.lo[0] + 1)
+        col = cells[:, 0] - self.lo[0]
+        row = cells[:, 1] - self.lo[1]
+        keys = col * self.rows + row
+        # A stable sort either way; on keys that fit 16 bits numpy radix-sorts (several times faster).
+        small = columns * self.rows <= np.iinfo(np.uint16).max
+        self.order = np.argsort(keys.astype(np.uint16) if small else keys, kind="stable")
         self.keys = keys[self.order]
         self.cells = cells
+        self._col, self._row = col, row
+        n_cells = columns * self.rows
+        if n_cells <= 4 * len(keys) + 4096:
+            self.start: IntArray | None = np.zeros(n_cells + 1, np.int64)
+            np.cumsum(np.bincount(keys, minlength=n_cells), out=self.start[1:])
+        else:
+            self.start = None
+
+    def _first(self, key: IntArray) -> IntArray:
+        """Index into the sorted robots of the first one whose key is ``>= key`` (``0 <= key <= cells``)."""
+        if self.start is not None:
+            return self.start[key]
+        return np.searchsorted(self.keys, key, side="left")
+
+    def _runs(self, first: IntArray, last: IntArray) -> tuple[IntArray, IntArray]:
+        """For runs ``first[r]:last[r]`` of the sorted robots: each element's run and robot index."""
+        length = last - first
+        run = np.repeat(np.arange(len(length), dtype=np.int64), length)
+        # Position in the sorted array: first[run] + (offset within the run).
+        skip = first - (np.cumsum(length) - length)
+        return run, self.order[np.arange(len(run), dtype=np.int64) + skip[run]]
 
     def query(self, box_lo: IntArray, box_hi: IntArray) -> tuple[IntArray, IntArray]:
         """``(query, robot)`` pairs: every robot whose cell lies in query ``q``'s box ``[lo, hi]`` (inclusive)."""
@@ -208,11 +287,22 @@ class _Grid:
         hi = np.minimum(box_hi, self.hi)
         columns = np.maximum(hi[:, 0] - lo[:, 0] + 1, 0) * (hi[:, 1] >= lo[:, 1])
         owner, k = ragged_arange(columns)
-        column = lo[owner, 0] + k - self.lo[0]
-        first = np.searchsorted(self.keys, column * self.rows + (lo[owner, 1] - self.lo[1]), side="left")
-        last = np.searchsorted(self.keys, column * self.rows + (hi[owner, 1] - self.lo[1]), side="right")
-        run_owner, j = ragged_arange(last - first)
-        return owner[run_owner], self.order[first[run_owner] + j]
+        column = (lo[owner, 0] + k - self.lo[0]) * self.rows
+        first = self._first(column + (lo[owner, 1] - self.lo[1]))
+        last = self._first(column + (hi[owner, 1] - self.lo[1] + 1))
+        run, robot = self._runs(first, last)
+        return owner[run], robot
+
+    def neighbours(self) -> tuple[IntArray, IntArray]:
+        """``(i, j)`` pairs: every robot ``j`` in the 3 x 3 block of cells around robot ``i`` (``j == i`` too).
+
+        The same pairs in the same order as ``query(cells - 1, cells + 1)``.
+        """
+        base = (self._col[:, None] + np.arange(-1, 2)) * self.rows  # (N, 3): the three columns
+        first = self._first(base + (self._row - 1)[:, None]).ravel()
+        last = self._first(base + (self._row + 2)[:, None]).ravel()
+        run, robot = self._runs(first, last)
+        return run // 3, robot
 
 
 # -- the world ---------------------------------------------------------------------
@@ -239,9 +329,9 @@ class World:
 
     def __post_init__(self) -> None:
         self._index: dict[str, int] = {name: i for i, name in enumerate(self.names)}
-        self._contacts_robot = np.zeros(0, np.int64)  # pair keys i * N + j (i < j) overlapping last step
+        self._contacts_robot = np.zeros(0, np.int64)  # pair keys i * N + j (i < j) overlapping last step, sorted
         self._contacts_disc: set[tuple[int, str]] = set()
-        self._contacts_wall = np.zeros(0, np.int64)
+        self._contacts_wall = np.zeros(0, np.int64)  # robot * walls + wall, sorted
         self._disc_arrays: tuple[list[str], FloatArray] | None = None
 
     # -- building ------------------------------------------------------------------
@@ -320,7 +410,7 @@ class World:
         for disc in self.discs.values():
             if disc.waypoints is not None and len(disc.waypoints) >= 2:
                 disc._path_s += disc.speed * dt  # type: ignore[attr-defined]
-                disc.x, disc.y, ux, uy = _loop_position(np.asarray(disc.waypoints, float), disc._path_s)  # type: ignore[attr-defined]
+                disc.x, disc.y, ux, uy = _loop_path(disc).position(disc._path_s)  # type: ignore[attr-defined]
                 disc.vx, disc.vy = ux * disc.speed, uy * disc.speed
                 moved = True
             elif disc.vx or disc.vy:
@@ -347,28 +437,32 @@ class World:
         grid = _Grid(xy, h)
 
         # Robot-robot: each pair once (i < j), from the 3 x 3 block of cells around i.
-        qi, qj = grid.query(grid.cells - 1, grid.cells + 1)
-        keep = qi < qj
-        qi, qj = qi[keep], qj[keep]
-        centre = np.hypot(xy[qi, 0] - xy[qj, 0], xy[qi, 1] - xy[qj, 1])
-        near = centre <= h
-        qi, qj, centre = qi[near], qj[near], centre[near]
+        # (Filters are flatnonzero + take: about twice as fast as boolean masks on several arrays.)
+        x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+        qi, qj = grid.neighbours()
+        keep = np.flatnonzero(qi < qj)
+        qi, qj = qi.take(keep), qj.take(keep)
+        centre = np.hypot(x.take(qi) - x.take(qj), y.take(qi) - y.take(qj))
+        near = np.flatnonzero(centre <= h)
+        qi, qj, centre = qi.take(near), qj.take(near), centre.take(near)
         np.minimum.at(self.metrics.min_separation, qi, centre)
         np.minimum.at(self.metrics.min_separation, qj, centre)
-        overlap = centre < self.radius[qi] + self.radius[qj]
-        contacts = qi[overlap] * n + qj[overlap]
-        new = contacts[~np.isin(contacts, self._contacts_robot)] if len(self._contacts_robot) else contacts
-        np.add.at(self.metrics.collisions_robot, new // n, 1)
-        np.add.at(self.metrics.collisions_robot, new % n, 1)
-        self._contacts_robot = contacts
+        ri, rj = self.radius.take(qi), self.radius.take(qj)
+        overlap = np.flatnonzero(centre < ri + rj)
+        contacts = qi.take(overlap) * n + qj.take(overlap)
+        new = _fresh(contacts, self._contacts_robot)
+        if len(new):
+            np.add.at(self.metrics.collisions_robot, new // n, 1)
+            np.add.at(self.metrics.collisions_robot, new % n, 1)
+        self._contacts_robot = np.sort(contacts)
         # Both directions, each with the distance to the *other* robot's nearest point.
         observer = np.concatenate((qi, qj))
         other = np.concatenate((qj, qi))
-        distance = np.concatenate((centre, centre)) - self.radius[other]
-        seen = distance <= self.sensor_range
-        observer, other, distance = observer[seen], other[seen], distance[seen]
+        distance = np.concatenate((centre - rj, centre - ri))
+        seen = np.flatnonzero(distance <= self.sensor_range)
+        observer, other, distance = observer.take(seen), other.take(seen), distance.take(seen)
         order = _by_observer(observer, distance)
-        robots = (observer[order], other[order], distance[order])
+        robots = (observer.take(order), other.take(order), distance.take(order))
 
         discs = self._sense_discs(grid, h)
         walls = self._sense_walls(grid, h)
@@ -409,9 +503,10 @@ class World:
         clearance = distance - self.radius[robot]
         np.minimum.at(self.metrics.min_clearance, robot, clearance)
         contacts = robot[clearance < 0] * len(self.walls) + wall[clearance < 0]
-        new = contacts[~np.isin(contacts, self._contacts_wall)]
-        np.add.at(self.metrics.collisions_obstacle, new // len(self.walls), 1)
-        self._contacts_wall = contacts
+        new = _fresh(contacts, self._contacts_wall)
+        if len(new):
+            np.add.at(self.metrics.collisions_obstacle, new // len(self.walls), 1)
+        self._contacts_wall = np.sort(contacts)
         seen = distance <= self.sensor_range
         robot, wall, distance, nearest = robot[seen], wall[seen], distance[seen], nearest[seen]
         order = _by_observer(robot, distance)
