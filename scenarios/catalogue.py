@@ -72,13 +72,15 @@ def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec 
     robots = [r.name for r in s.robots]
     if SUPERVISOR in robots:
         problems.append(Problem("robots", f"a robot is named {SUPERVISOR!r}, the supervisor agent's name: rename it"))
+    if len(set(robots)) != len(robots):
+        return spec, problems, warnings  # check_world reports the duplicates; the solver needs distinct names
     try:
         # the solver fills roles in the order agents are given: the supervisor first takes rSupervisor,
         # then the robots in file order (a formation's leader before its followers)
         assignment = solve(spec.structural, [SUPERVISOR] + robots)
     except Infeasible as e:
         problems.append(Problem("robots", f"the roles of {s.organisation!r} cannot be played by these "
-                                          f"{len(robots)} robot(s) and {SUPERVISOR!r}: {e}"))
+                                          f"{len(robots)} robot(s) and {SUPERVISOR!r}: {_one_line(str(e))}"))
     else:
         problems += _check_assignment(s, spec, assignment)
         playing = {a.agent for a in assignment.assignment}
@@ -141,6 +143,11 @@ def _is_a(roles: dict[str, RoleDef], role: str, ancestor: str) -> bool:
 
 def _group_ids(root: GroupSpec | None) -> set[str]:
     return set() if root is None else {g.id for g in root.walk()}
+
+
+def _one_line(text: str) -> str:
+    """Keep ``file: field: message`` one problem per line."""
+    return "; ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
 def _shorten(names: list[str], keep: int = 5) -> str:
