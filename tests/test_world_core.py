@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from world.core import Disc, Wall, World, _Grid, _loop_path, _loop_position, ragged_arange
+from world.core import Disc, Wall, World, _by_observer, _Grid, _loop_path, _loop_position, ragged_arange
 
 
 def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float = 1.5) -> World:
@@ -185,3 +185,12 @@ def test_a_lasting_wall_contact_counts_once():
     for _ in range(10):
         world.step(0.1, [1.0], [0.0])
     assert world.metrics.collisions_obstacle.tolist() == [1]
+
+
+@pytest.mark.parametrize("offset", [0, 70_000])  # observers past 16 bits take the single-sort path
+def test_by_observer_is_the_stable_sort_of_observer_plus_squashed_distance(offset):
+    rng = np.random.default_rng(5)
+    observer = rng.integers(0, 50, 4000) + offset
+    distance = rng.choice([0.0, 0.5, 1.0, 1.0 + 1e-15, 2.0, np.inf], 4000)  # many exact ties
+    expected = np.argsort(observer + (0.5 + np.arctan(distance) / np.pi * 0.999), kind="stable")
+    assert np.array_equal(_by_observer(observer, distance), expected)

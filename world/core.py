@@ -208,7 +208,14 @@ def _by_observer(observer: IntArray, distance: FloatArray) -> IntArray:
     ``[0, 1)`` monotonically, so ties between observers cannot mix.
     """
     squashed = 0.5 + np.arctan(distance) / np.pi * 0.999
-    return np.argsort(observer + squashed, kind="stable")
+    key = observer + squashed
+    if not len(observer) or observer.max() > np.iinfo(np.uint16).max:
+        return np.argsort(key, kind="stable")
+    # The same order, cheaper: radix-sort by observer first (16-bit keys), then a stable
+    # sort of the keys that are now in runs per observer. Equal keys have the same
+    # observer (the squash keeps observers apart), so ties keep their input order as above.
+    by_observer = np.argsort(observer.astype(np.uint16), kind="stable")
+    return by_observer.take(np.argsort(key.take(by_observer), kind="stable"))
 
 
 def _fresh(keys: IntArray, previous: IntArray) -> IntArray:
