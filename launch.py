@@ -6,6 +6,7 @@
     python launch.py agents --run-id RUN    the agents alive in a run
     python launch.py validate SPEC          check an organisational specification (file:line:col problems)
     python launch.py roles SPEC [--agents]  the role distribution (JSON)
+    python launch.py list                   the scenarios (name first: what `run` will take)
 """
 
 from __future__ import annotations
@@ -138,9 +139,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from institution.roles.cli import add_roles_command
     from institution.spec.cli import add_validate_command
+    from scenarios.cli import add_list_command
 
     add_validate_command(commands)
     add_roles_command(commands)
+    add_list_command(commands)
 
     args = parser.parse_args(argv)
     try:
