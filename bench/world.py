@@ -132,7 +132,8 @@ def suite() -> None:
         # Same work per step: the better of two runs, for ours and the baseline alike.
         rate = max(fast["steps_per_s"], slow["steps_per_s"])
         base = max(fast["baseline_steps_per_s"], slow["baseline_steps_per_s"])
-        print(f"| {robots:,} | {rate:,.0f} | {base:,.0f} | {rate / base:,.2f} | {rate * 0.01:,.1f} | {rate * 0.05:,.1f} |",
+        base_text = f"{base:,.1f}" if base < 100 else f"{base:,.0f}"
+        print(f"| {robots:,} | {rate:,.0f} | {base_text} | {rate / base:,.2f} | {rate * 0.01:,.1f} | {rate * 0.05:,.1f} |",
               flush=True)
 
 
