@@ -7,6 +7,7 @@
     python launch.py validate SPEC          check an organisational specification (file:line:col problems)
     python launch.py roles SPEC [--agents]  the role distribution (JSON)
     python launch.py list                   the scenarios (name first: what `run` will take)
+    python launch.py inject-obstacle --run-id RUN --x X --y Y --radius R [--vx VX --vy VY]
 """
 
 from __future__ import annotations
@@ -57,6 +58,38 @@ def cmd_agents(args: argparse.Namespace) -> int:
 
     for name in sorted(run(listing())):
         print(name)
+    return 0
+
+
+def cmd_inject_obstacle(args: argparse.Namespace) -> int:
+    """The convenience form of one Zenoh put on ``robotopia/<run>/world/obstacles/add``."""
+    from pydantic import ValidationError
+
+    from world import keys as world_keys
+    from world.models import ObstacleAdd
+
+    try:
+        obstacle = ObstacleAdd(id=args.id or f"injected-{new_id()[:6]}", x=args.x, y=args.y, radius=args.radius,
+                               vx=args.vx, vy=args.vy)
+    except ValidationError as exc:
+        raise ValueError("; ".join(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())) from None
+
+    async def inject() -> bool:
+        bus = Bus.open(_bus_options(args))
+        try:
+            # Seeing the world's presence means our session knows its subscription: the put will reach it.
+            await Presence(bus, args.run_id).wait_for("world", timeout=args.timeout)
+            bus.put(world_keys.obstacles_add(args.run_id), obstacle.model_dump_json().encode())
+            return True
+        except TimeoutError:
+            return False
+        finally:
+            bus.close()
+
+    if not run(inject()):
+        print(f"error: no world is running in run {args.run_id!r} (waited {args.timeout} s)", file=sys.stderr)
+        return 1
+    print(obstacle.model_dump_json())
     return 0
 
 
@@ -130,6 +163,18 @@ def main(argv: list[str] | None = None) -> int:
     sniffer.add_argument("--json", action="store_true", help="one JSON object per line")
     add_zenoh_arguments(sniffer)
     sniffer.set_defaults(func=cmd_sniff)
+
+    inject = commands.add_parser("inject-obstacle", help="add (or move) a disc obstacle in a running world")
+    inject.add_argument("--run-id", required=True)
+    inject.add_argument("--x", type=float, required=True)
+    inject.add_argument("--y", type=float, required=True)
+    inject.add_argument("--radius", type=float, required=True)
+    inject.add_argument("--vx", type=float, default=0.0, help="constant velocity, m/s")
+    inject.add_argument("--vy", type=float, default=0.0)
+    inject.add_argument("--id", default=None, help="obstacle id (an existing id is moved; default a new one)")
+    inject.add_argument("--timeout", type=float, default=10.0, help="how long to wait for the world, in s")
+    add_zenoh_arguments(inject)
+    inject.set_defaults(func=cmd_inject_obstacle)
 
     alive = commands.add_parser("agents", help="list the agents alive in a run")
     alive.add_argument("--run-id", required=True)
