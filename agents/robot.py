@@ -1,0 +1,271 @@
+"""The robot agent: an :class:`~institution.member.OrgMember` that drives one robot of the world.
+
+Run it like any agent (``python -m agents run agents.robot:RobotAgent --name robot-1 ...``); its
+config (JSON):
+
+* ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the start is informative: the world places the
+  robot from its scenario); ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);
+* ``wants``: the roles it offers to play (``OrgMember``); ``role_manager``, ``context_manager``,
+  ``world`` (the world's agent name, ``"world"``; ``setup()`` waits for its presence, ``world_timeout`` s);
+* ``arrival``: ``[{"scene", "transition"}]``, the transitions it asks the ContextManager for once at
+  its goal (the thesis' ``arrivedN``);
+* ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`.
+
+**The organisation decides, the control level executes.** The robot has no navigation mode of its
+own: the missions the Supervisor orders (through ``OrgMember``) give it one (:data:`MISSION_MODES`,
+``mReactif`` / ``mReact`` -> ``reactive``). With no mission it stays still (mode ``stop``).
+
+**Lock-step.** The world publishes ``world/perception/<robot>`` after every step; the perception
+carries the robot's own pose and ``step`` (the step the world waits for). For each perception the
+robot answers exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>``, zero when it
+waits or has arrived, so the world's clock never waits for it. It sends one step-less zero command
+in ``setup()``, once the world is present and before its own presence is declared, so that the step the world is waiting for when it
+goes live is already answered.
+
+**Reactive mode** (thesis §5.3; Annex A): :class:`control.selection.ActionSelector` picks
+``attraction`` (potential-field attraction to the goal, :func:`control.potential.pursuit_command`)
+or ``avoidance``: limit cycles (:mod:`control.limit_cycle`) around the nearest other robot that
+hinders, always clockwise (two robots meeting head on, even mirror-symmetrically, then both turn left
+and pass; with algorithm 3's ``s = sign(y_O)`` they mirror each other and lock), else around the
+perceived obstacles and wall points (:class:`~control.limit_cycle.LimitCycleAvoider`). The goal
+reached -> ``stop``, latched. The pure core is :class:`ReactiveDriver` (no I/O). The robot's pose is
+the one its perception carries (the world's pose for that very step), so it needs no ``world/poses``.
+
+Not in this slice: ``tracking`` (supervised planning: ``mPlanification`` / ``mPlan``) and
+``follower`` (formations). A mission that asks for them is accepted but the robot stops and reports
+``unsupported mode`` on the errors key.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+
+import numpy as np
+
+from agents.behaviours import CyclicBehaviour, OneShotBehaviour
+from agents.protocols import request
+from control.limit_cycle import (
+    LimitCycleAvoider,
+    LimitCycleParams,
+    cycle_radius,
+    hindering,
+    limit_cycle_field,
+    obstacle_frame,
+)
+from control.potential import pursuit_command
+from control.selection import ActionSelector, Perception, SelectionParams
+from control.unicycle import UnicycleLimits, heading_control
+from institution.member import OrgMember
+from institution.ontology import ObligationOrder, TransitionRequest
+from world import keys as wkeys
+from world.models import Perception as WorldPerception
+
+#: Mission -> the navigation mode it imposes (thesis chapters 4-6 spell them both ways).
+MISSION_MODES: dict[str, str] = {
+    "mReactif": "reactive", "mReact": "reactive",
+    "mPlanification": "tracking", "mPlan": "tracking",
+    "mFormation": "follower",
+}
+#: The modes this slice drives; the others stop the robot.
+SUPPORTED = frozenset({"reactive", "stop"})
+#: Walls are avoided as small discs at their nearest point.
+WALL_POINT_RADIUS = 0.05
+
+
+class RobotAgent(OrgMember):
+    async def setup(self) -> None:
+        await super().setup()
+        c = self.config
+        goal = c.get("goal")
+        self.context_manager = c.get("context_manager", "context-manager")
+        self.world = c.get("world", "world")
+        self.arrival = list(c.get("arrival", []))
+        self.driver = ReactiveDriver(
+            None if goal is None else (float(goal["x"]), float(goal["y"])),
+            radius=float(c.get("radius", 0.2)), v_max=float(c.get("v_max", 1.0)),
+            omega_max=float(c.get("omega_max", 2.0)), goal_tolerance=float(c.get("goal_tolerance", 0.3)),
+            **{k: float(c[k]) for k in ("danger_distance", "clear_distance", "margin", "xi", "robot_margin") if k in c})
+        self.mode = "stop"
+        self.controller = "stop"
+        self.arrived = False
+        self.answered = -1  # the last step a command was sent for
+        self.steps_driven = 0
+        self._published_mode: str | None = None
+        self._perceptions: asyncio.Queue[bytes] = asyncio.Queue()
+        self._cmd_key = wkeys.command(self.run_id, self.name)
+        self._subscription = self.bus.subscribe(
+            wkeys.perception(self.run_id, self.name),
+            lambda batch: [self._perceptions.put_nowait(payload) for _key, payload in batch])
+        self.add_behaviour(_Drive(self))
+        # The world's presence means it is subscribed to the commands: only then can the step-less command
+        # (the answer to the step the world waits for when this robot goes live) be heard.
+        await self.presence.wait_for(self.world, timeout=float(c.get("world_timeout", 30)))
+        self._command(0.0, 0.0, None)
+        self._publish_mode()
+
+    async def takedown(self) -> None:
+        self._subscription.undeclare()
+        await super().takedown()
+
+    # -- the organisation ------------------------------------------------------------
+
+    async def on_mission(self, order: ObligationOrder) -> None:
+        modes = {MISSION_MODES.get(m, "stop") for m in self.missions}
+        mode = "reactive" if "reactive" in modes else next(iter(sorted(modes - {"stop"})), "stop")
+        if mode not in SUPPORTED:
+            self.report_error("unsupported-mode", f"mode {mode!r} (missions {sorted(self.missions)}) is not "
+                                                  "driven yet: the robot stops")
+        self.mode = mode if mode in SUPPORTED else "stop"
+        self.log.info("missions %s -> mode %s", sorted(self.missions), self.mode)
+
+    # -- the control loop ------------------------------------------------------------
+
+    def _command(self, v: float, omega: float, step: int | None) -> None:
+        self.bus.put(self._cmd_key, json.dumps({"v": v, "omega": omega, "step": step}).encode())
+
+    def _publish_mode(self) -> None:
+        shown = "arrived" if self.arrived else (self.controller if self.mode != "stop" else "waiting")
+        if shown != self._published_mode:
+            self._published_mode = shown
+            self.bus.put(wkeys.mode(self.run_id, self.name), json.dumps({"mode": shown}).encode())
+
+    def control(self, p: WorldPerception) -> tuple[float, float]:
+        """One control period: the selected controller's bounded command for this perception."""
+        if self.arrived or self.mode == "stop":
+            self.controller = "stop"
+            return 0.0, 0.0
+        v, omega = self.driver.command(p, self.mode)
+        self.controller = self.driver.controller
+        if self.driver.arrived:
+            self.arrived = True
+            self.add_behaviour(_Arrive(self))
+        return v, omega
+
+
+class ReactiveDriver:
+    """The pure control core of a robot in reactive mode (no I/O): a perception in, ``(v, omega)`` out.
+
+    :class:`control.selection.ActionSelector` chooses ``attraction`` (potential-field attraction to the
+    goal) or ``avoidance`` (limit cycles around the perceived obstacles, robots and wall points); at
+    the goal it stops for good (``arrived``).
+    """
+
+    def __init__(self, goal: tuple[float, float] | None, *, radius: float = 0.2, v_max: float = 1.0,
+                 omega_max: float = 2.0, goal_tolerance: float = 0.3, danger_distance: float = 1.0,
+                 clear_distance: float = 1.5, margin: float = 0.3, xi: float = 0.05,
+                 robot_margin: float = 0.5):
+        self.goal = None if goal is None else np.asarray(goal, dtype=float)
+        self.radius = radius
+        self.limits = UnicycleLimits(v_max, omega_max)
+        self.goal_tolerance = goal_tolerance
+        self.selector = ActionSelector(SelectionParams(danger_distance=danger_distance,
+                                                       clear_distance=clear_distance, goal_tolerance=goal_tolerance))
+        self.avoider = LimitCycleAvoider(LimitCycleParams(robot_radius=radius, margin=margin, xi=xi))
+        self.robot_margin = robot_margin
+        self.controller = "stop"
+        self.arrived = False
+
+    def command(self, p: WorldPerception, mode: str = "reactive") -> tuple[float, float]:
+        pose = np.array([p.x, p.y, p.theta])
+        if self.goal is None or self.arrived or mode == "stop":
+            self.controller = "stop"
+            return 0.0, 0.0
+        goal_distance = float(np.hypot(*(self.goal - pose[:2])))
+        if goal_distance <= self.goal_tolerance:
+            self.arrived = True
+            self.controller = "stop"
+            return 0.0, 0.0
+        # Static things (discs, wall points) go to the limit-cycle avoider; robots get their own rule.
+        centres = [(o.x, o.y) for o in p.obstacles] + [(w.x, w.y) for w in p.walls]
+        radii = [o.radius for o in p.obstacles] + [WALL_POINT_RADIUS] * len(p.walls)
+        gaps = [o.distance - self.radius for o in p.obstacles] + [w.distance - self.radius for w in p.walls]
+        robot_gaps = [r.distance - self.radius for r in p.robots]
+        nearest = [(g, c) for g, c in zip(gaps + robot_gaps, centres + [(r.x, r.y) for r in p.robots])]
+        if nearest:
+            gap, (cx, cy) = min(nearest)
+            bearing = math.atan2(cy - p.y, cx - p.x) - p.theta
+            bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+            seen = Perception(obstacle_distance=gap, obstacle_bearing=bearing, goal_distance=goal_distance)
+        else:
+            seen = Perception(goal_distance=goal_distance)
+        selection = self.selector.update(mode, seen)
+        self.controller = selection.controller
+        if selection.controller == "avoidance":
+            return self._avoid(pose, p, centres, radii, gaps, robot_gaps, goal_distance)
+        self.avoider.reset()
+        if selection.controller == "attraction":
+            v, w = pursuit_command(pose, self.goal, np.zeros(2), self.limits)
+            return float(v), float(w)
+        return 0.0, 0.0
+
+    def _avoid(self, pose: np.ndarray, p: WorldPerception, centres: list, radii: list, gaps: list,
+               robot_gaps: list, goal_distance: float) -> tuple[float, float]:
+        """Limit cycles: around the nearest robot that hinders (always clockwise, so two robots that meet
+        both turn the same way around each other and pass, however symmetric their approach), else
+        around the static obstacles (:class:`~control.limit_cycle.LimitCycleAvoider`, algorithm 3)."""
+        xy = pose[:2]
+        speed = min(self.limits.v_max, goal_distance)
+        other = None
+        if p.robots:
+            k = int(np.argmin(robot_gaps))
+            r = p.robots[k]
+            c = np.array([[r.x, r.y]])
+            r_i = np.array([r.radius + self.radius + self.robot_margin])
+            static_first = bool(gaps) and min(gaps) < robot_gaps[k]
+            if not static_first and robot_gaps[k] <= self.selector.params.danger_distance \
+                    and hindering(xy, self.goal, c, r_i)[0]:
+                other = (c[0], r_i[0], robot_gaps[k])
+        if other is not None:
+            c, r_i, gap = other
+            x_o, _ = obstacle_frame(xy, self.goal, c)
+            rc = cycle_radius(x_o, r_i, self.avoider.params.xi)
+            dx, dy = limit_cycle_field(xy[0] - c[0], xy[1] - c[1], rc, 1.0)
+            heading = float(np.arctan2(dy, dx))
+            speed *= float(np.clip(gap / self.robot_margin, 0.3, 1.0))  # slower when close
+            v, w = heading_control(pose, heading, speed, self.limits)
+            return float(v), float(w)
+        if centres:
+            return self.avoider.command(pose, self.goal, np.array(centres), np.array(radii), self.limits,
+                                        goal_tolerance=self.goal_tolerance)
+        v, w = pursuit_command(pose, self.goal, np.zeros(2), self.limits)
+        return float(v), float(w)
+
+
+class _Drive(CyclicBehaviour):
+    """One command per perception (per lock-step step), in order; stale perceptions are skipped."""
+
+    def __init__(self, robot: RobotAgent):
+        super().__init__()
+        self.robot = robot
+
+    async def run(self) -> None:
+        robot = self.robot
+        payload = await robot._perceptions.get()
+        while not robot._perceptions.empty():  # only the newest matters
+            payload = robot._perceptions.get_nowait()
+        p = WorldPerception.model_validate_json(payload)
+        if p.step <= robot.answered:
+            return
+        v, omega = robot.control(p)
+        robot.answered = p.step
+        robot.steps_driven += 1
+        robot._command(v, omega, p.step)
+        robot._publish_mode()
+
+
+class _Arrive(OneShotBehaviour):
+    """At the goal: ask the ContextManager for the arrival transitions (e.g. ``arrived1``)."""
+
+    def __init__(self, robot: RobotAgent):
+        super().__init__()
+        self.robot = robot
+
+    async def run(self) -> None:
+        robot = self.robot
+        robot.log.info("arrived at the goal")
+        for t in robot.arrival:
+            await request(robot, robot.context_manager,
+                          TransitionRequest(scene=t["scene"], transition=t["transition"],
+                                            request_id=f"{robot.name}-{t['transition']}"), timeout=10)
