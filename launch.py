@@ -6,7 +6,8 @@
     python launch.py agents --run-id RUN    the agents alive in a run
     python launch.py validate SPEC          check an organisational specification (file:line:col problems)
     python launch.py roles SPEC [--agents]  the role distribution (JSON)
-    python launch.py list                   the scenarios (name first: what `run` will take)
+    python launch.py list                   the scenarios (name first: what `run` takes)
+    python launch.py run SCENARIO [--out DIR] [--lockstep] [--timeout S]   (so far: the distributed scenario)
     python launch.py inject-obstacle --run-id RUN --x X --y Y --radius R [--vx VX --vy VY]
 """
 
@@ -184,11 +185,13 @@ def main(argv: list[str] | None = None) -> int:
 
     from institution.roles.cli import add_roles_command
     from institution.spec.cli import add_validate_command
+    from agents.scenario_run import add_run_command
     from scenarios.cli import add_list_command
 
     add_validate_command(commands)
     add_roles_command(commands)
     add_list_command(commands)
+    add_run_command(commands)
 
     args = parser.parse_args(argv)
     try:

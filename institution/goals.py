@@ -41,7 +41,12 @@ class Wait(GoalImplementation):
     """Achieved after the goal's ``ttf`` in seconds (e.g. ``ttf="0.5"``), at once without one."""
 
     async def achieve(self) -> None:
-        await asyncio.sleep(float((self.goal.ttf or "0").split()[0]))
+        await asyncio.sleep(seconds(self.goal.ttf, 0.0))
+
+
+def seconds(ttf: str | None, default: float) -> float:
+    """A Moise ``ttf`` ("20", "20 seconds", "1.5 s") in seconds; ``default`` when absent."""
+    return float(ttf.split()[0]) if ttf else default
 
 
 def resolve(path: str) -> type[GoalImplementation]:
@@ -56,3 +61,17 @@ def resolve(path: str) -> type[GoalImplementation]:
     if not (isinstance(cls, type) and issubclass(cls, GoalImplementation)):
         raise ValueError(f"{path!r} is not a subclass of institution.goals.GoalImplementation")
     return cls
+
+
+class CreateSupervisor(GoalImplementation):
+    """``gRoot``-style goal: achieved once a Supervisor is present in the run (it created the institution)."""
+
+    async def achieve(self) -> None:
+        await self.manager.presence.wait_for("supervisor", timeout=seconds(self.goal.ttf, 60.0))
+
+
+class WaitSupervisor(GoalImplementation):
+    """A robot mission's first goal (``gWaitSupervisor``): achieved when the Supervisor is there to obey."""
+
+    async def achieve(self) -> None:
+        await self.manager.presence.wait_for("supervisor", timeout=seconds(self.goal.ttf, 60.0))

@@ -64,18 +64,18 @@
                     <goal id="gWaitSupervisor" ds="once ready, wait until the supervisor is created and initialised" r:implementation="institution.goals:WaitSupervisor"/>
                     <goal id="gNavigate" min="2" ds="every robot reaches its target without conflict">
                         <plan operator="parallel">
-                            <goal id="gSupervise" ds="check the trajectories sent, change speeds to avoid conflicts, authorise them" r:implementation="institution.goals:SuperviseTrajectories"/>
+                            <goal id="gSupervise" ds="check the trajectories sent, change speeds to avoid conflicts, authorise them"/>
                             <goal id="gPlanning" ds="plan a trajectory, have it authorised, follow it">
                                 <plan operator="sequence">
-                                    <goal id="gPlanTrajectory" ds="plan a trajectory to the target (A*-like planner, annex A)" r:implementation="robotopia.navigation:PlanTrajectory"/>
-                                    <goal id="gSendTrajectory" ds="send it to the supervisor and wait for its authorisation" r:implementation="robotopia.navigation:SendTrajectory"/>
-                                    <goal id="gFollowTrajectory" ds="follow the authorised trajectory at the speed given" r:implementation="robotopia.navigation:FollowTrajectory"/>
+                                    <goal id="gPlanTrajectory" ds="plan a trajectory to the target (A*-like planner, annex A)"/>
+                                    <goal id="gSendTrajectory" ds="send it to the supervisor and wait for its authorisation"/>
+                                    <goal id="gFollowTrajectory" ds="follow the authorised trajectory at the speed given"/>
                                 </plan>
                             </goal>
                             <goal id="gReplanning" ds="re-plan from the current position, with the new obstacle">
                                 <plan operator="sequence">
-                                    <goal id="gUpdateObstacles" ds="get the current position and the updated obstacle list" r:implementation="robotopia.navigation:UpdateObstacles"/>
-                                    <goal id="gCalculateTrajectory" ds="calculate a new trajectory from there" r:implementation="robotopia.navigation:CalculateTrajectory"/>
+                                    <goal id="gUpdateObstacles" ds="get the current position and the updated obstacle list"/>
+                                    <goal id="gCalculateTrajectory" ds="calculate a new trajectory from there"/>
                                 </plan>
                             </goal>
                         </plan>

@@ -64,8 +64,8 @@
                         <plan operator="parallel">
                             <goal id="gReactive" ds="navigate reactively: avoid obstacles while attracted to the target">
                                 <plan operator="parallel">
-                                    <goal id="gAvoidObstacle" ds="avoid obstacles with the reactive controller" r:implementation="robotopia.navigation:AvoidObstacle"/>
-                                    <goal id="gAttractionToTarget" ds="be attracted to the (possibly moving) target" r:implementation="robotopia.navigation:AttractionToTarget"/>
+                                    <goal id="gAvoidObstacle" ds="avoid obstacles with the reactive controller"/>
+                                    <goal id="gAttractionToTarget" ds="be attracted to the (possibly moving) target"/>
                                 </plan>
                             </goal>
                         </plan>

@@ -62,24 +62,24 @@
                     <goal id="gWaitSupervisor" ds="once ready, wait until the supervisor is created and initialised" r:implementation="institution.goals:WaitSupervisor"/>
                     <goal id="gNavigate" ds="every robot reaches its target without conflict">
                         <plan operator="parallel">
-                            <goal id="gSupervise" ds="check the trajectories sent, change speeds to avoid conflicts, authorise them" r:implementation="institution.goals:SuperviseTrajectories"/>
+                            <goal id="gSupervise" ds="check the trajectories sent, change speeds to avoid conflicts, authorise them"/>
                             <goal id="gPlanning" ds="plan a trajectory, have it authorised, follow it">
                                 <plan operator="sequence">
-                                    <goal id="gPlanTrajectory" ds="plan a trajectory to the target (A*-like planner, annex A)" r:implementation="robotopia.navigation:PlanTrajectory"/>
-                                    <goal id="gSendTrajectory" ds="send it to the supervisor and wait for its authorisation" r:implementation="robotopia.navigation:SendTrajectory"/>
-                                    <goal id="gFollowTrajectory" ds="follow the authorised trajectory at the speed given" r:implementation="robotopia.navigation:FollowTrajectory"/>
+                                    <goal id="gPlanTrajectory" ds="plan a trajectory to the target (A*-like planner, annex A)"/>
+                                    <goal id="gSendTrajectory" ds="send it to the supervisor and wait for its authorisation"/>
+                                    <goal id="gFollowTrajectory" ds="follow the authorised trajectory at the speed given"/>
                                 </plan>
                             </goal>
                             <goal id="gReactive" ds="navigate reactively: avoid obstacles while attracted to the target">
                                 <plan operator="parallel">
-                                    <goal id="gAvoidObstacle" ds="avoid obstacles with the reactive controller" r:implementation="robotopia.navigation:AvoidObstacle"/>
-                                    <goal id="gAttractionToTarget" ds="be attracted to the (possibly moving) target" r:implementation="robotopia.navigation:AttractionToTarget"/>
+                                    <goal id="gAvoidObstacle" ds="avoid obstacles with the reactive controller"/>
+                                    <goal id="gAttractionToTarget" ds="be attracted to the (possibly moving) target"/>
                                 </plan>
                             </goal>
                             <goal id="gFormation" ds="keep the formation: positions generated and allocated all along">
                                 <plan operator="parallel">
-                                    <goal id="gGenerateFormation" ds="generate the followers' positions in the formation from the leader's" r:implementation="robotopia.navigation:GenerateFormation"/>
-                                    <goal id="gAllocateTargets" ds="allocate the formation positions to the followers (dynamic, hierarchical, §3.3)" r:implementation="robotopia.navigation:AllocateTargets"/>
+                                    <goal id="gGenerateFormation" ds="generate the followers' positions in the formation from the leader's"/>
+                                    <goal id="gAllocateTargets" ds="allocate the formation positions to the followers (dynamic, hierarchical, §3.3)"/>
                                 </plan>
                             </goal>
                         </plan>

@@ -128,3 +128,14 @@ async def test_distribution_query_before_any_spec_says_why(bus, run_id):
         answer = await request(me, "role-manager", DistributionQuery(), timeout=10,
                                performative=Performative.QUERY_REF)
         assert not answer.content.complete and "no structural specification" in answer.content.explanation
+
+
+@pytest.mark.parametrize("spec", sorted((ROOT / "specs").glob("*.xml")), ids=lambda p: p.name)
+def test_every_goal_implementation_named_by_our_specs_loads(spec):
+    from institution.goals import resolve
+    from institution.spec.loader import load_spec
+
+    named = [g.implementation for s in load_spec(spec).functional.schemes.values() for g in s.root.walk()
+             if g.implementation]
+    for path in named:
+        resolve(path)  # raises, naming the path, if it does not import
