@@ -114,6 +114,12 @@ async def subscribe(
     subscription = Subscription(agent, publisher, request)
     try:
         yield subscription
+    except asyncio.CancelledError:
+        # We are being stopped: tell the publisher, but wait for no acknowledgement
+        # (it may be stopping too, and a stop must not hang on it).
+        if not subscription.cancelled:
+            await asyncio.shield(subscription.cancel(timeout=0))
+        raise
     finally:
         if not subscription.cancelled:
             await asyncio.shield(subscription.cancel())
