@@ -19,6 +19,10 @@ does not publish them):
 * ``min_clearance_m``: the smallest gap between its disc and a known obstacle or wall of the map;
 * ``collisions``: contacts begun (robot-robot or robot-obstacle/wall), one per pair and contact.
 
+It also keeps each robot's poses, the planned paths, mode switches and conflicts published on the
+world's keys, and draws them on the map to ``out_dir/trajectories.png`` (:mod:`world.picture`;
+``"picture"`` in the report).
+
 The organisation file is handed to the Supervisor as ``out_dir/organisation.xml``: a copy where
 every ``r:implementation`` that does not load (a GoalImplementation not written yet) is dropped,
 listed in the report under ``spec_adjustments``; otherwise the GoalManager refuses the file.
@@ -132,6 +136,11 @@ class Metrics:
         self.clearance = dict.fromkeys(names, math.inf)
         self.collisions = dict.fromkeys(names, 0)
         self.in_contact: set[tuple[str, str]] = set()
+        self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
+        self.planned: dict[str, list[tuple[float, float]]] = {}
+        self.modes: dict[str, str] = {}
+        self.mode_switches: list[tuple[str, float, float, str]] = []
+        self.conflicts: set[tuple[float, float, float]] = set()
         self.t = 0.0
         self.messages = 0
 
@@ -148,6 +157,7 @@ class Metrics:
                 if step > 0 and self.moving_from[name] is None:
                     self.moving_from[name] = self.t
             self.last[name] = (x, y)
+            self.trail[name].append((x, y))
             goal = self.goal[name]
             if goal is not None and self.reached_at[name] is None and \
                     math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
@@ -171,6 +181,29 @@ class Metrics:
                 if name in self.collisions:
                     self.collisions[name] += 1
         self.in_contact = contacts
+
+    def on_world(self, key: str, payload: bytes) -> None:
+        """A planned path, mode or conflicts message of the world's keys (kept for the picture)."""
+        try:
+            self._on_world(key, json.loads(payload), key.rsplit("/", 1)[-1])
+        except (ValueError, KeyError, TypeError, AttributeError):
+            pass  # a malformed message (the world reports those on its errors key): not drawn
+
+    def _on_world(self, key: str, message: Any, robot: str) -> None:
+        if "/world/paths/" in key:
+            self.planned[robot] = [tuple(p) for p in message["points"]]
+        elif "/world/mode/" in key and self.modes.get(robot) != message["mode"]:
+            self.modes[robot] = message["mode"]
+            x, y = self.last.get(robot, (math.nan, math.nan))
+            if robot in self.radius and not math.isnan(x):
+                self.mode_switches.append((robot, x, y, message["mode"]))
+        elif key.endswith("/world/conflicts"):
+            self.conflicts |= {(c["x"], c["y"], c.get("radius", 0.7)) for c in message["conflicts"]}
+
+    def picture(self, path: Path, title: str = "") -> Path:
+        from world.picture import render, scenario_layers
+        return render(path, **scenario_layers(self.s), paths_actual=self.trail, paths_planned=self.planned,
+                      mode_switches=self.mode_switches, conflicts=sorted(self.conflicts), title=title)
 
     @property
     def all_arrived(self) -> bool:
@@ -217,6 +250,11 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str |
     times = [r["time_to_goal_s"] for r in report["robots"].values() if r["time_to_goal_s"] is not None]
     report["makespan_s"] = max(times) if times and metrics.all_arrived else None
     report["recording"] = str(out / "run.rrd")
+    try:
+        report["picture"] = str(metrics.picture(out / "trajectories.png", title=f"{entry.name} ({run_id})"))
+    except Exception as exc:  # noqa: BLE001 - a picture that fails does not lose the report
+        report["picture"] = None
+        report["picture_error"] = f"{type(exc).__name__}: {exc}"
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     return report
 
@@ -260,6 +298,9 @@ async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: 
     bus = Bus.open(ZenohOptions(connect=(router,)))
     poses: asyncio.Queue[bytes] = asyncio.Queue()
     subscriber = bus.subscribe(wkeys.poses(run_id), lambda batch: [poses.put_nowait(p) for _k, p in batch])
+    on_world = lambda batch: [metrics.on_world(k, p) for k, p in batch]
+    drawn = [bus.subscribe(key, on_world) for key in
+             (wkeys.paths(run_id, None), wkeys.mode(run_id, None), wkeys.conflicts(run_id))]
     try:
         presence = Presence(bus, run_id)
         clock = ["--lockstep", "--deadline", "2"] if lockstep else ["--realtime", "1"]
@@ -301,7 +342,8 @@ async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: 
                                    f"{[n for n in metrics.must_arrive if metrics.reached_at[n] is None]}"
                 return
     finally:
-        subscriber.undeclare()
+        for sub in (subscriber, *drawn):
+            sub.undeclare()
         bus.close()
 
 
