@@ -34,6 +34,7 @@ listed in the report under ``spec_adjustments``; otherwise the GoalManager refus
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 import asyncio
 import json
 import math
@@ -205,6 +206,16 @@ class Metrics:
         return render(path, **scenario_layers(self.s), paths_actual=self.trail, paths_planned=self.planned,
                       mode_switches=self.mode_switches, conflicts=sorted(self.conflicts), title=title)
 
+    def progress(self) -> str:
+        """One line for the terminal: simulated time, then each robot's mode and distance to its goal."""
+        parts = []
+        for name in self.radius:
+            goal, last = self.goal[name], self.last.get(name)
+            distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
+            state = "arrived" if self.reached_at[name] is not None else self.modes.get(name, "waiting")
+            parts.append(f"{name} {state} {distance}")
+        return f"t={self.t:6.1f} s  " + " | ".join(parts)
+
     @property
     def all_arrived(self) -> bool:
         return all(self.reached_at[n] is not None for n in self.must_arrive)
@@ -225,9 +236,12 @@ class Metrics:
 
 
 def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str | None = None,
-                 lockstep: bool = True, timeout_s: float = 120.0, dt: float = 0.05) -> dict[str, Any]:
+                 lockstep: bool = True, timeout_s: float = 120.0, dt: float = 0.05,
+                 on_progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the scenario (a name of ``specs/scenarios`` or a file) and return the report (also in
-    ``out_dir/report.json``). Every process it starts is stopped before it returns or raises."""
+    ``out_dir/report.json``). Every process it starts is stopped before it returns or raises.
+    ``on_progress`` gets a line of live progress about once a wall second (each robot's mode and
+    distance to its goal)."""
     entry = load(name_or_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -238,7 +252,7 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str |
     metrics = Metrics(entry.scenario)
     with ProcessGroup(log_dir=out / "logs") as group:
         try:
-            asyncio.run(_run(entry, out, run_id, lockstep, timeout_s, dt, group, metrics, report))
+            asyncio.run(_run(entry, out, run_id, lockstep, timeout_s, dt, group, metrics, report, on_progress))
         except Exception as exc:  # noqa: BLE001 - the report says what went wrong; the processes still go
             report["reason"] = report["reason"] or f"{type(exc).__name__}: {exc}"
         finally:
@@ -279,7 +293,8 @@ def _stop(group: ProcessGroup, grace: float = 5.0) -> None:
 
 
 async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: float, dt: float,
-               group: ProcessGroup, metrics: Metrics, report: dict[str, Any]) -> None:
+               group: ProcessGroup, metrics: Metrics, report: dict[str, Any],
+               on_progress: Callable[[str], None] | None = None) -> None:
     s = entry.scenario
     deadline = time.monotonic() + timeout_s
     remaining = lambda: max(deadline - time.monotonic(), 0.1)
@@ -317,7 +332,11 @@ async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: 
         await presence.wait_for("supervisor", *MANAGERS, *configs, timeout=min(60, remaining()))
         report["ready_wall_s"] = round(timeout_s - (deadline - time.monotonic()), 3)
 
+        next_progress = time.monotonic()
         while True:
+            if on_progress is not None and time.monotonic() >= next_progress:
+                on_progress(metrics.progress())
+                next_progress += 1.0
             try:
                 payload = await asyncio.wait_for(poses.get(), timeout=min(1.0, remaining()))
             except TimeoutError:
@@ -370,7 +389,9 @@ def add_run_command(subparsers: argparse._SubParsersAction) -> argparse.Argument
 def cmd_run(args: argparse.Namespace) -> int:
     run_id = args.run_id or f"{Path(str(args.scenario)).stem}-{new_id()[:8]}"
     out = Path(args.out) if args.out else ROOT / "runs" / run_id
-    report = run_scenario(args.scenario, out_dir=out, run_id=run_id, lockstep=args.lockstep, timeout_s=args.timeout)
+    print(f"run {run_id}: outputs in {out}", file=sys.stderr, flush=True)
+    report = run_scenario(args.scenario, out_dir=out, run_id=run_id, lockstep=args.lockstep, timeout_s=args.timeout,
+                          on_progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(json.dumps({k: report[k] for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}))
     print(f"report: {out / 'report.json'}  recording: {report['recording']}")
     if not report["completed"]:

@@ -12,7 +12,12 @@ from world.models import Perception
 
 def test_distributed_scenario_every_robot_arrives_without_collision(tmp_path):
     out = tmp_path / "run"
-    report = run_scenario("distributed", out_dir=out, run_id="test-distributed", timeout_s=50)
+    progress: list[str] = []
+    report = run_scenario("distributed", out_dir=out, run_id="test-distributed", timeout_s=50,
+                          on_progress=progress.append)
+    assert progress, "no live progress was reported"
+    assert all(all(f"robot-{i} " in line for i in (1, 2, 3)) for line in progress)
+    assert any(" m" in line and "waiting" not in line for line in progress)  # modes and distances, once driving
 
     assert json.loads((out / "report.json").read_text()) == report
     assert report["completed"], report["reason"]
