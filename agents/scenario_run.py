@@ -34,17 +34,18 @@ listed in the report under ``spec_adjustments``; otherwise the GoalManager refus
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 import asyncio
 import json
 import math
 import re
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from agents import new_id
+from agents.commands import standalone
 from agents.presence import Presence
 from agents.processes import ROOT, ProcessGroup, free_port
 from agents.transport import Bus, ZenohOptions
@@ -401,10 +402,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.scenario_run")
-    add_run_command(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
+    return standalone("python -m agents.scenario_run", add_run_command, argv=argv)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from agents.commands import standalone
 from scenarios.catalogue import SCENARIO_DIR, discover
 
 EXIT_OK = 0
@@ -50,10 +51,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m scenarios.cli")
-    add_list_command(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
+    return standalone("python -m scenarios.cli", add_list_command, argv=argv)
 
 
 if __name__ == "__main__":

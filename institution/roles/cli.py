@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from agents.commands import standalone
 from institution.roles.solver import DEFAULT_READING
 
 
@@ -55,10 +56,7 @@ def run_roles(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="roles")
-    add_roles_command(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
+    return standalone("roles", add_roles_command, argv=argv)
 
 
 if __name__ == "__main__":

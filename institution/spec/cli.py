@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from agents.commands import standalone
 from institution.spec.model import OrganisationSpec
 from institution.spec.validate import all_scenes, validate
 
@@ -59,11 +60,7 @@ def summary(spec: OrganisationSpec) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m institution.spec.cli")
-    commands = parser.add_subparsers(dest="command", required=True)
-    add_validate_command(commands)
-    args = parser.parse_args(argv)
-    return args.func(args)
+    return standalone("python -m institution.spec.cli", add_validate_command, argv=argv)
 
 
 if __name__ == "__main__":
