@@ -23,9 +23,9 @@ It also keeps each robot's poses, the planned paths, mode switches and conflicts
 world's keys, and draws them on the map to ``out_dir/trajectories.png`` (:mod:`world.picture`;
 ``"picture"`` in the report).
 
-The organisation file is handed to the Supervisor as ``out_dir/organisation.xml``: a copy where
-every ``r:implementation`` that does not load (a GoalImplementation not written yet) is dropped,
-listed in the report under ``spec_adjustments``; otherwise the GoalManager refuses the file.
+The organisation file is copied, unchanged, to ``out_dir/organisation.xml`` (the record of what
+ran) and handed to the Supervisor from there; a spec whose goal implementations do not load is
+refused by the GoalManager, and the run ends with that reason.
 
 ``launch.py`` wires :func:`add_run_command` (``run SCENARIO [--out DIR] [--run-id ID] [--lockstep]
 [--timeout S]``): exit status 0 when the run completed, 1 otherwise with the reason on stderr.
@@ -37,7 +37,6 @@ import argparse
 import asyncio
 import json
 import math
-import re
 import sys
 import time
 from collections.abc import Callable
@@ -49,34 +48,15 @@ from agents.commands import standalone
 from agents.presence import Presence
 from agents.processes import ROOT, ProcessGroup, free_port
 from agents.transport import Bus, ZenohOptions
-from institution.goals import resolve
 from scenarios import Entry, load
 from scenarios.model import ScenarioFile, clearance
 from world import keys as wkeys
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
 EXIT_OK, EXIT_FAILED = 0, 1
-_IMPLEMENTATION = re.compile(r'\s+r:implementation="([^"]*)"')
 
 
 # -- preparing the run -------------------------------------------------------------------------------
-
-
-def loadable_spec(source: Path, target: Path) -> list[str]:
-    """Copy the organisation to ``target`` without the implementations that do not load; returns those."""
-    text = source.read_text(encoding="utf-8")
-    dropped: list[str] = []
-
-    def keep(match: re.Match[str]) -> str:
-        try:
-            resolve(match.group(1))
-            return match.group(0)
-        except ValueError:
-            dropped.append(match.group(1))
-            return ""
-
-    target.write_text(_IMPLEMENTATION.sub(keep, text), encoding="utf-8")
-    return sorted(set(dropped))
 
 
 def _transition_scenes(entry: Entry) -> dict[str, str]:
@@ -303,10 +283,10 @@ async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: 
     world_file = out / "world.json"
     world_file.write_text(s.to_world().model_dump_json(indent=2), encoding="utf-8")
     spec_file = out / "organisation.xml"
-    report["spec_adjustments"] = [f"dropped r:implementation {x!r} (does not load)"
-                                  for x in loadable_spec(entry.path.parent / s.organisation
-                                                         if not Path(s.organisation).is_absolute()
-                                                         else Path(s.organisation), spec_file)]
+    organisation = Path(s.organisation)
+    if not organisation.is_absolute():
+        organisation = entry.path.parent / organisation
+    spec_file.write_text(organisation.read_text(encoding="utf-8"), encoding="utf-8")
     configs = robot_configs(entry, spec_file.read_text(encoding="utf-8"), run_id)
 
     router = f"tcp/127.0.0.1:{free_port()}"
