@@ -171,6 +171,61 @@ class SentObligation(BaseModel):
     order: ObligationOrder
 
 
+# -- supervised paths (thesis §7.1: t3 "send the trajectory", t4 "authorisation with a speed") ------------
+
+
+@institution.content("path-request")
+class PathRequest(BaseModel):
+    """A robot asks the Supervisor to authorise the path it planned (a polyline from where it is).
+
+    ``t`` is the simulated time of the robot's perception when it asks: the Supervisor's answer is
+    relative to it (the robot starts at ``t + delay``). ``replan`` is true from the second request on.
+    """
+
+    points: list[tuple[float, float]] = Field(min_length=2)
+    v_max: float = Field(gt=0)
+    t: float = Field(ge=0)
+    replan: bool = False
+
+
+class ConflictZone(BaseModel):
+    """Where this robot's path at full speed met an already authorised one (the thesis' yellow zones)."""
+
+    robot: str
+    x: float
+    y: float
+
+
+@institution.content("path-grant")
+class PathGrant(BaseModel):
+    """The Supervisor's authorisation: follow the path at ``speed`` from ``t + delay`` (or ``refused``)."""
+
+    status: Literal["granted", "slowed", "delayed", "refused"]
+    speed: float
+    delay: float = 0.0
+    conflicts: list[ConflictZone] = Field(default_factory=list)
+
+
+class Authorisation(BaseModel):
+    """One answered path request, as the Supervisor's report keeps it."""
+
+    agent: str
+    t: float
+    replan: bool
+    status: Literal["granted", "slowed", "delayed", "refused"]
+    speed: float
+    v_max: float
+    delay: float
+    conflicts: list[ConflictZone] = Field(default_factory=list)
+
+
+class Departure(BaseModel):
+    """An agent that played roles and left the run (its presence token vanished)."""
+
+    agent: str
+    roles: list[str]
+
+
 @institution.content("report")
 class InstitutionReport(BaseModel):
     spec: str
@@ -180,6 +235,8 @@ class InstitutionReport(BaseModel):
     violations: list[Violation] = Field(default_factory=list)
     transitions: list[ContextChange] = Field(default_factory=list)
     goals: dict[str, GoalProgress] = Field(default_factory=dict)  # scheme -> latest progress
+    authorisations: list[Authorisation] = Field(default_factory=list)  # every path request answered, in order
+    departures: list[Departure] = Field(default_factory=list)  # role players that left during the run
     finished: bool = False
 
 
