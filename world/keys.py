@@ -50,3 +50,9 @@ def mode(run_id: str, robot: str | None) -> str:
 
 def conflicts(run_id: str) -> str:
     return f"{_world(run_id)}/conflicts"
+
+
+def formation_slots(run_id: str, group: str | None) -> str:
+    """``{"t", "leader", "slots": [[x, y], ...], "assignment": {robot: slot index}}``: a formation's slots,
+    published by its leader as it moves (``group`` ``None``: every group)."""
+    return f"{run_prefix(run_id)}/formation/{_robot(group)}/slots"
