@@ -63,6 +63,7 @@ SAFETY_RADIUS = 0.7
 
 __all__ = [
     "SAFETY_RADIUS",
+    "authorise",
     "Conflict",
     "Grant",
     "Resolution",
@@ -284,35 +285,81 @@ def resolve(
             else np.zeros(0, bool)
         )
         near = [(granted_ids[k], granted[k]) for k in np.flatnonzero(overlap)]
-        req = _Request(r, pts[r], near, step, limit)
-        at_full = req.clashes(req.trajectory(float(vm[r]), 0.0))
-        found.extend(at_full)
-        delays = [0.0]
-        if near:
-            d_step = (
-                delay_step
-                if delay_step is not None
-                else max(req.t_granted / 10.0, step)
-            )
-            delays += list(
-                np.arange(1, int(np.ceil(req.t_granted / d_step)) + 1) * d_step
-            )
-        choice = _largest_free_speed(
-            req, float(vm[r]), delays, levels, speed_tolerance, limit + margin
+        grant, at_full = _grant(
+            r, pts[r], float(vm[r]), near, step, limit, margin, levels, speed_tolerance, delay_step
         )
-        if choice is None:
-            tr = req.trajectory(0.0, 0.0)
-            grants.append(Grant(r, "refused", 0.0, 0.0, tr, tuple(at_full)))
-        else:
-            speed, delay = choice
-            status = (
-                "delayed" if delay > 0 else ("granted" if speed >= vm[r] else "slowed")
-            )
-            tr = req.trajectory(speed, delay)
-            grants.append(Grant(r, status, speed, delay, tr, tuple(at_full)))
+        found.extend(at_full)
+        grants.append(grant)
+        tr = grant.trajectory
         granted.append(tr)
         granted_ids.append(r)
     return Resolution(grants, found)
+
+
+def _grant(
+    robot: int,
+    path: NDArray[np.float64],
+    v_max: float,
+    near: list[tuple[int, Trajectory]],
+    step: float,
+    limit: float,
+    margin: float,
+    levels: int,
+    speed_tolerance: float,
+    delay_step: float | None,
+) -> tuple[Grant, list[Conflict]]:
+    """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones."""
+    req = _Request(robot, path, near, step, limit)
+    at_full = req.clashes(req.trajectory(v_max, 0.0))
+    delays = [0.0]
+    if near:
+        d_step = delay_step if delay_step is not None else max(req.t_granted / 10.0, step)
+        delays += list(np.arange(1, int(np.ceil(req.t_granted / d_step)) + 1) * d_step)
+    choice = _largest_free_speed(req, v_max, delays, levels, speed_tolerance, limit + margin)
+    if choice is None:
+        return Grant(robot, "refused", 0.0, 0.0, req.trajectory(0.0, 0.0), tuple(at_full)), at_full
+    speed, delay = choice
+    status = "delayed" if delay > 0 else ("granted" if speed >= v_max else "slowed")
+    return Grant(robot, status, speed, delay, req.trajectory(speed, delay), tuple(at_full)), at_full
+
+
+def authorise(
+    path: ArrayLike,
+    v_max: float,
+    granted: Sequence[Trajectory],
+    safety_radius: float = SAFETY_RADIUS,
+    *,
+    levels: int = 20,
+    speed_tolerance: float = 1e-3,
+    delay_step: float | None = None,
+    dt: float | None = None,
+) -> Grant:
+    """A supervisor serving requests as they come (the on-line form of :func:`resolve`).
+
+    ``path`` starts now, at ``t = 0``; ``granted`` are the trajectories already
+    authorised, in that same time frame (one that began in the past has
+    ``t[0] < 0``; each is held still outside its span: a robot that arrived
+    stays at its goal).  The answer is FIFO's for the request that comes last:
+    the largest conflict-free speed, else a delayed start, else ``refused``;
+    ``Grant.robot`` is ``len(granted)`` and ``Conflict.i`` indexes ``granted``.
+    """
+    pts = np.asarray(path, dtype=float)[:, :2]
+    V = max([float(v_max)] + [float(np.max(tr.v)) for tr in granted])
+    limit = 2.0 * safety_radius
+    step = dt if dt is not None else 0.05 * safety_radius / V
+    margin = V * step
+    box = _box(pts, (limit + margin) / 2)
+    near = []
+    for k, tr in enumerate(granted):
+        future = tr.t >= 0.0
+        xy = np.column_stack([tr.x, tr.y])[future] if future.any() else np.column_stack([tr.x, tr.y])[-1:]
+        other = _box(np.vstack([xy, tr.at(0.0)[0][None, :2]]), (limit + margin) / 2)
+        if np.all(other[:2] <= box[2:]) and np.all(box[:2] <= other[2:]):
+            near.append((k, tr))
+    grant, _ = _grant(
+        len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step
+    )
+    return grant
 
 
 class _Request:
@@ -334,7 +381,8 @@ class _Request:
             limit,
         )
         self.length = path_length(path)
-        self.t_granted = max((float(tr.t[-1]) for _, tr in near), default=0.0)
+        # Never negative: granted trajectories that ended in the past stand still from t = 0.
+        self.t_granted = max([0.0] + [float(tr.t[-1]) for _, tr in near])
         # After t_granted every granted robot stands still at its last sample.
         self.k_granted = int(np.ceil(self.t_granted / step)) + 1
         times = np.arange(self.k_granted) * step

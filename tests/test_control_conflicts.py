@@ -11,6 +11,7 @@ import pytest
 
 from control.conflicts import (
     SAFETY_RADIUS,
+    authorise,
     brute_force_pairs,
     detect_conflicts,
     neighbour_pairs,
@@ -156,3 +157,36 @@ def test_hundreds_of_robots_stay_cheap():
     res = resolve(paths, v_max=2.0)
     assert time.perf_counter() - t0 < 5.0
     assert len(res.grants) == n
+
+
+def _shifted(tr: Trajectory, by: float) -> Trajectory:
+    return Trajectory(tr.t + by, tr.x, tr.y, tr.theta, tr.v, tr.omega)
+
+
+def test_authorise_on_line_gives_fifo_s_answer_for_the_last_request():
+    paths = thesis_paths()
+    batch = resolve(paths, 20.0)
+    granted = [g.trajectory for g in batch.grants[:2]]
+    last = authorise(paths[2], 20.0, granted, dt=0.05 * SAFETY_RADIUS / 20.0)
+    assert last.status == batch.grants[2].status
+    assert last.speed == pytest.approx(batch.grants[2].speed, rel=1e-6)
+    assert all(min_separation(last.trajectory, g) >= LIMIT for g in granted)
+
+
+def test_authorise_later_in_time_sees_where_the_granted_robots_are_now():
+    # Red was granted 1 s ago (its trajectory began at t = -1 in the frame of the new request):
+    # it is 20 m down its path, past the crossing, so blue is free to go at full speed now...
+    red, blue, _ = thesis_paths()
+    red_then = _shifted(time_parameterise(red, 20.0), -1.0)
+    now = authorise(blue, 20.0, [red_then])
+    assert now.status == "granted" and now.speed == 20.0
+    # ... whereas had it been granted at the same instant, blue would have to slow down.
+    assert authorise(blue, 20.0, [time_parameterise(red, 20.0)]).status in {"slowed", "delayed"}
+
+
+def test_authorise_against_robots_that_arrived_long_ago_treats_them_as_parked():
+    parked = _shifted(time_parameterise(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0), -100.0)  # at (10, 0)
+    through = np.array([[5.0, -5.0], [10.0, 0.0], [15.0, 5.0]])
+    assert authorise(through, 1.0, [parked]).status == "refused"
+    clear = np.array([[5.0, -5.0], [15.0, -5.0]])
+    assert authorise(clear, 1.0, [parked]).status == "granted"
