@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from institution.spec.model import ContextualSpec, Scene
+from institution.spec.model import Context, ContextualSpec, Scene
 
 
 class IllegalTransition(ValueError):
@@ -153,3 +153,40 @@ class Contexts:
         if request_id is not None:
             self._done[request_id] = outcome
         return outcome
+
+
+def joins_due(spec: ContextualSpec, current: dict[str, str]) -> list[tuple[str, str]]:
+    """``(scene, transition)`` for every running scene whose current context nests scenes that are
+    all final now, left by its first (non-interrupt) transition: the *join* nobody but the
+    institution would ask for (e.g. ``allArrived`` once every robot's scene is final).
+
+    ``current`` is :meth:`Contexts.current` (what :class:`~institution.ontology.CurrentContexts`
+    carries); scenes not in it are not running.
+    """
+    contexts: dict[tuple[str, str], Context] = {}
+    scenes: dict[str, Scene] = {}
+
+    def index(scene: Scene) -> None:
+        scenes[scene.id] = scene
+        for c in scene.contexts:
+            contexts[(scene.id, c.id)] = c
+            for inner in c.scenes:
+                index(inner)
+
+    for root in spec.scenes:
+        index(root)
+
+    def final(scene: Scene) -> bool:
+        here = current.get(scene.id)
+        context = contexts.get((scene.id, here)) if here is not None else None
+        return context is not None and context.final and all(final(n) for n in context.scenes)
+
+    due = []
+    for scene_id, here in current.items():
+        context = contexts.get((scene_id, here))
+        if context is None or not context.scenes or not all(final(n) for n in context.scenes):
+            continue
+        leaving = [t for t in scenes[scene_id].transitions if t.source == here and not t.interrupt]
+        if leaving:
+            due.append((scene_id, leaving[0].id))
+    return due

@@ -10,23 +10,45 @@ On every context change it computes the obligations in force (norms x
 contexts x role distribution) and tells each agent concerned with a
 FIPA-Request; a refusal, failure or silence is recorded as a violation.
 ``query-ref report-query`` returns the institution report.
+
+**Supervision of paths** (thesis §7.1, goal gSupervise): a robot requests ``path-request`` (its
+planned polyline, its v_max, the simulated time it asks at); requests are served one at a time in
+arrival order (FIFO) by :func:`control.conflicts.authorise` against every path already authorised
+(the robot's own previous one is replaced: it re-planned), and answered ``path-grant`` (speed,
+delay, or refused). Every answer is in the report's ``authorisations``; the conflicts found (the
+thesis' yellow zones) are published on ``world/conflicts`` for the recording and the picture.
+
+**Joins**: a context whose nested scenes are all final is left by its transition as soon as that
+is so (:func:`institution.scenes.joins_due`; e.g. ``allArrived`` once every robot has arrived): the
+Supervisor asks the ContextManager for it, so a run ends without anyone outside the institution.
+
+**Departures**: an agent playing a role whose presence vanishes (killed, crashed) is recorded in the
+report's ``departures`` (and as a violation of the norms it was under) and subscribers are told.
 """
 
 from __future__ import annotations
 
 import asyncio
+import json
 from pathlib import Path
+
+import numpy as np
 
 from agents import Agent, Message, OneShotBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
-from agents.protocols import ProtocolError, request, subscribe
+from agents.protocols import ProtocolError, Refuse, request, subscribe
+from control.conflicts import authorise
+from control.tracking import Trajectory
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
 from institution.ontology import (
-    MEMBER_SERVICE, CurrentContexts, Distribution, InstitutionReport, LoadContextual, LoadFunctional,
-    LoadStructural, ObligationOrder, ReportQuery, SentObligation, Violation, institution,
+    MEMBER_SERVICE, Authorisation, ConflictZone, CurrentContexts, Departure, Distribution, InstitutionReport,
+    LoadContextual, LoadFunctional, LoadStructural, ObligationOrder, PathGrant, PathRequest, ReportQuery,
+    SentObligation, TransitionRequest, Violation, institution,
 )
+from institution.scenes import joins_due
 from institution.spec.validate import validate
+from world import keys as wkeys
 
 MANAGERS = {
     "context-manager": "institution.context_manager:ContextManager",
@@ -51,8 +73,10 @@ class Supervisor(Agent):
         self.processes: ProcessGroup | None = None
         self.distribution: Distribution | None = None
         self.in_force: set[Obligation] = set()
+        self.paths: dict[str, Trajectory] = {}  # agent -> its authorised trajectory, in simulated time
+        self.safety_radius = float(self.config.get("safety_radius", 0.7))
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
-        self.add_behaviour(Dispatch({ReportQuery: self.answer_report}))
+        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise}))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
         self.institute = self.add_behaviour(_Institute(self))
 
@@ -62,6 +86,53 @@ class Supervisor(Agent):
 
     async def answer_report(self, content: ReportQuery, message: Message) -> InstitutionReport:
         return self.report
+
+    async def authorise(self, content: PathRequest, message: Message) -> PathGrant:
+        """FIFO supervision of one path: the largest safe speed against every authorised path."""
+        robot, t = message.sender, content.t
+        if self.distribution is None or robot not in {p.agent for p in self.distribution.assignment}:
+            raise Refuse(f"{robot} plays no role in the organisation: the Supervisor authorises its members' paths")
+        others = [(name, _shifted(tr, -t)) for name, tr in self.paths.items() if name != robot]
+        grant = await asyncio.to_thread(authorise, np.array(content.points), content.v_max,
+                                        [tr for _, tr in others], self.safety_radius)
+        zones = [ConflictZone(robot=others[c.i][0], x=c.where[0], y=c.where[1]) for c in grant.conflicts]
+        self.paths[robot] = _shifted(grant.trajectory, t)  # refused: it stays where it is
+        self.report.authorisations.append(Authorisation(
+            agent=robot, t=t, replan=content.replan, status=grant.status, speed=grant.speed, v_max=content.v_max,
+            delay=grant.delay, conflicts=zones))
+        if zones:
+            self._publish_conflicts()
+        self.log.info("%s path at t=%.2f: %s at %.3f m/s (delay %.2f s, %d conflicts at full speed)",
+                      robot, t, grant.status, grant.speed, grant.delay, len(zones))
+        await self.topic.notify(self.report)
+        return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones)
+
+    def _publish_conflicts(self) -> None:
+        zones = [{"robots": sorted({a.agent, z.robot}), "x": z.x, "y": z.y, "radius": self.safety_radius}
+                 for a in self.report.authorisations for z in a.conflicts]
+        self.bus.put(wkeys.conflicts(self.run_id), json.dumps({"conflicts": zones}).encode())
+
+    async def join(self, contexts: CurrentContexts) -> None:
+        """Ask for every transition that only waited for nested scenes to be final."""
+        for scene, transition in joins_due(self.spec.contextual, contexts.current):
+            try:
+                await request(self, "context-manager", TransitionRequest(
+                    scene=scene, transition=transition, request_id=f"{self.name}-join-{scene}-{transition}"),
+                    timeout=self.timeout)
+            except ProtocolError as exc:  # a robot's transition may have raced it: the next update retries
+                self.log.info("join %s/%s not applied: %s", scene, transition, exc)
+
+    async def departed(self, agent: str) -> None:
+        roles = sorted({p.role for p in self.distribution.assignment if p.agent == agent}) if self.distribution else []
+        if not roles or self.report.finished or any(d.agent == agent for d in self.report.departures):
+            return
+        self.log.warning("%s (playing %s) left the run", agent, roles)
+        self.report.departures.append(Departure(agent=agent, roles=roles))
+        for o in sorted(o for o in self.in_force if o.agent == agent):
+            self.report.violations.append(Violation(agent=agent, norm=o.norm, mission=o.mission,
+                                                    reason=f"{agent} left the run (its presence vanished)"))
+        self.paths.pop(agent, None)
+        await self.topic.notify(self.report)
 
     def start_managers(self) -> None:
         log_dir = self.config.get("log_dir")
@@ -101,6 +172,10 @@ class Supervisor(Agent):
                                                     mission=obligation.mission, reason=str(exc)))
 
 
+def _shifted(tr: Trajectory, by: float) -> Trajectory:
+    return Trajectory(tr.t + by, tr.x, tr.y, tr.theta, tr.v, tr.omega)
+
+
 class _Institute(OneShotBehaviour):
     """The Supervisor's life: managers up, parts sent, SS instantiated, then norms on every change."""
 
@@ -122,6 +197,7 @@ class _Institute(OneShotBehaviour):
             request(sup, "goal-manager", LoadFunctional(spec=spec.functional), timeout=timeout),
         )
         sup.add_behaviour(_FollowGoals(sup))
+        sup.add_behaviour(_Departures(sup))
         await sup.advance("instantiating")
         async with subscribe(sup, "role-manager", timeout=timeout) as distributions:
             while sup.distribution is None or not sup.distribution.complete:
@@ -133,9 +209,12 @@ class _Institute(OneShotBehaviour):
                     contexts: CurrentContexts = (await updates.next()).content
                     if (later := distributions.latest()) is not None:
                         sup.distribution = sup.report.distribution = later.content
+                    sup.report.transitions += contexts.changes
                     await sup.enforce(contexts)
+                    if not contexts.finished:
+                        await sup.join(contexts)
                     if contexts.finished:
-                        sup.report.transitions = contexts.log
+                        sup.report.transitions = contexts.log or sup.report.transitions
                         sup.report.finished = True
                         await sup.advance("finished")
                         return
@@ -152,3 +231,17 @@ class _FollowGoals(OneShotBehaviour):
         async with subscribe(self.sup, "goal-manager", timeout=self.sup.timeout) as progress:
             async for update in progress:
                 self.sup.report.goals[update.content.scheme] = update.content
+
+
+class _Departures(OneShotBehaviour):
+    """Watches the presence of the role players: one that vanishes is a departure."""
+
+    def __init__(self, supervisor: Supervisor):
+        super().__init__()
+        self.sup = supervisor
+
+    async def run(self) -> None:
+        async with self.sup.presence.watch(history=False) as events:
+            async for event in events:
+                if not event.alive:
+                    await self.sup.departed(event.agent)

@@ -6,7 +6,7 @@ import pytest
 
 from institution.norms import Obligation, changes, in_force, obligations
 from institution.plans import GoalState, PlanError, SchemeRun
-from institution.scenes import Contexts, IllegalTransition
+from institution.scenes import Contexts, IllegalTransition, joins_due
 from institution.spec.model import (
     Context, ContextualSpec, Goal, Norm, Plan, Scene, Scheme, Transition,
 )
@@ -84,6 +84,26 @@ def test_an_interrupt_abandons_nested_scenes():
     outcome = contexts.transition("sFormation", "abort", 1.0)
     assert ("sLeader", "Lead", None) in [(c.scene, c.source, c.target) for c in outcome.changes]
     assert contexts.current() == {"sFormation": "End"}
+
+
+def test_a_join_is_due_once_every_nested_scene_is_final_and_is_the_first_plain_transition():
+    spec = ContextualSpec(scenes=[formation()])
+    contexts = Contexts(spec)
+    contexts.start(0.0)
+    assert joins_due(spec, contexts.current()) == []  # the leader has not arrived
+    contexts.transition("sLeader", "arrive", 1.0)
+    due = joins_due(spec, contexts.current())
+    assert due == [("sFormation", "dissolve")]  # not the interrupt "abort"
+    contexts.transition(*due[0], 2.0)
+    assert contexts.finished and joins_due(spec, contexts.current()) == []
+
+
+def test_no_join_for_scenes_without_nested_scenes():
+    spec = ContextualSpec(scenes=[robot_scene(1)])
+    contexts = Contexts(spec)
+    contexts.start(0.0)
+    contexts.transition("sRobot1", "arrive", 1.0)
+    assert joins_due(spec, contexts.current()) == []
 
 
 def leaf(name: str) -> Goal:
