@@ -7,7 +7,9 @@
     python launch.py validate SPEC          check an organisational specification (file:line:col problems)
     python launch.py roles SPEC [--agents]  the role distribution (JSON)
     python launch.py list                   the scenarios (name first: what `run` takes)
-    python launch.py run SCENARIO [--out DIR] [--lockstep] [--timeout S]   (so far: the distributed scenario)
+    python launch.py run SCENARIO [--out DIR] [--run-id ID] [--realtime FACTOR | --lockstep]
+                         [--viewer | --rerun URL] [--timeout S] [--listen ENDPOINT]
+                                            a scenario end to end; report.json, trajectories.png, run.rrd
     python launch.py inject-obstacle --run-id RUN --x X --y Y --radius R [--vx VX --vy VY]
 """
 

@@ -1,227 +1,150 @@
 """Run one scenario end to end, one OS process per participant, and write its report.
 
 :func:`run_scenario` spawns, in its own :class:`~agents.processes.ProcessGroup` (stopped in a
-``finally``, whatever happens): a Zenoh router on a free loopback port, the world (lock-step by
-default, loading the scenario's :meth:`~scenarios.model.ScenarioFile.to_world` written to
-``out_dir/world.json``, recording to ``out_dir/run.rrd``), the Supervisor (which spawns the three
-managers itself) and one :class:`agents.robot.RobotAgent` process per robot. It watches
-``world/poses`` until every robot that must arrive is within the goal tolerance, or the scenario's
-simulated timeout, or ``timeout_s`` wall seconds, then writes ``out_dir/report.json``.
+``finally``, whatever happens, and on SIGINT / SIGTERM): a Zenoh router listening on the run's entry
+point (``listen``, default a free loopback port; every participant connects there, and so can any
+Zenoh program), the world (lock-step by default, or real time at a factor; loading the scenario's
+:meth:`~scenarios.model.ScenarioFile.to_world` written to ``out_dir/world.json``), the Supervisor
+(which spawns the three managers itself, in its own process group) and one
+:class:`agents.robot.RobotAgent` process per robot. ``out_dir/processes.json`` (``{name: pid}``;
+each pid leads its process group) is written as soon as they are spawned.
 
-Metrics come from the poses stream and the scenario (the world keeps its own metrics in memory but
-does not publish them):
+The runner itself is on the bus: it watches the world's keys (:class:`agents.run_metrics.Metrics`),
+publishes the scenario's unexpected obstacles when they are due (:mod:`agents.run_unexpected`),
+counts the run's ACL messages and follows the Supervisor's report with an in-process agent,
+``run-observer`` (:mod:`agents.run_observer`).
 
-* ``path_length_m``: the sum of the displacements between consecutive poses;
-* ``time_to_goal_s``: the simulated time at which the robot first is within the goal tolerance
-  (from the start of the run; ``moving_from_s``: when it first moved, i.e. once it had a mission);
-* ``min_separation_m``: the smallest gap between this robot's disc and another robot's disc
-  (centre distance minus both radii; ``< 0`` is a contact);
-* ``min_clearance_m``: the smallest gap between its disc and a known obstacle or wall of the map;
-* ``collisions``: contacts begun (robot-robot or robot-obstacle/wall), one per pair and contact.
+**Completion**: every robot that must arrive is within the goal tolerance *and* the Supervisor's
+report says ``finished`` (every scene final). The run ends, not completed, with a reason, when: the
+robots arrived but the organisation did not finish within ``finish_grace_s`` wall seconds (the
+reason names the scenes not final, asked of the ContextManager); a process of the run ended (a
+robot: the reason names it, how it ended, and whether the Supervisor recorded its departure); the
+scenario's simulated timeout or ``timeout_s`` wall seconds passed; or a signal interrupted it. At
+the end the latest Supervisor report is asked for (briefly; if the Supervisor is gone the report
+says so and keeps the last one it streamed).
 
-It also keeps each robot's poses, the planned paths, mode switches and conflicts published on the
-world's keys, and draws them on the map to ``out_dir/trajectories.png`` (:mod:`world.picture`;
-``"picture"`` in the report).
+``out_dir`` receives ``report.json`` (fields: README, section "Running a scenario"),
+``trajectories.png`` (:mod:`world.picture`), ``run.rrd`` (the Rerun recording; with a viewer or a
+URL the world streams there instead, since it records to one sink), ``organisation.xml`` (the
+spec, unchanged, as handed to the Supervisor), ``world.json``, ``processes.json`` and ``logs/``.
 
-The organisation file is copied, unchanged, to ``out_dir/organisation.xml`` (the record of what
-ran) and handed to the Supervisor from there; a spec whose goal implementations do not load is
-refused by the GoalManager, and the run ends with that reason.
-
-``launch.py`` wires :func:`add_run_command` (``run SCENARIO [--out DIR] [--run-id ID] [--lockstep]
-[--timeout S]``): exit status 0 when the run completed, 1 otherwise with the reason on stderr.
+``launch.py`` wires :func:`add_run_command`: ``run SCENARIO [--out DIR] [--run-id ID] [--realtime
+FACTOR | --lockstep] [--viewer | --rerun URL] [--timeout S] [--listen ENDPOINT]``; exit status 0 when
+the run completed, 1 otherwise with the reason on stderr, 128 + the signal when interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
-import math
+import signal
+import subprocess
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 from agents import new_id
 from agents.commands import standalone
-from agents.presence import Presence
 from agents.processes import ROOT, ProcessGroup, free_port
-from agents.transport import Bus, ZenohOptions
+from agents.protocols import ProtocolError
 from agents.robot.config import robot_configs
+from agents.run_metrics import Metrics
+from agents.run_observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
+from agents.run_report import institution_fields, robot_fields
+from agents.run_unexpected import UnexpectedSchedule
+from agents.transport import Bus, ZenohOptions
+from institution.ontology import InstitutionReport
 from scenarios import Entry, load
-from scenarios.model import ScenarioFile, clearance
 from world import keys as wkeys
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
 EXIT_OK, EXIT_FAILED = 0, 1
-
-
-# -- preparing the run -------------------------------------------------------------------------------
-
-
-# -- metrics from the poses stream -----------------------------------------------------------------------
-
-
-class Metrics:
-    """Per-robot metrics accumulated from ``world/poses`` messages (see the module docstring)."""
-
-    def __init__(self, scenario: ScenarioFile):
-        self.s = scenario
-        self.radius = {r.name: r.radius for r in scenario.robots}
-        self.goal = {r.name: r.goal for r in scenario.robots}
-        must = scenario.expected.reach_goal
-        self.must_arrive = [r.name for r in scenario.robots if r.goal is not None and (must is None or r.name in must)]
-        self.tolerance = scenario.expected.goal_tolerance
-        names = list(self.radius)
-        self.last: dict[str, tuple[float, float]] = {}
-        self.path = dict.fromkeys(names, 0.0)
-        self.reached_at: dict[str, float | None] = dict.fromkeys(names, None)
-        self.moving_from: dict[str, float | None] = dict.fromkeys(names, None)
-        self.separation = dict.fromkeys(names, math.inf)
-        self.clearance = dict.fromkeys(names, math.inf)
-        self.collisions = dict.fromkeys(names, 0)
-        self.in_contact: set[tuple[str, str]] = set()
-        self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
-        self.planned: dict[str, list[tuple[float, float]]] = {}
-        self.modes: dict[str, str] = {}
-        self.mode_switches: list[tuple[str, float, float, str]] = []
-        self.conflicts: set[tuple[float, float, float]] = set()
-        self.t = 0.0
-        self.messages = 0
-
-    def add(self, message: dict[str, Any]) -> None:
-        self.messages += 1
-        self.t = float(message["t"])
-        robots = {n: (p["x"], p["y"]) for n, p in message["robots"].items() if n in self.radius}
-        contacts: set[tuple[str, str]] = set()
-        for name, (x, y) in robots.items():
-            if name in self.last:
-                lx, ly = self.last[name]
-                step = math.hypot(x - lx, y - ly)
-                self.path[name] += step
-                if step > 0 and self.moving_from[name] is None:
-                    self.moving_from[name] = self.t
-            self.last[name] = (x, y)
-            self.trail[name].append((x, y))
-            goal = self.goal[name]
-            if goal is not None and self.reached_at[name] is None and \
-                    math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
-                self.reached_at[name] = self.t
-            gap, which = clearance(self.s, x, y)
-            gap -= self.radius[name]
-            self.clearance[name] = min(self.clearance[name], gap)
-            if gap < 0:
-                contacts.add((name, which))
-        names = sorted(robots)
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                (ax, ay), (bx, by) = robots[a], robots[b]
-                gap = math.hypot(ax - bx, ay - by) - self.radius[a] - self.radius[b]
-                self.separation[a] = min(self.separation[a], gap)
-                self.separation[b] = min(self.separation[b], gap)
-                if gap < 0:
-                    contacts.add((a, b))
-        for pair in contacts - self.in_contact:
-            for name in pair:
-                if name in self.collisions:
-                    self.collisions[name] += 1
-        self.in_contact = contacts
-
-    def on_world(self, key: str, payload: bytes) -> None:
-        """A planned path, mode or conflicts message of the world's keys (kept for the picture)."""
-        try:
-            self._on_world(key, json.loads(payload), key.rsplit("/", 1)[-1])
-        except (ValueError, KeyError, TypeError, AttributeError):
-            pass  # a malformed message (the world reports those on its errors key): not drawn
-
-    def _on_world(self, key: str, message: Any, robot: str) -> None:
-        if "/world/paths/" in key:
-            self.planned[robot] = [tuple(p) for p in message["points"]]
-        elif "/world/mode/" in key and self.modes.get(robot) != message["mode"]:
-            self.modes[robot] = message["mode"]
-            x, y = self.last.get(robot, (math.nan, math.nan))
-            if robot in self.radius and not math.isnan(x):
-                self.mode_switches.append((robot, x, y, message["mode"]))
-        elif key.endswith("/world/conflicts"):
-            self.conflicts |= {(c["x"], c["y"], c.get("radius", 0.7)) for c in message["conflicts"]}
-
-    def picture(self, path: Path, title: str = "") -> Path:
-        from world.picture import render, scenario_layers
-        return render(path, **scenario_layers(self.s), paths_actual=self.trail, paths_planned=self.planned,
-                      mode_switches=self.mode_switches, conflicts=sorted(self.conflicts), title=title)
-
-    def progress(self) -> str:
-        """One line for the terminal: simulated time, then each robot's mode and distance to its goal."""
-        parts = []
-        for name in self.radius:
-            goal, last = self.goal[name], self.last.get(name)
-            distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
-            state = "arrived" if self.reached_at[name] is not None else self.modes.get(name, "waiting")
-            parts.append(f"{name} {state} {distance}")
-        return f"t={self.t:6.1f} s  " + " | ".join(parts)
-
-    @property
-    def all_arrived(self) -> bool:
-        return all(self.reached_at[n] is not None for n in self.must_arrive)
-
-    def robots(self) -> dict[str, dict[str, Any]]:
-        finite = lambda v: None if math.isinf(v) else round(v, 4)
-        return {n: {"reached_goal": self.reached_at[n] is not None,
-                    "time_to_goal_s": self.reached_at[n],
-                    "moving_from_s": self.moving_from[n],
-                    "path_length_m": round(self.path[n], 4),
-                    "min_separation_m": finite(self.separation[n]),
-                    "min_clearance_m": finite(self.clearance[n]),
-                    "collisions": self.collisions[n]}
-                for n in self.radius}
-
-
-# -- the run -----------------------------------------------------------------------------------------------
+DEFAULT_TIMEOUT_S = 180.0
+#: After a robot process died: how long the runner waits for the Supervisor to record the departure.
+DEPARTURE_WAIT_S = 5.0
+#: Bound on the questions asked at the end of a run (Supervisor report, ContextManager contexts).
+QUERY_TIMEOUT_S = 3.0
 
 
 def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str | None = None,
-                 lockstep: bool = True, timeout_s: float = 120.0, dt: float = 0.05,
-                 on_progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                 realtime: float | None = None, viewer: bool = False, rerun_url: str | None = None,
+                 timeout_s: float | None = None, dt: float = 0.05, listen: str | None = None,
+                 finish_grace_s: float = 10.0, on_progress: Callable[[str], None] | None = None,
+                 on_listening: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the scenario (a name of ``specs/scenarios`` or a file) and return the report (also in
     ``out_dir/report.json``). Every process it starts is stopped before it returns or raises.
-    ``on_progress`` gets a line of live progress about once a wall second (each robot's mode and
-    distance to its goal)."""
+
+    ``realtime``: a real-time clock at that factor instead of lock-step. ``viewer`` / ``rerun_url``:
+    the world streams to a spawned Rerun viewer / a viewer's URL instead of ``run.rrd``.
+    ``timeout_s``: wall seconds (default: the scenario's ``timeouts.wall``, else 180). ``listen``: the
+    router's endpoint (default a free loopback port); ``on_listening(endpoint)`` is called once it
+    listens. ``on_progress`` gets a line of live progress about once a wall second.
+    SIGINT / SIGTERM (when called from the main thread) end the run, not completed."""
+    if viewer and rerun_url:
+        raise ValueError("give at most one of viewer and rerun_url")
+    if realtime is not None and not realtime > 0:
+        raise ValueError(f"realtime: the factor must be positive, got {realtime}")
     entry = load(name_or_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run_id = run_id or f"{entry.name}-{new_id()[:8]}"
+    timeout_s = timeout_s or entry.scenario.timeouts.wall or DEFAULT_TIMEOUT_S
+    listen = listen or f"tcp/127.0.0.1:{free_port()}"
     started = time.monotonic()
     report: dict[str, Any] = {"scenario": entry.name, "run_id": run_id, "completed": False, "reason": None,
-                              "lockstep": lockstep, "dt": dt}
-    metrics = Metrics(entry.scenario)
+                              "lockstep": realtime is None, "realtime": realtime, "dt": dt, "endpoint": listen}
+    run = _Run(entry, out, run_id, listen, realtime, viewer, rerun_url, timeout_s, dt, finish_grace_s,
+               report, on_progress, on_listening)
     with ProcessGroup(log_dir=out / "logs") as group:
+        run.group = group
         try:
-            asyncio.run(_run(entry, out, run_id, lockstep, timeout_s, dt, group, metrics, report, on_progress))
+            asyncio.run(run.main())
         except Exception as exc:  # noqa: BLE001 - the report says what went wrong; the processes still go
             report["reason"] = report["reason"] or f"{type(exc).__name__}: {exc}"
         finally:
-            _stop(group)
+            with _signals_deferred():
+                _stop(group)
+    _finish_report(run, started)
+    return report
+
+
+def _finish_report(run: _Run, started: float) -> None:
+    report, metrics = run.report, run.metrics
     report["sim_time_s"] = metrics.t
     report["wall_time_s"] = round(time.monotonic() - started, 3)
     report["pose_messages"] = metrics.messages
-    report["robots"] = metrics.robots()
-    times = [r["time_to_goal_s"] for r in report["robots"].values() if r["time_to_goal_s"] is not None]
+    robots = metrics.robots()
+    for name, robot in robots.items():
+        robot.update(robot_fields(run.watch_report, name))
+    report["robots"] = robots
+    times = [r["time_to_goal_s"] for r in robots.values() if r["time_to_goal_s"] is not None]
     report["makespan_s"] = max(times) if times and metrics.all_arrived else None
-    report["recording"] = str(out / "run.rrd")
+    report.update(metrics.run_wide())
+    report["unexpected"] = run.schedule.appeared()
+    report["acl_messages"] = run.acl.as_dict()
+    report.update(institution_fields(run.watch_report))
+    if run.institution_error:
+        report["institution_error"] = run.institution_error
+    if metrics.ignored_count:
+        report["ignored_messages"] = {"count": metrics.ignored_count, "first": metrics.ignored}
+    report["recording"] = None if (run.viewer or run.rerun_url) else str(run.out / "run.rrd")
+    report["rerun"] = "viewer" if run.viewer else run.rerun_url
+    report["processes"] = str(run.out / "processes.json")
     try:
-        report["picture"] = str(metrics.picture(out / "trajectories.png", title=f"{entry.name} ({run_id})"))
+        report["picture"] = str(metrics.picture(run.out / "trajectories.png", title=f"{run.entry.name} ({run.run_id})"))
     except Exception as exc:  # noqa: BLE001 - a picture that fails does not lose the report
         report["picture"] = None
         report["picture_error"] = f"{type(exc).__name__}: {exc}"
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-    return report
+    (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
 
 
 def _stop(group: ProcessGroup, grace: float = 5.0) -> None:
     """Everything but the router first (so sessions close while their router is still there), then the rest."""
-    import signal
-    import subprocess
     try:
         others = [n for n in group.processes if n != "router"]
         for name in others:
@@ -237,110 +160,332 @@ def _stop(group: ProcessGroup, grace: float = 5.0) -> None:
         group.stop()
 
 
-async def _run(entry: Entry, out: Path, run_id: str, lockstep: bool, timeout_s: float, dt: float,
-               group: ProcessGroup, metrics: Metrics, report: dict[str, Any],
-               on_progress: Callable[[str], None] | None = None) -> None:
-    s = entry.scenario
-    deadline = time.monotonic() + timeout_s
-    remaining = lambda: max(deadline - time.monotonic(), 0.1)
-
-    world_file = out / "world.json"
-    world_file.write_text(s.to_world().model_dump_json(indent=2), encoding="utf-8")
-    spec_file = out / "organisation.xml"
-    organisation = Path(s.organisation)
-    if not organisation.is_absolute():
-        organisation = entry.path.parent / organisation
-    spec_file.write_text(organisation.read_text(encoding="utf-8"), encoding="utf-8")
-    configs = robot_configs(entry, spec_file.read_text(encoding="utf-8"), run_id)
-
-    router = f"tcp/127.0.0.1:{free_port()}"
-    group.spawn_router(router)
-    bus = Bus.open(ZenohOptions(connect=(router,)))
-    poses: asyncio.Queue[bytes] = asyncio.Queue()
-    subscriber = bus.subscribe(wkeys.poses(run_id), lambda batch: [poses.put_nowait(p) for _k, p in batch])
-    on_world = lambda batch: [metrics.on_world(k, p) for k, p in batch]
-    drawn = [bus.subscribe(key, on_world) for key in
-             (wkeys.paths(run_id, None), wkeys.mode(run_id, None), wkeys.conflicts(run_id))]
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """While the processes are being stopped, a second Ctrl-C must not cut the stop short (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        presence = Presence(bus, run_id)
-        clock = ["--lockstep", "--deadline", "2"] if lockstep else ["--realtime", "1"]
-        group.spawn("world", ["python", "-m", "world", "--run-id", run_id, "--connect", router,
-                              "--scenario", str(world_file), "--rerun-rrd", str(out / "run.rrd"),
-                              "--dt", str(dt), *clock])
-        group.spawn_agent("supervisor", "institution.supervisor:Supervisor", run_id, ZenohOptions(connect=(router,)),
-                          json.dumps({"spec": str(spec_file), "connect": [router], "timeout": 60,
-                                      "log_dir": str(out / "logs" / "managers")}))
-        await presence.wait_for("world", timeout=min(30, remaining()))
-        for name, config in configs.items():
-            group.spawn_agent(name, "agents.robot:RobotAgent", run_id, ZenohOptions(connect=(router,)),
-                              json.dumps(config))
-        await presence.wait_for("supervisor", *MANAGERS, *configs, timeout=min(60, remaining()))
-        report["ready_wall_s"] = round(timeout_s - (deadline - time.monotonic()), 3)
-
-        next_progress = time.monotonic()
-        while True:
-            if on_progress is not None and time.monotonic() >= next_progress:
-                on_progress(metrics.progress())
-                next_progress += 1.0
-            try:
-                payload = await asyncio.wait_for(poses.get(), timeout=min(1.0, remaining()))
-            except TimeoutError:
-                payload = None
-            if payload is not None:
-                metrics.add(json.loads(payload))
-                while not poses.empty():
-                    metrics.add(json.loads(poses.get_nowait()))
-            if metrics.all_arrived:
-                report["completed"] = True
-                return
-            dead = [n for n, p in group.processes.items() if p.poll() is not None]
-            if dead:
-                report["reason"] = f"process(es) ended during the run: {', '.join(sorted(dead))} (logs in {out / 'logs'})"
-                return
-            if metrics.t > s.timeouts.sim:
-                report["reason"] = f"simulated timeout: {s.timeouts.sim} s passed before every robot arrived " \
-                                   f"(missing: {[n for n in metrics.must_arrive if metrics.reached_at[n] is None]})"
-                return
-            if time.monotonic() >= deadline:
-                report["reason"] = f"wall timeout: {timeout_s} s passed (sim {metrics.t:.2f} s), missing: " \
-                                   f"{[n for n in metrics.must_arrive if metrics.reached_at[n] is None]}"
-                return
+        yield
     finally:
-        for sub in (subscriber, *drawn):
-            sub.undeclare()
-        bus.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+class _Run:
+    """The state of one run while it is on the bus."""
+
+    def __init__(self, entry: Entry, out: Path, run_id: str, listen: str, realtime: float | None, viewer: bool,
+                 rerun_url: str | None, timeout_s: float, dt: float, finish_grace_s: float, report: dict[str, Any],
+                 on_progress: Callable[[str], None] | None, on_listening: Callable[[str], None] | None):
+        self.entry, self.out, self.run_id, self.listen = entry, out, run_id, listen
+        self.realtime, self.viewer, self.rerun_url = realtime, viewer, rerun_url
+        self.timeout_s, self.dt, self.finish_grace_s = timeout_s, dt, finish_grace_s
+        self.report, self.on_progress, self.on_listening = report, on_progress, on_listening
+        self.group: ProcessGroup = None  # type: ignore[assignment]  # set by run_scenario
+        self.metrics = Metrics(entry.scenario, run_id)
+        self.schedule = UnexpectedSchedule(entry.scenario.unexpected)
+        self.acl = AclCounter(run_id)
+        self.watch: InstitutionWatch | None = None
+        self.institution_error: str | None = None
+        self.robots: list[str] = []
+        self.events: asyncio.Queue[tuple[str, bytes]] = asyncio.Queue()
+        self.bus: Bus | None = None
+        self.deadline = 0.0
+
+    @property
+    def watch_report(self) -> InstitutionReport | None:
+        """The latest Supervisor report the runner has (streamed or queried)."""
+        return self.watch.report if self.watch is not None else None
+
+    # -- life cycle ------------------------------------------------------------------------------------
+
+    async def main(self) -> None:
+        interrupted: list[str] = []
+        task = asyncio.current_task()
+        assert task is not None
+
+        def interrupt(sig: signal.Signals) -> None:
+            if not interrupted:
+                interrupted.append(sig.name)
+                self.report["reason"] = f"interrupted by {sig.name}"
+                self.report["interrupted"] = sig.name
+                task.cancel()
+
+        with _on_signals(interrupt):
+            try:
+                await self._run()
+            except asyncio.CancelledError:
+                if not interrupted:
+                    raise
+
+    async def _run(self) -> None:
+        self.deadline = time.monotonic() + self.timeout_s
+        s, out, run_id = self.entry.scenario, self.out, self.run_id
+        world_file = out / "world.json"
+        world_file.write_text(s.to_world().model_dump_json(indent=2), encoding="utf-8")
+        spec_file = out / "organisation.xml"
+        spec_file.write_text(self.entry.scenario.organisation_path(self.entry.path).read_text(encoding="utf-8"),
+                             encoding="utf-8")
+        configs = robot_configs(self.entry, spec_file.read_text(encoding="utf-8"), run_id)
+        self.robots = list(configs)
+
+        group, router = self.group, self.listen
+        group.spawn_router(router)
+        self._write_pids()
+        if self.on_listening is not None:
+            self.on_listening(router)
+        options = ZenohOptions(connect=(router,))
+        self.bus = bus = Bus.open(options)
+        feed = lambda batch: [self.events.put_nowait(item) for item in batch]
+        subscribers = [bus.subscribe(key, feed) for key in self.metrics.keys()]
+        subscribers.append(bus.subscribe(self.acl.key, self.acl.on_batch))
+        follow: asyncio.Task[None] | None = None
+        try:
+            async with RunObserver("run-observer", run_id).started(bus) as me:
+                self.watch = InstitutionWatch(me, on_change=lambda: self.events.put_nowait(("", b"")))
+                group.spawn("world", ["python", "-m", "world", "--run-id", run_id, "--connect", router,
+                                      "--scenario", str(world_file), "--dt", str(self.dt), *self._world_flags()])
+                group.spawn_agent(SUPERVISOR, "institution.supervisor:Supervisor", run_id, options,
+                                  json.dumps({"spec": str(spec_file), "connect": [router], "timeout": 60,
+                                              "log_dir": str(out / "logs" / "managers")}))
+                self._write_pids()
+                await me.presence.wait_for("world", timeout=min(30, self._remaining()))
+                for name, config in configs.items():
+                    group.spawn_agent(name, "agents.robot:RobotAgent", run_id, options, json.dumps(config))
+                self._write_pids()
+                await me.presence.wait_for(SUPERVISOR, *MANAGERS, *configs, timeout=min(60, self._remaining()))
+                self.report["ready_wall_s"] = round(self.timeout_s - (self.deadline - time.monotonic()), 3)
+                follow = asyncio.create_task(self.watch.follow(timeout=min(30, self._remaining())))
+                try:
+                    dead = await self._watch_run()
+                    await self._conclude(dead)
+                finally:
+                    follow.cancel()
+                    with contextlib.suppress(asyncio.CancelledError):
+                        await follow
+        finally:
+            for sub in subscribers:
+                sub.undeclare()
+            bus.close()
+
+    def _world_flags(self) -> list[str]:
+        clock = ["--lockstep", "--deadline", "2"] if self.realtime is None else ["--realtime", str(self.realtime)]
+        if self.viewer:
+            sink = ["--viewer"]
+        elif self.rerun_url:
+            sink = ["--rerun", self.rerun_url]
+        else:
+            sink = ["--rerun-rrd", str(self.out / "run.rrd")]
+        return [*clock, *sink]
+
+    def _write_pids(self) -> None:
+        pids = {name: p.pid for name, p in self.group.processes.items()}
+        (self.out / "processes.json").write_text(json.dumps(pids, indent=2) + "\n", encoding="utf-8")
+
+    def _remaining(self) -> float:
+        return max(self.deadline - time.monotonic(), 0.1)
+
+    # -- the run -------------------------------------------------------------------------------------
+
+    async def _watch_run(self) -> list[str]:
+        """Until the run ends: returns the processes that ended during it (empty otherwise)."""
+        s, metrics, report = self.entry.scenario, self.metrics, self.report
+        next_progress = time.monotonic()
+        arrived_wall: float | None = None
+        while True:
+            if self.on_progress is not None and time.monotonic() >= next_progress:
+                self.on_progress(metrics.progress())
+                next_progress += 1.0
+            await self._take_events(timeout=min(1.0, self._remaining()))
+            if metrics.all_arrived:
+                arrived_wall = arrived_wall or time.monotonic()
+                if self.watch is not None and self.watch.finished:
+                    report["completed"] = True
+                    return []
+                if time.monotonic() - arrived_wall >= self.finish_grace_s:
+                    report["reason"] = await self._not_finished_reason()
+                    return []
+            dead = [n for n, p in self.group.processes.items() if p.poll() is not None]
+            if dead:
+                return dead
+            if not metrics.all_arrived and metrics.t > s.timeouts.sim:
+                report["reason"] = f"simulated timeout: {s.timeouts.sim} s passed before every robot arrived " \
+                                   f"(missing: {metrics.missing()})"
+                return []
+            if time.monotonic() >= self.deadline:
+                report["reason"] = f"wall timeout: {self.timeout_s} s passed (sim {metrics.t:.2f} s), missing: " \
+                                   f"{metrics.missing()}" + ("" if not metrics.all_arrived else
+                                                              "; every robot arrived but the organisation has not finished")
+                return []
+
+    async def _take_events(self, timeout: float) -> None:
+        """Wait (bounded) for the next event, then take every one already queued."""
+        try:
+            first = await asyncio.wait_for(self.events.get(), timeout=timeout)
+        except TimeoutError:
+            return
+        self._handle(*first)
+        while not self.events.empty():
+            self._handle(*self.events.get_nowait())
+
+    def _handle(self, key: str, payload: bytes) -> None:
+        if not key:
+            return  # the institution's report changed: the loop looks at it
+        self.metrics.on_message(key, payload)
+        if key == self.metrics.poses_key and self.bus is not None:
+            for unexpected, _cause in self.schedule.due(self.metrics.t, self.metrics.last):
+                obstacle = unexpected.add()
+                self.bus.put(wkeys.obstacles_add(self.run_id), obstacle.model_dump_json().encode())
+                self.metrics.obstacle_added(obstacle)
+
+    async def _wait_for(self, predicate: Callable[[], bool], timeout: float) -> bool:
+        """Take events (bounded by ``timeout``) until ``predicate()``; returns whether it holds."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            await self._take_events(timeout=left)
+        return True
+
+    async def _not_finished_reason(self) -> str:
+        assert self.watch is not None
+        head = (f"every robot arrived but the organisation did not finish within {self.finish_grace_s:g} s "
+                f"(the Supervisor's report is not finished)")
+        try:
+            pending = await self.watch.scenes_not_final(self.entry.spec.contextual, timeout=QUERY_TIMEOUT_S)
+        except ProtocolError as exc:
+            return f"{head}; the ContextManager did not say which scenes are not final: {exc}"
+        scenes = ", ".join(f"{scene} (in {context})" for scene, context in pending.items()) or "none (?)"
+        return f"{head}: scenes not final: {scenes}"
+
+    async def _conclude(self, dead: list[str]) -> None:
+        """The latest Supervisor report, and the reason when processes ended during the run."""
+        assert self.watch is not None
+        dead_robots = [n for n in dead if n in self.robots]
+        if dead_robots:  # the institution notices through presence: give it a moment to say so (bounded)
+            await self._wait_for(lambda: all(self.watch.departed(n) for n in dead_robots), DEPARTURE_WAIT_S)
+        supervisor = self.group.processes.get(SUPERVISOR)
+        if supervisor is not None and supervisor.poll() is not None:
+            self.institution_error = (f"the Supervisor is gone (its process ended, {_status(supervisor.returncode)});"
+                                      " the institution's part of this report is the last report it streamed")
+        elif await self.watch.query_report(timeout=QUERY_TIMEOUT_S) is None:
+            self.institution_error = f"{self.watch.error}; the institution's part of this report is the last " \
+                                     "report it streamed"
+        if dead:
+            self.report["completed"] = False
+            self.report["reason"] = self._death_reason(dead, dead_robots)
+
+    def _death_reason(self, dead: list[str], dead_robots: list[str]) -> str:
+        parts = []
+        for name in dead_robots:
+            process = self.group.processes[name]
+            part = f"robot process {name} (pid {process.pid}) ended during the run ({_status(process.returncode)})"
+            assert self.watch is not None
+            if self.watch.departed(name):
+                departure = next(d for d in self.watch.report.departures if d.agent == name)  # type: ignore[union-attr]
+                part += f"; the institution noticed: the Supervisor recorded its departure (roles {departure.roles})"
+            elif self.watch.report is None:
+                part += "; whether the institution noticed is unknown (no report from the Supervisor)"
+            else:
+                part += (f"; the institution did not record its departure within {DEPARTURE_WAIT_S:g} s "
+                         "(the Supervisor's report has no departure for it)")
+            parts.append(part)
+        others = [n for n in dead if n not in dead_robots]
+        if others:
+            parts.append("process(es) ended during the run: " + ", ".join(
+                f"{n} ({_status(self.group.processes[n].returncode)})" for n in sorted(others)))
+        return "; ".join(parts) + f" (logs in {self.out / 'logs'})"
+
+
+
+def _status(returncode: int | None) -> str:
+    if returncode is None:
+        return "still running"
+    if returncode < 0:
+        try:
+            return f"killed by {signal.Signals(-returncode).name}"
+        except ValueError:
+            return f"killed by signal {-returncode}"
+    return f"exit status {returncode}"
+
+
+@contextlib.contextmanager
+def _on_signals(callback: Callable[[signal.Signals], None]) -> Iterator[None]:
+    """``callback(signal)`` on SIGINT / SIGTERM while the block runs, in the loop (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    loop = asyncio.get_running_loop()
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    for sig in sigs:
+        loop.add_signal_handler(sig, callback, sig)
+    try:
+        yield
+    finally:
+        for sig in sigs:
+            loop.remove_signal_handler(sig)
 
 
 # -- command line ------------------------------------------------------------------------------------------
 
 
 def add_run_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``run SCENARIO [--out DIR] [--run-id ID] [--lockstep] [--timeout S]``; ``func(args)`` is the exit status."""
+    """Add ``run SCENARIO ...`` (see the module docstring); ``func(args)`` is the exit status."""
     parser = subparsers.add_parser(
         "run", help="run a scenario end to end (router, world, institution, one process per robot)",
         description="Run a scenario (a name from 'list' or a file): every participant its own process. "
-                    "Writes report.json, run.rrd and the logs to --out. Exit 0 when every robot reached its goal.")
+                    "Writes report.json, trajectories.png, run.rrd, processes.json and the logs to --out. "
+                    "Exit 0 when every robot reached its goal and every scene is final, 1 otherwise.")
     parser.add_argument("scenario", metavar="SCENARIO")
     parser.add_argument("--out", default=None, metavar="DIR", help="output directory (default: runs/<run-id>)")
     parser.add_argument("--run-id", default=None, metavar="ID")
-    parser.add_argument("--lockstep", action="store_true", default=True,
-                        help="the world steps once every robot answered (the default)")
-    parser.add_argument("--realtime", dest="lockstep", action="store_false", help="real-time clock instead")
-    parser.add_argument("--timeout", type=float, default=180.0, metavar="S", help="wall seconds (default 180)")
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument("--realtime", type=float, default=None, metavar="FACTOR",
+                       help="real-time clock, FACTOR simulated seconds per wall second")
+    clock.add_argument("--lockstep", action="store_true",
+                       help="the world steps once every robot answered (the default)")
+    sink = parser.add_mutually_exclusive_group()
+    sink.add_argument("--viewer", action="store_true", help="the world streams to a spawned Rerun viewer "
+                                                            "(instead of recording run.rrd)")
+    sink.add_argument("--rerun", default=None, metavar="URL", help="the world streams to a running Rerun viewer "
+                                                                  "(instead of recording run.rrd)")
+    parser.add_argument("--timeout", type=float, default=None, metavar="S",
+                        help=f"wall seconds (default: the scenario's, else {DEFAULT_TIMEOUT_S:g})")
+    parser.add_argument("--listen", default=None, metavar="ENDPOINT",
+                        help="the run's Zenoh entry point: the router listens there (default a free loopback port)")
     parser.set_defaults(func=cmd_run)
     return parser
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.realtime is not None and not args.realtime > 0:
+        raise ValueError(f"--realtime: the factor must be positive, got {args.realtime}")
+    if args.timeout is not None and not args.timeout > 0:
+        raise ValueError(f"--timeout: must be positive, got {args.timeout}")
     run_id = args.run_id or f"{Path(str(args.scenario)).stem}-{new_id()[:8]}"
     out = Path(args.out) if args.out else ROOT / "runs" / run_id
-    print(f"run {run_id}: outputs in {out}", file=sys.stderr, flush=True)
-    report = run_scenario(args.scenario, out_dir=out, run_id=run_id, lockstep=args.lockstep, timeout_s=args.timeout,
-                          on_progress=lambda line: print(line, file=sys.stderr, flush=True))
-    print(json.dumps({k: report[k] for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}))
-    print(f"report: {out / 'report.json'}  recording: {report['recording']}")
+    say = lambda line: print(line, file=sys.stderr, flush=True)
+    say(f"run {run_id}: outputs in {out}")
+
+    def listening(endpoint: str) -> None:
+        say(f"run {run_id}: zenoh entry point {endpoint} (connect sniff / inject-obstacle / any zenoh program here)")
+        say(f"  watch it: python launch.py sniff --run-id {run_id} --connect {endpoint}")
+
+    report = run_scenario(args.scenario, out_dir=out, run_id=run_id, realtime=args.realtime, viewer=args.viewer,
+                          rerun_url=args.rerun, timeout_s=args.timeout, listen=args.listen, on_progress=say,
+                          on_listening=listening)
+    print(json.dumps({k: report.get(k) for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}))
+    print(f"report: {out / 'report.json'}  picture: {report.get('picture')}  recording: "
+          f"{report['recording'] or report['rerun']}")
+    if report.get("interrupted"):
+        say(f"run interrupted ({report['interrupted']}); every process it started is stopped")
+        return 128 + signal.Signals[report["interrupted"]].value
     if not report["completed"]:
-        print(f"run did not complete: {report['reason']}", file=sys.stderr)
+        say(f"run did not complete: {report['reason']}")
         return EXIT_FAILED
     return EXIT_OK
 

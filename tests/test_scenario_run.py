@@ -31,6 +31,31 @@ def test_distributed_scenario_every_robot_arrives_without_collision(tmp_path):
         assert robot["min_clearance_m"] > 0, name
         assert robot["time_to_goal_s"] > robot["moving_from_s"] >= 0, name
         assert robot["path_length_m"] >= 16.0 - 0.3, name  # at least the straight line, start to goal
+    # Run-wide metrics, the entry point, the processes.
+    assert report["collisions"] == 0 and report["min_separation_m"] == min(
+        r["min_separation_m"] for r in report["robots"].values())
+    assert report["endpoint"].startswith("tcp/127.0.0.1:") and report["unexpected"] == []
+    pids = json.loads((out / "processes.json").read_text())
+    assert {"router", "world", "supervisor", "robot-1", "robot-2", "robot-3"} <= set(pids)
+    for name, robot in report["robots"].items():
+        modes = [s["mode"] for s in robot["mode_switches"]]
+        assert "attraction" in modes and modes[-1] == "arrived", (name, modes)
+        assert all(s["t"] >= 0 and s["x"] is not None for s in robot["mode_switches"]), name
+        assert robot["replans"] == 0 and robot["granted_speeds"] == [], name  # reactive: no supervised paths
+        assert "formation_error_m" not in robot, name
+    assert "formation_error_m" not in report
+    # The organisation: ACL traffic, the transition log, the role distribution, the obligations.
+    acl = report["acl_messages"]
+    assert all(acl.get(p, 0) > 0 for p in ("request", "inform", "agree")), acl
+    assert report["institution"]["finished"] and report["institution"]["phase"] == "finished"
+    logged = [t["transition"] for t in report["transitions"] if t["transition"]]
+    assert {"arrived1", "arrived2", "arrived3"} <= set(logged), logged
+    assert logged.index("allArrived") > max(logged.index(f"arrived{i}") for i in (1, 2, 3))
+    assert all(set(t) == {"time", "scene", "from", "to", "transition"} for t in report["transitions"])
+    assert {(d["agent"], d["role"]) for d in report["distribution"]} == {
+        ("supervisor", "rSupervisor"), ("robot-1", "rRobot-1"), ("robot-2", "rRobot-2"), ("robot-3", "rRobot-3")}
+    assert report["obligations"] and {o["agent"] for o in report["obligations"]} >= {"robot-1", "robot-2", "robot-3"}
+    assert report["violations"] == [] and report["departures"] == []
     assert (out / "run.rrd").stat().st_size > 0
     assert (out / "world.json").exists() and (out / "organisation.xml").exists()
     assert report["picture"] == str(out / "trajectories.png") and (out / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

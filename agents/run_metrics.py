@@ -1,0 +1,273 @@
+"""What a run's observer computes from the world's keys: per-robot and run-wide metrics.
+
+:class:`Metrics` is fed, in arrival order, every message the runner receives on the world's keys
+(:meth:`Metrics.on_message`): ``world/poses``, ``world/mode/<robot>``, ``world/paths/<robot>``,
+``world/conflicts``, ``world/obstacles/add`` / ``remove`` and ``formation/<group>/slots``. Each payload
+is parsed by its pydantic model; one that does not parse is not counted but kept (the first few,
+with the key and the field at fault) in :attr:`Metrics.ignored`.
+
+Per robot (:meth:`Metrics.robots`):
+
+* ``path_length_m``: the sum of the displacements between consecutive poses;
+* ``time_to_goal_s``: the simulated time at which the robot first is within the goal tolerance
+  (``moving_from_s``: when it first moved, i.e. once it had a mission);
+* ``min_separation_m``: the smallest gap between this robot's disc and another robot's disc
+  (centre distance minus both radii; ``< 0`` is a contact);
+* ``min_clearance_m``: the smallest gap between its disc and an obstacle or wall: the map's known
+  static ones, and every obstacle added at run time (the scenario's unexpected ones and any other
+  program's ``obstacles/add``) from the moment it was added, moving at its constant velocity;
+* ``collisions``: contacts begun (robot-robot or robot-obstacle/wall), one per pair and contact;
+* ``mode_switches``: ``[{"t", "mode", "x", "y"}]``, each change of ``world/mode/<robot>`` with the
+  simulated time and the robot's pose of the latest poses message;
+* ``formation_error_m`` (robots named in a formation's ``assignment`` only): ``{"mean", "max",
+  "final", "samples"}`` of the distance from its latest pose to its assigned slot, at each slots message.
+
+Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
+``collisions`` (contacts begun, each pair once) and, when a formation published slots,
+``formation_error_m`` per group ``{"mean", "max"}`` over every sample of the group.
+
+Known moving obstacles of the map (``moving``) are drawn but not measured against.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError, model_validator
+
+from agents.keys import run_prefix
+from scenarios.model import ScenarioFile, clearance
+from world import keys as wkeys
+from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
+
+#: How many unparsable messages the report keeps (the count is kept for all).
+IGNORED_KEPT = 10
+
+
+class FormationSlots(BaseModel):
+    """``formation/<group>/slots``: the slots a formation's leader publishes as it moves."""
+
+    t: float
+    leader: str
+    slots: list[tuple[float, float]]
+    assignment: dict[str, int]  # robot -> index in slots
+
+    @model_validator(mode="after")
+    def _indices(self) -> FormationSlots:
+        bad = {r: i for r, i in self.assignment.items() if not 0 <= i < len(self.slots)}
+        if bad:
+            raise ValueError(f"assignment {bad} names slots that do not exist ({len(self.slots)} slots)")
+        return self
+
+
+class Metrics:
+    """Per-robot and run-wide metrics of one run (see the module docstring)."""
+
+    def __init__(self, scenario: ScenarioFile, run_id: str):
+        self.s = scenario
+        self.run_id = run_id
+        self.radius = {r.name: r.radius for r in scenario.robots}
+        self.goal = {r.name: r.goal for r in scenario.robots}
+        must = scenario.expected.reach_goal
+        self.must_arrive = [r.name for r in scenario.robots if r.goal is not None and (must is None or r.name in must)]
+        self.tolerance = scenario.expected.goal_tolerance
+        names = list(self.radius)
+        self.last: dict[str, tuple[float, float]] = {}
+        self.heading: dict[str, float] = {}
+        self.path = dict.fromkeys(names, 0.0)
+        self.reached_at: dict[str, float | None] = dict.fromkeys(names, None)
+        self.moving_from: dict[str, float | None] = dict.fromkeys(names, None)
+        self.separation = dict.fromkeys(names, math.inf)
+        self.clearance = dict.fromkeys(names, math.inf)
+        self.collisions = dict.fromkeys(names, 0)
+        self.contacts_begun = 0
+        self.in_contact: set[tuple[str, str]] = set()
+        self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
+        self.planned: dict[str, list[tuple[float, float]]] = {}
+        self.modes: dict[str, str] = {}
+        self.switches: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+        self.conflicts: set[tuple[float, float, float]] = set()
+        self.added: dict[str, tuple[ObstacleAdd, float]] = {}  # obstacles added at run time -> (it, sim time added)
+        self.ever_added: dict[str, ObstacleAdd] = {}  # for the picture, even if removed later
+        self.formation_errors: dict[str, list[float]] = {}  # robot -> one error per slots message
+        self.group_errors: dict[str, list[float]] = {}
+        self.t = 0.0
+        self.messages = 0
+        self.ignored_count = 0
+        self.ignored: list[dict[str, str]] = []
+        prefix = run_prefix(run_id)
+        self.poses_key = wkeys.poses(run_id)
+        self._mode = wkeys.mode(run_id, None)[:-1]
+        self._paths = wkeys.paths(run_id, None)[:-1]
+        self._conflicts = wkeys.conflicts(run_id)
+        self._add = wkeys.obstacles_add(run_id)
+        self._remove = wkeys.obstacles_remove(run_id)
+        self._formation = f"{prefix}/formation/"
+
+    def keys(self) -> list[str]:
+        """The key expressions to subscribe to for :meth:`on_message`."""
+        r = self.run_id
+        return [wkeys.poses(r), wkeys.mode(r, None), wkeys.paths(r, None), wkeys.conflicts(r),
+                wkeys.obstacles_add(r), wkeys.obstacles_remove(r), wkeys.formation_slots(r, None)]
+
+    # -- input --------------------------------------------------------------------------------------
+
+    def on_message(self, key: str, payload: bytes) -> None:
+        """One message of :meth:`keys`; one that does not parse is recorded in :attr:`ignored`."""
+        try:
+            if key == self.poses_key:
+                self.add(Poses.model_validate_json(payload))
+            elif key.startswith(self._mode):
+                self._on_mode(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
+            elif key.startswith(self._paths):
+                self.planned[key.rsplit("/", 1)[-1]] = list(PlannedPath.model_validate_json(payload).points)
+            elif key == self._conflicts:
+                self.conflicts |= {(c.x, c.y, c.radius) for c in Conflicts.model_validate_json(payload).conflicts}
+            elif key == self._add:
+                self.obstacle_added(ObstacleAdd.model_validate_json(payload))
+            elif key == self._remove:
+                self.added.pop(ObstacleRemove.model_validate_json(payload).id, None)
+            elif key.startswith(self._formation) and key.endswith("/slots"):
+                self.slots(key[len(self._formation):-len("/slots")], FormationSlots.model_validate_json(payload))
+        except ValidationError as exc:
+            self.ignored_count += 1
+            if len(self.ignored) < IGNORED_KEPT:
+                where = "; ".join(f"{'.'.join(map(str, e['loc'])) or '(payload)'}: {e['msg']}"
+                                  for e in exc.errors(include_url=False)[:3])
+                self.ignored.append({"key": key, "reason": where})
+
+    def add(self, message: Poses) -> None:
+        """One ``world/poses`` message."""
+        self.messages += 1
+        self.t = float(message.t)
+        robots = {n: (p.x, p.y) for n, p in message.robots.items() if n in self.radius}
+        contacts: set[tuple[str, str]] = set()
+        for name, (x, y) in robots.items():
+            if name in self.last:
+                lx, ly = self.last[name]
+                step = math.hypot(x - lx, y - ly)
+                self.path[name] += step
+                if step > 0 and self.moving_from[name] is None:
+                    self.moving_from[name] = self.t
+            self.last[name] = (x, y)
+            self.heading[name] = message.robots[name].theta
+            self.trail[name].append((x, y))
+            goal = self.goal[name]
+            if goal is not None and self.reached_at[name] is None and \
+                    math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
+                self.reached_at[name] = self.t
+            gap, which = self._clearance(x, y)
+            gap -= self.radius[name]
+            self.clearance[name] = min(self.clearance[name], gap)
+            if gap < 0:
+                contacts.add((name, which))
+        names = sorted(robots)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                (ax, ay), (bx, by) = robots[a], robots[b]
+                gap = math.hypot(ax - bx, ay - by) - self.radius[a] - self.radius[b]
+                self.separation[a] = min(self.separation[a], gap)
+                self.separation[b] = min(self.separation[b], gap)
+                if gap < 0:
+                    contacts.add((a, b))
+        for pair in contacts - self.in_contact:
+            self.contacts_begun += 1
+            for name in pair:
+                if name in self.collisions:
+                    self.collisions[name] += 1
+        self.in_contact = contacts
+
+    def obstacle_added(self, obstacle: ObstacleAdd) -> None:
+        """An obstacle appeared now (an existing id is moved: the world replaces it)."""
+        self.added[obstacle.id] = (obstacle, self.t)
+        self.ever_added[obstacle.id] = obstacle
+
+    def slots(self, group: str, message: FormationSlots) -> None:
+        """A formation's slots: each assigned robot's distance to its slot, from its latest pose."""
+        for robot, index in message.assignment.items():
+            pose = self.last.get(robot)
+            if pose is None:
+                continue
+            sx, sy = message.slots[index]
+            error = math.hypot(pose[0] - sx, pose[1] - sy)
+            self.formation_errors.setdefault(robot, []).append(error)
+            self.group_errors.setdefault(group, []).append(error)
+
+    def _on_mode(self, robot: str, mode: str) -> None:
+        if robot not in self.radius or self.modes.get(robot) == mode:
+            return
+        self.modes[robot] = mode
+        x, y = self.last.get(robot, (math.nan, math.nan))
+        self.switches[robot].append({"t": round(self.t, 6), "mode": mode, "x": None if math.isnan(x) else round(x, 4),
+                                     "y": None if math.isnan(y) else round(y, 4)})
+
+    def _clearance(self, x: float, y: float) -> tuple[float, str]:
+        gap, which = clearance(self.s, x, y)
+        for obstacle, t0 in self.added.values():
+            ox, oy = obstacle.x + obstacle.vx * (self.t - t0), obstacle.y + obstacle.vy * (self.t - t0)
+            d = math.hypot(x - ox, y - oy) - obstacle.radius
+            if d < gap:
+                gap, which = d, f"obstacle {obstacle.id!r}"
+        return gap, which
+
+    # -- output -------------------------------------------------------------------------------------
+
+    @property
+    def all_arrived(self) -> bool:
+        return all(self.reached_at[n] is not None for n in self.must_arrive)
+
+    def missing(self) -> list[str]:
+        """The robots that must arrive and have not."""
+        return [n for n in self.must_arrive if self.reached_at[n] is None]
+
+    def progress(self) -> str:
+        """One line for the terminal: simulated time, then each robot's mode and distance to its goal."""
+        parts = []
+        for name in self.radius:
+            goal, last = self.goal[name], self.last.get(name)
+            distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
+            state = "arrived" if self.reached_at[name] is not None else self.modes.get(name, "waiting")
+            parts.append(f"{name} {state} {distance}")
+        return f"t={self.t:6.1f} s  " + " | ".join(parts)
+
+    def robots(self) -> dict[str, dict[str, Any]]:
+        robots = {n: {"reached_goal": self.reached_at[n] is not None,
+                      "time_to_goal_s": self.reached_at[n],
+                      "moving_from_s": self.moving_from[n],
+                      "path_length_m": round(self.path[n], 4),
+                      "min_separation_m": _finite(self.separation[n]),
+                      "min_clearance_m": _finite(self.clearance[n]),
+                      "collisions": self.collisions[n],
+                      "mode_switches": self.switches[n]}
+                  for n in self.radius}
+        for name, errors in self.formation_errors.items():
+            if name in robots:
+                robots[name]["formation_error_m"] = {"mean": round(sum(errors) / len(errors), 4),
+                                                     "max": round(max(errors), 4), "final": round(errors[-1], 4),
+                                                     "samples": len(errors)}
+        return robots
+
+    def run_wide(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"min_separation_m": _finite(min(self.separation.values(), default=math.inf)),
+                               "collisions": self.contacts_begun}
+        if self.group_errors:
+            out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}
+                                        for g, e in self.group_errors.items()}
+        return out
+
+    def picture(self, path: Path, title: str = "") -> Path:
+        from world.picture import Obstacle, render, scenario_layers
+        layers = scenario_layers(self.s)
+        drawn = {o.id for o in layers["obstacles"]}
+        layers["obstacles"] += [Obstacle(o.id, o.x, o.y, o.radius, False) for o in self.ever_added.values()
+                                if o.id not in drawn]
+        switches = [(robot, s["x"], s["y"], s["mode"]) for robot, done in self.switches.items() for s in done
+                    if s["x"] is not None]
+        return render(path, **layers, paths_actual=self.trail, paths_planned=self.planned,
+                      mode_switches=switches, conflicts=sorted(self.conflicts), title=title)
+
+
+def _finite(value: float) -> float | None:
+    return None if math.isinf(value) else round(value, 4)
