@@ -69,6 +69,7 @@ class Robot(BaseModel):
     rank: int | None = Field(default=None, ge=1)  # formation hierarchy: a contested slot goes to the higher rank
     leader: bool = False
     group: Name | None = None  # formation (heterogeneous: the organisation's sub-group id)
+    role: str | None = None  # the role it offers to play; None: rRobot-<its number> if the spec has it
 
     def join(self) -> Join:
         return Join(name=self.name, x=self.start.x, y=self.start.y, theta=self.start.theta, radius=self.radius)

@@ -1,81 +1,109 @@
 """The robot agent: an :class:`~institution.member.OrgMember` that drives one robot of the world.
 
 Run it like any agent (``python -m agents run agents.robot:RobotAgent --name robot-1 ...``); its
-config (JSON):
+config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario):
 
-* ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the start is informative: the world places the
-  robot from its scenario); ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);
-* ``wants``: the roles it offers to play (``OrgMember``); ``role_manager``, ``context_manager``,
-  ``world`` (the world's agent name, ``"world"``; ``setup()`` waits for its presence, ``world_timeout`` s);
-* ``arrival``: ``[{"scene", "transition"}]``, the transitions it asks the ContextManager for once at
-  its goal (the thesis' ``arrivedN``);
-* ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`.
+* ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the world places the robot from its scenario);
+  ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);
+* ``spec``: the organisational specification (XML) the run follows: the robot reads from it which
+  transition to ask for (:mod:`agents.robot.transitions`);
+* ``map``: what its planner knows, ``{"bounds": [x_min, y_min, x_max, y_max], "discs": [{"id", "x",
+  "y", "radius"}], "walls": [{"id", "x0", "y0", "x1", "y1"}]}``;
+* ``wants``: the roles it offers to play; ``role_manager``, ``context_manager``, ``supervisor``,
+  ``world`` (agent names; ``setup()`` waits for the world's presence, ``world_timeout`` s);
+* ``lockstep`` (true): hold the world's clock while deliberating (see below); ``hold`` [s] (1.5),
+  ``startup_hold`` [s] (30): how long it holds the clock, at most, waiting for its first mission;
+* ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`;
+  ``clearance`` [m]: the planner's margin ``c`` beyond the radius.
 
 **The organisation decides, the control level executes.** The robot has no navigation mode of its
-own: the missions the Supervisor orders (through ``OrgMember``) give it one (:data:`MISSION_MODES`,
-``mReactif`` / ``mReact`` -> ``reactive``). With no mission it stays still (mode ``stop``).
+own: the missions the Supervisor orders give it one (:func:`mode_of`): ``mPlanification`` ->
+``tracking`` (plan, have it authorised, follow), ``mReactif`` -> ``reactive`` (limit cycles,
+attraction to the goal), ``mCalc`` -> ``replanning`` (stop and plan again), ``mFormation`` with
+``mReactif`` for a robot that is not its formation's leader -> ``follower``. No mission: it stands.
+What it *reports* is also the spec's: an unexpected obstacle ahead while tracking (the
+:class:`~control.selection.ActionSelector`'s ``aON``) is the event ``blocked``, the obstacle left
+behind (``oAN``) or a new plan ready is ``cleared``, the goal is ``arrived``; each becomes the
+transition the spec has for it out of the robot's current context (``aON2``, ``obstacle2``,
+``oAN2``, ``replanned2``, ``arrived2``, ``leaderArrived`` ...). Change the spec and the same robot
+behaves differently.
 
-**Lock-step.** The world publishes ``world/perception/<robot>`` after every step; the perception
-carries the robot's own pose and ``step`` (the step the world waits for). For each perception the
-robot answers exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>``, zero when it
-waits or has arrived, so the world's clock never waits for it. It sends one step-less zero command
-in ``setup()``, once the world is present and before its own presence is declared, so that the step the world is waiting for when it
-goes live is already answered.
+**Supervised planning** (thesis §7.1): t1-t2 plan on its map (:class:`~agents.robot.tracking.TrackingDriver`),
+t3 send the path to the Supervisor (``path-request``), t4 the speed granted (``path-grant``), t5 track
+it with Kanayama's law. After ``oAN`` / ``replanned`` it plans again from where it is, the obstacle now
+on its map, and asks again (t7; ``replan: true``).
 
-**Reactive mode** (thesis §5.3; Annex A): :class:`control.selection.ActionSelector` picks
-``attraction`` (potential-field attraction to the goal, :func:`control.potential.pursuit_command`)
-or ``avoidance``: limit cycles (:mod:`control.limit_cycle`) around the nearest other robot that
-hinders, always clockwise (two robots meeting head on, even mirror-symmetrically, then both turn left
-and pass; with algorithm 3's ``s = sign(y_O)`` they mirror each other and lock), else around the
-perceived obstacles and wall points (:class:`~control.limit_cycle.LimitCycleAvoider`). The goal
-reached -> ``stop``, latched. The pure core is :class:`ReactiveDriver` (no I/O). The robot's pose is
-the one its perception carries (the world's pose for that very step), so it needs no ``world/poses``.
-
-Not in this slice: ``tracking`` (supervised planning: ``mPlanification`` / ``mPlan``) and
-``follower`` (formations). A mission that asks for them is accepted but the robot stops and reports
-``unsupported mode`` on the errors key.
+**Lock-step.** The world publishes ``world/perception/<robot>`` after every step; the robot answers
+each with exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>``. While it deliberates
+(plans, waits for its authorisation or for the missions a transition brings) it holds its answer
+for up to ``hold`` wall seconds (1.5, under the world's deadline), so simulated time does not run
+while the organisation talks — the thesis' robots stop and wait for the supervisor. Likewise before
+its first mission (the institution is still starting), for at most ``startup_hold``. Without
+``lockstep`` it answers zero at once instead. It sends one step-less zero command in ``setup()``
+(once the world is present, before its own presence), so the step the world waits for when it goes
+live is already answered.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import math
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+
+import numpy as np
+
 from agents.behaviours import CyclicBehaviour, OneShotBehaviour
-from agents.protocols import request
+from agents.protocols import ProtocolError, request
 from agents.robot.reactive import ReactiveDriver
+from agents.robot.tracking import Map, TrackingDriver
+from agents.robot.transitions import Transitions, mode_of
+from control.planning import NoPath
 from institution.member import OrgMember
-from institution.ontology import ObligationOrder, TransitionRequest
+from institution.ontology import ObligationOrder, PathGrant, PathRequest, TransitionRequest
+from institution.spec.loader import load_spec
 from world import keys as wkeys
 from world.models import Perception as WorldPerception
-
-#: Mission -> the navigation mode it imposes (thesis chapters 4-6 spell them both ways).
-MISSION_MODES: dict[str, str] = {
-    "mReactif": "reactive", "mReact": "reactive",
-    "mPlanification": "tracking", "mPlan": "tracking",
-    "mFormation": "follower",
-}
-#: The modes this slice drives; the others stop the robot.
-SUPPORTED = frozenset({"reactive", "stop"})
-
 
 class RobotAgent(OrgMember):
     async def setup(self) -> None:
         await super().setup()
         c = self.config
         goal = c.get("goal")
+        goal_xy = None if goal is None else (float(goal["x"]), float(goal["y"]))
         self.context_manager = c.get("context_manager", "context-manager")
+        self.supervisor = c.get("supervisor", "supervisor")
         self.world = c.get("world", "world")
-        self.arrival = list(c.get("arrival", []))
-        self.driver = ReactiveDriver(
-            None if goal is None else (float(goal["x"]), float(goal["y"])),
-            radius=float(c.get("radius", 0.2)), v_max=float(c.get("v_max", 1.0)),
-            omega_max=float(c.get("omega_max", 2.0)), goal_tolerance=float(c.get("goal_tolerance", 0.3)),
-            **{k: float(c[k]) for k in ("danger_distance", "clear_distance", "margin", "xi", "robot_margin") if k in c})
+        self.leader = bool(c.get("leader", False))
+        self.lockstep = bool(c.get("lockstep", True))
+        self.hold = float(c.get("hold", 1.5))
+        self.v_max = float(c.get("v_max", 1.0))
+        radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
+        tolerance = float(c.get("goal_tolerance", 0.3))
+        avoid = {k: float(c[k]) for k in ("danger_distance", "clear_distance") if k in c}
+        self.reactive = ReactiveDriver(goal_xy, radius=radius, v_max=self.v_max, omega_max=omega_max,
+                                       goal_tolerance=tolerance, **avoid,
+                                       **{k: float(c[k]) for k in ("margin", "xi", "robot_margin") if k in c})
+        self.tracking = TrackingDriver(goal_xy, Map.from_config(c.get("map")), radius=radius, v_max=self.v_max,
+                                       omega_max=omega_max, goal_tolerance=tolerance,
+                                       **{k: float(c[k]) for k in ("clearance",) if k in c}, **avoid)
+        self.transitions = Transitions(load_spec(Path(c["spec"]))) if c.get("spec") else None
         self.mode = "stop"
         self.controller = "stop"
         self.arrived = False
         self.answered = -1  # the last step a command was sent for
         self.steps_driven = 0
+        self.requests = 0  # path requests sent (the first is a plan, the others re-plans)
+        self.asked: list[str] = []  # transitions asked for, in order
+        self.plan: np.ndarray | None = None  # the latest plan, not yet authorised
+        self.retry_at = -math.inf  # simulated time before which a refused / failed plan is not retried
+        self.replanned = False  # in ReplanningMode: the new plan is made (once per stint)
+        self.avoiding = False  # reactive because of an unexpected obstacle (aON): ask oAN once it is behind
+        self.deliberation: OneShotBehaviour | None = None
+        self._missions_changed = asyncio.Event()
+        self._first_mission_seen = False
+        self._startup_deadline = asyncio.get_running_loop().time() + float(c.get("startup_hold", 30))
         self._published_mode: str | None = None
         self._perceptions: asyncio.Queue[bytes] = asyncio.Queue()
         self._cmd_key = wkeys.command(self.run_id, self.name)
@@ -96,13 +124,107 @@ class RobotAgent(OrgMember):
     # -- the organisation ------------------------------------------------------------
 
     async def on_mission(self, order: ObligationOrder) -> None:
-        modes = {MISSION_MODES.get(m, "stop") for m in self.missions}
-        mode = "reactive" if "reactive" in modes else next(iter(sorted(modes - {"stop"})), "stop")
-        if mode not in SUPPORTED:
-            self.report_error("unsupported-mode", f"mode {mode!r} (missions {sorted(self.missions)}) is not "
-                                                  "driven yet: the robot stops")
-        self.mode = mode if mode in SUPPORTED else "stop"
-        self.log.info("missions %s -> mode %s", sorted(self.missions), self.mode)
+        mode = mode_of(set(self.missions), self.leader)
+        if mode != self.mode:
+            self.log.info("missions %s -> mode %s", sorted(self.missions), mode)
+            self.replanned = False
+            if mode == "tracking":
+                self.tracking.trajectory = None  # a new stint of planning: plan (or send the new plan) first
+            if mode == "reactive":
+                self.reactive.selector.avoiding = False
+            self.mode = mode
+        self._first_mission_seen = True
+        self._missions_changed.set()
+
+    @property
+    def norms(self) -> set[str]:
+        return {o.norm for o in self.missions.values()}
+
+    @property
+    def roles(self) -> set[str]:
+        return {o.role for o in self.missions.values()}
+
+    async def ask(self, event: str) -> bool:
+        """Ask for the spec's transition for ``event`` and wait (bounded) for the missions it brings;
+        False when the spec has none from where the robot is."""
+        choice = self.transitions.choose(event, self.norms, self.roles, self.leader) if self.transitions else None
+        if choice is None:
+            return False
+        self.asked.append(choice.transition)
+        request_id = f"{self.name}-{choice.transition}-{self.asked.count(choice.transition)}"
+        try:
+            await request(self, self.context_manager, TransitionRequest(
+                scene=choice.scene, transition=choice.transition, request_id=request_id), timeout=10)
+        except ProtocolError as exc:
+            self.report_error("transition-refused", f"{choice.transition} in {choice.scene}: {exc}")
+            return False
+        # The Supervisor's orders follow the transition (a mission given, another withdrawn, in any
+        # order): wait until they add up to the mode the spec gives there.
+        deadline = asyncio.get_running_loop().time() + 5.0
+        while choice.mode is not None and self.mode != choice.mode:
+            self._missions_changed.clear()
+            try:
+                await asyncio.wait_for(self._missions_changed.wait(), deadline - asyncio.get_running_loop().time())
+            except TimeoutError:
+                self.log.warning("not in mode %s 5 s after %s (missions %s)", choice.mode, choice.transition,
+                                 sorted(self.missions))
+                break
+        return True
+
+    def deliberate(self, what: Callable[[], Awaitable[None]]) -> None:
+        """Start ``what`` (asking, planning) unless a deliberation is running; the drive loop holds for it."""
+        if self.deliberation is None or self.deliberation.is_done():
+            self.deliberation = self.add_behaviour(_Deliberation(what))
+
+    # -- supervised planning -----------------------------------------------------------------
+
+    async def plan_and_authorise(self, p: WorldPerception) -> None:
+        """t1-t4: plan from here (unless a fresh plan is ready), send it, take the speed granted."""
+        if self.plan is None:
+            try:
+                self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
+            except NoPath as exc:
+                self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
+                self.retry_at = p.t + 2.0
+                return
+        points = self.plan
+        self.bus.put(wkeys.paths(self.run_id, self.name),
+                     json.dumps({"points": [[round(x, 4), round(y, 4)] for x, y in points]}).encode())
+        try:
+            answer = await request(self, self.supervisor, PathRequest(
+                points=[(float(x), float(y)) for x, y in points], v_max=self.v_max, t=p.t,
+                replan=self.requests > 0), timeout=10)
+        except ProtocolError as exc:
+            self.report_error("path-not-authorised", f"the Supervisor did not authorise the path: {exc}")
+            self.retry_at = p.t + 2.0
+            return
+        finally:
+            self.requests += 1
+        grant: PathGrant = answer.content
+        if grant.status == "refused":
+            self.log.info("path refused at t=%.2f: retrying in 2 s", p.t)
+            self.retry_at = p.t + 2.0
+            return
+        self.tracking.authorised(points, grant.speed, p.t + grant.delay)
+        self.plan = None
+        self.log.info("path authorised at t=%.2f: %s, %.3f m/s from t=%.2f", p.t, grant.status, grant.speed,
+                      p.t + grant.delay)
+
+    async def replan(self, p: WorldPerception) -> None:
+        """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
+        self.tracking.learn(p)
+        try:
+            self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
+        except NoPath as exc:
+            self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
+            self.retry_at = p.t + 2.0
+            return
+        self.replanned = True
+        await self.ask("cleared")
+
+    async def arrive(self) -> None:
+        self.log.info("arrived at the goal")
+        await self.ask("arrived")
 
     # -- the control loop ------------------------------------------------------------
 
@@ -115,17 +237,107 @@ class RobotAgent(OrgMember):
             self._published_mode = shown
             self.bus.put(wkeys.mode(self.run_id, self.name), json.dumps({"mode": shown}).encode())
 
+    def waiting_for_first_mission(self) -> bool:
+        """True until the first mission, for at most ``startup_hold`` wall seconds after setup."""
+        if self._first_mission_seen or asyncio.get_running_loop().time() > self._startup_deadline:
+            return False
+        return True
+
+    @property
+    def deliberating(self) -> bool:
+        return self.deliberation is not None and not self.deliberation.is_done()
+
     def control(self, p: WorldPerception) -> tuple[float, float]:
-        """One control period: the selected controller's bounded command for this perception."""
-        if self.arrived or self.mode == "stop":
-            self.controller = "stop"
+        """One control period: the command of the controller the mode and the perception select."""
+        if self.arrived or self.mode == "stop" or self.deliberating:
+            self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
-        v, omega = self.driver.command(p, self.mode)
-        self.controller = self.driver.controller
-        if self.driver.arrived:
-            self.arrived = True
-            self.add_behaviour(_Arrive(self))
+        if self.mode == "tracking":
+            return self._tracking(p)
+        if self.mode == "replanning":
+            self.controller = "planning"
+            if not self.replanned and p.t >= self.retry_at:
+                self.deliberate(lambda: self.replan(p))
+            return 0.0, 0.0
+        if self.mode == "reactive":
+            return self._reactive(p)
+        self.controller = "stop"  # follower: not driven yet
+        return 0.0, 0.0
+
+    def _tracking(self, p: WorldPerception) -> tuple[float, float]:
+        if self.tracking.goal_distance((p.x, p.y, p.theta)) <= self.tracking.goal_tolerance:
+            self._arrived()
+            return 0.0, 0.0
+        selection = self.tracking.unexpected_ahead(p)
+        if selection.event == "aON":
+            self.tracking.learn(p)
+            self.tracking.trajectory = None
+            self.controller = "avoidance"
+            self.deliberate(self._blocked(p))
+            return 0.0, 0.0
+        if self.tracking.trajectory is None:
+            self.controller = "planning"
+            if p.t >= self.retry_at:
+                self.deliberate(lambda: self.plan_and_authorise(p))
+            return 0.0, 0.0
+        v, omega = self.tracking.command(p)
+        self.controller = self.tracking.controller
         return v, omega
+
+    def _blocked(self, p: WorldPerception) -> Callable[[], Awaitable[None]]:
+        async def blocked() -> None:
+            if await self.ask("blocked"):
+                self.avoiding = self.mode == "reactive"
+            else:  # no transition for it in the spec: re-plan at once, the obstacle on the map (t6)
+                self.plan = None
+                await self.plan_and_authorise(p)
+        return blocked
+
+    def _reactive(self, p: WorldPerception) -> tuple[float, float]:
+        v, omega = self.reactive.command(p, "reactive")
+        self.controller = self.reactive.controller
+        if self.avoiding and self.controller != "avoidance" and self._unexpected_behind(p):
+            self.tracking.learn(p)
+            self.avoiding = False
+            self.plan = None
+            self.deliberate(lambda: self.ask("cleared"))
+            return 0.0, 0.0
+        if self.reactive.arrived:
+            if self.avoiding:  # arrived while avoiding: back to planning first (there it arrives)
+                self.avoiding = False
+                self.deliberate(lambda: self.ask("cleared"))
+            else:
+                self._arrived()
+            return 0.0, 0.0
+        return v, omega
+
+    def _unexpected_behind(self, p: WorldPerception) -> bool:
+        """No obstacle off the map within the clear distance ahead (oAN: avoided)."""
+        clear = self.tracking.selector.params.clear_distance
+        for o in p.obstacles:
+            if self.tracking.map.knows(o.id):
+                continue
+            bearing = math.atan2(o.y - p.y, o.x - p.x) - p.theta
+            ahead = math.cos(bearing) > 0
+            if ahead and o.distance - self.tracking.radius <= clear:
+                return False
+        return True
+
+    def _arrived(self) -> None:
+        self.arrived = True
+        self.controller = "stop"
+        self.add_behaviour(_Deliberation(self.arrive))
+
+
+class _Deliberation(OneShotBehaviour):
+    """Something the robot thinks about (asks, plans) while the drive loop holds the world."""
+
+    def __init__(self, what: Callable[[], Awaitable[None]]):
+        super().__init__()
+        self.what = what
+
+    async def run(self) -> None:
+        await self.what()
 
 
 class _Drive(CyclicBehaviour):
@@ -143,24 +355,21 @@ class _Drive(CyclicBehaviour):
         p = WorldPerception.model_validate_json(payload)
         if p.step <= robot.answered:
             return
+        if robot.lockstep and not robot.missions and not robot.arrived and robot.waiting_for_first_mission():
+            try:  # the organisation is not ready yet: do not let the clock run (bounded, see startup_hold)
+                await asyncio.wait_for(robot._missions_changed.wait(), timeout=robot.hold)
+            except TimeoutError:
+                pass
         v, omega = robot.control(p)
+        if robot.deliberating and robot.lockstep:
+            try:  # hold the world's clock while the organisation answers (bounded: under its deadline)
+                await robot.deliberation.join(timeout=robot.hold)
+                v, omega = robot.control(p)
+            except TimeoutError:
+                pass
+            except Exception:  # noqa: BLE001 - reported by the behaviour itself; the robot answers zero
+                v, omega = 0.0, 0.0
         robot.answered = p.step
         robot.steps_driven += 1
         robot._command(v, omega, p.step)
         robot._publish_mode()
-
-
-class _Arrive(OneShotBehaviour):
-    """At the goal: ask the ContextManager for the arrival transitions (e.g. ``arrived1``)."""
-
-    def __init__(self, robot: RobotAgent):
-        super().__init__()
-        self.robot = robot
-
-    async def run(self) -> None:
-        robot = self.robot
-        robot.log.info("arrived at the goal")
-        for t in robot.arrival:
-            await request(robot, robot.context_manager,
-                          TransitionRequest(scene=t["scene"], transition=t["transition"],
-                                            request_id=f"{robot.name}-{t['transition']}"), timeout=10)

@@ -2,36 +2,38 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from scenarios import Entry
+from scenarios.model import ScenarioFile
 
 
-def _transition_scenes(entry: Entry) -> dict[str, str]:
-    """Transition id -> the id of the scene it belongs to (scenes nest inside contexts)."""
-    found: dict[str, str] = {}
-
-    def walk(scene: Any) -> None:
-        for t in scene.transitions:
-            found.setdefault(t.id, scene.id)
-        for context in scene.contexts:
-            for inner in context.scenes:
-                walk(inner)
-
-    for scene in entry.spec.contextual.scenes if entry.spec.contextual else []:
-        walk(scene)
-    return found
+def robot_map(s: ScenarioFile) -> dict[str, Any]:
+    """What a robot's planner knows beforehand: the map's bounds, its static discs and every wall
+    (polygon edges and borders included). Moving obstacles are not on it (they are avoided, not planned for)."""
+    b = s.bounds
+    return {"bounds": [b.x_min, b.y_min, b.x_max, b.y_max],
+            "discs": [{"id": d.id, "x": d.x, "y": d.y, "radius": d.radius} for d in s.obstacles],
+            "walls": [w.model_dump() for w in s.all_walls()]}
 
 
-def robot_configs(entry: Entry, spec_text: str, run_id: str) -> dict[str, dict[str, Any]]:
-    """The config of each robot agent: its pose limits, goal, role wish and arrival transitions."""
+def robot_configs(entry: Entry, spec_text: str, run_id: str, *, spec_path: str | Path | None = None,
+                  lockstep: bool = True) -> dict[str, dict[str, Any]]:
+    """The config of each robot agent (see :mod:`agents.robot.agent`): limits, goal, map, the spec it
+    reads its transitions from (``spec_path``, default the scenario's organisation file), the role it
+    offers (the scenario's ``role``, else ``rRobot-<i>`` when the spec has it), formation membership."""
     s = entry.scenario
-    scenes = _transition_scenes(entry)
+    spec = str(spec_path or s.organisation_path(entry.path))
+    world_map = robot_map(s)
+    groups: dict[str, list[str]] = {}
+    for r in s.robots:
+        if r.group is not None:
+            groups.setdefault(r.group, []).append(r.name)
     configs = {}
     for i, r in enumerate(s.robots, start=1):
-        role = f"rRobot-{i}"
-        arrival = [{"scene": scenes[t], "transition": t} for t in s.expected.transitions.get(r.name, []) if t in scenes]
-        configs[r.name] = {
+        role = r.role or f"rRobot-{i}"
+        config: dict[str, Any] = {
             "start": r.start.model_dump(),
             "goal": None if r.goal is None else r.goal.model_dump(),
             "radius": r.radius,
@@ -39,6 +41,14 @@ def robot_configs(entry: Entry, spec_text: str, run_id: str) -> dict[str, dict[s
             "omega_max": r.omega_max or s.omega_max or 2.0,
             "goal_tolerance": s.expected.goal_tolerance,
             "wants": [role] if f'id="{role}"' in spec_text else [],
-            "arrival": arrival,
+            "spec": spec,
+            "map": world_map,
+            "lockstep": lockstep,
         }
+        if r.group is not None:
+            leader = next((m.name for m in s.robots if m.group == r.group and m.leader), None)
+            shape = s.formations.get(r.group)
+            config.update(group=r.group, members=groups[r.group], leader=r.leader, leader_name=leader,
+                          rank=r.rank or 1, shape=None if shape is None else shape.model_dump())
+        configs[r.name] = config
     return configs

@@ -1,0 +1,161 @@
+"""The tracking driver: plan on the robot's map, then follow the authorised trajectory (thesis §7.1, t1-t5).
+
+No I/O. The robot's *map* is what its planner knows: the scenario's static obstacles and walls, plus
+the unexpected obstacles it has met (:meth:`TrackingDriver.learn`). Anything perceived that is not
+on the map is *unexpected* to it (including moving people: the planner cannot account for them).
+
+* :meth:`TrackingDriver.plan` (t1-t2): a path from the robot's pose to its goal on the map, with
+  :func:`control.planning.plan_navigation_function` (no local minima), clearance ``R + c``;
+* :meth:`TrackingDriver.authorised` (t4): the trajectory the Supervisor granted: the path at the
+  granted constant speed from ``start`` (simulated time), exactly the Supervisor's model
+  (:func:`control.planning.time_parameterise` at constant speed is linear along the polyline);
+* :meth:`TrackingDriver.command` (t5): Kanayama's law (eq. 3.11) on that reference; once the reference
+  has ended, pursuit of the goal point (Kanayama with ``v_r = 0`` cannot correct a lateral error).
+  A robot perceived close ahead brakes it (the supervised paths keep 1.4 m between centres; the
+  brake only covers tracking lag and unsupervised robots). The :class:`~control.selection.ActionSelector`
+  raises ``aON`` when an unexpected obstacle ahead comes within the danger distance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.geometry import Disc, Obstacle, wall
+from control.planning import NoPath, plan_navigation_function, time_parameterise
+from control.potential import pursuit_command
+from control.selection import ActionSelector, Perception, Selection, SelectionParams
+from control.tracking import KanayamaGains, Trajectory, kanayama
+from control.unicycle import UnicycleLimits
+from world.models import Perception as WorldPerception
+
+
+@dataclass
+class Map:
+    """What the robot's planner knows: bounds ``(x_min, y_min, x_max, y_max)``, static discs and walls by id."""
+
+    bounds: tuple[float, float, float, float] | None
+    discs: dict[str, tuple[float, float, float]]
+    walls: dict[str, tuple[float, float, float, float]]
+
+    @classmethod
+    def from_config(cls, config: dict | None) -> Map:
+        config = config or {}
+        bounds = config.get("bounds")
+        return cls(None if bounds is None else tuple(map(float, bounds)),  # type: ignore[arg-type]
+                   {d["id"]: (float(d["x"]), float(d["y"]), float(d["radius"])) for d in config.get("discs", [])},
+                   {w["id"]: (float(w["x0"]), float(w["y0"]), float(w["x1"]), float(w["y1"]))
+                    for w in config.get("walls", [])})
+
+    def obstacles(self) -> list[Obstacle]:
+        return [Disc(x, y, r) for x, y, r in self.discs.values()] + [wall(*w) for w in self.walls.values()]
+
+    def knows(self, obstacle_id: str) -> bool:
+        return obstacle_id in self.discs or obstacle_id in self.walls
+
+
+class TrackingDriver:
+    """Plan, follow an authorised trajectory, and say when an unexpected obstacle calls for ``aON``."""
+
+    def __init__(self, goal: tuple[float, float] | None, world_map: Map, *, radius: float = 0.2,
+                 v_max: float = 1.0, omega_max: float = 2.0, goal_tolerance: float = 0.3,
+                 clearance: float = 0.3, resolution: float = 0.1, danger_distance: float = 1.0,
+                 clear_distance: float = 1.5, gains: KanayamaGains = KanayamaGains()):
+        self.goal = None if goal is None else np.asarray(goal, dtype=float)
+        self.map = world_map
+        self.radius = radius
+        self.limits = UnicycleLimits(v_max, omega_max)
+        self.goal_tolerance = goal_tolerance
+        self.clearance = clearance
+        self.resolution = resolution
+        self.gains = gains
+        self.selector = ActionSelector(SelectionParams(danger_distance=danger_distance,
+                                                       clear_distance=clear_distance, goal_tolerance=goal_tolerance))
+        self.trajectory: Trajectory | None = None
+        self.controller = "stop"
+
+    # -- t1, t2: planning ------------------------------------------------------------------------
+
+    def plan(self, pose: tuple[float, float, float]) -> np.ndarray:
+        """A collision-free polyline ``(N, 2)`` from ``pose`` to the goal on the map; :class:`NoPath` if none.
+
+        Clearance ``c`` is tried as configured, then smaller (a robot that just avoided an obstacle
+        may be closer to it than ``R + c``)."""
+        if self.goal is None:
+            raise NoPath("the robot has no goal")
+        start = np.array([pose[0], pose[1], pose[2]])
+        goal = np.array([self.goal[0], self.goal[1], 0.0])
+        reason = ""
+        for c in (self.clearance, self.clearance / 3, 0.02):
+            try:
+                result = plan_navigation_function(start, goal, self.map.obstacles(), self.radius, c,
+                                                  resolution=self.resolution, bounds=self.map.bounds)
+            except NoPath as exc:
+                reason = str(exc)
+                continue
+            if result.ok:
+                return result.unwrap()[:, :2]
+            reason = result.reason
+        raise NoPath(reason)
+
+    def learn(self, p: WorldPerception) -> list[str]:
+        """Put the static unexpected obstacles perceived now on the map; returns their ids."""
+        new = [o for o in p.obstacles if not self.map.knows(o.id) and o.vx == 0 and o.vy == 0]
+        for o in new:
+            self.map.discs[o.id] = (o.x, o.y, o.radius)
+        return [o.id for o in new]
+
+    # -- t4, t5: the authorised trajectory ------------------------------------------------------------
+
+    def authorised(self, points: np.ndarray, speed: float, start: float) -> Trajectory:
+        """The granted trajectory: ``points`` at constant ``speed`` from simulated time ``start``."""
+        length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+        self.trajectory = time_parameterise(points, speed, t0=start, ds=min(0.05, max(length, 1e-3)))
+        return self.trajectory
+
+    def unexpected_ahead(self, p: WorldPerception) -> Selection:
+        """Selection in tracking mode: ``event == "aON"`` when an unexpected obstacle ahead is too close."""
+        pose = (p.x, p.y, p.theta)
+        seen = Perception(goal_distance=self.goal_distance(pose))
+        unknown = [o for o in p.obstacles if not self.map.knows(o.id)]
+        if unknown:
+            o = min(unknown, key=lambda o: o.distance)
+            seen = Perception(obstacle_distance=o.distance - self.radius, obstacle_bearing=_bearing(p, o.x, o.y),
+                              unexpected=True, goal_distance=seen.goal_distance)
+        return self.selector.update("tracking", seen)
+
+    def goal_distance(self, pose: tuple[float, float, float]) -> float:
+        return math.inf if self.goal is None else float(np.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1]))
+
+    def command(self, p: WorldPerception) -> tuple[float, float]:
+        """Kanayama on the authorised trajectory at the perception's time, braked by robots close ahead."""
+        pose = np.array([p.x, p.y, p.theta])
+        if self.trajectory is None or self.goal is None:
+            self.controller = "stop"
+            return 0.0, 0.0
+        self.controller = "tracking"
+        if p.t >= self.trajectory.t[-1]:
+            v, w = pursuit_command(pose, self.goal, np.zeros(2), self.limits)
+        else:
+            pose_r, v_r, omega_r = self.trajectory.at(p.t)
+            if p.t < self.trajectory.t[0]:
+                self.controller = "waiting"  # a delayed start: hold the start pose
+            v, w = kanayama(pose, pose_r, v_r, omega_r, self.gains, self.limits)
+        return float(v) * _brake(p, self.radius), float(w)
+
+
+def _bearing(p: WorldPerception, x: float, y: float) -> float:
+    b = math.atan2(y - p.y, x - p.x) - p.theta
+    return math.atan2(math.sin(b), math.cos(b))
+
+
+def _brake(p: WorldPerception, radius: float, distance: float = 0.5) -> float:
+    """Speed factor in ``[0, 1]``: 0 when another robot ahead is within 0.1 m (gap), 1 beyond ``distance``."""
+    factor = 1.0
+    for r in p.robots:
+        if abs(_bearing(p, r.x, r.y)) < math.pi / 2:
+            gap = r.distance - radius
+            factor = min(factor, float(np.clip((gap - 0.1) / (distance - 0.1), 0.0, 1.0)))
+    return factor
