@@ -10,9 +10,11 @@ import pytest
 
 from agents import Agent
 from agents.robot.follower import FollowerDriver
-from agents.robot.formation import FormationMember, FormationSlots, Rounds, SlotDistances, allocate_stable
+from agents.robot.formation import (FormationMember, FormationSlots, Rounds, SlotDistances, allocate_stable,
+                                    formation_config)
 from agents.robot.reactive import ReactiveDriver
 from control.formation import slots as make_slots
+from scenarios import load
 from tests.conftest import wait_until
 from world import keys as wkeys
 from world.core import Disc, World
@@ -217,6 +219,13 @@ def test_a_triangle_follows_a_leader_that_turns_back_without_anyone_coming_too_c
         assert np.hypot(*(pts[rounds[f].assignment[f]] - world.pose[i, :2])) <= 0.1
 
 
+def test_formation_config_comes_from_the_scenario():
+    s = load("heterogeneous").scenario
+    assert formation_config(s, "robot-5") == {"group": "formationB", "members": ["robot-4", "robot-5", "robot-6"],
+                                              "rank": 2, "leader": "robot-4", "shape": "triangle", "side": 1.5}
+    assert formation_config(load("distributed").scenario, "robot-1") is None
+
+
 # -- the formation over the bus ----------------------------------------------------------------------
 
 
@@ -244,9 +253,11 @@ def _collect(bus, key: str) -> tuple[asyncio.Queue[tuple[str, FormationSlots]], 
     return got, sub
 
 
-async def _one_round(leader: Member, followers: list[Member], got, t: float, **kw) -> FormationSlots:
-    """The leader publishes at ``t``; wait for its message, then for every member to decide that round."""
-    leader.formation.on_perception(_seen(leader.name, 0.0, 0.0, 0.0, t=t), **kw)
+async def _one_round(leader: Member, followers: list[Member], got, t: float, x: float = 0.0,
+                     **kw) -> FormationSlots:
+    """The leader publishes at ``t`` from ``(x, 0)``; wait for its message, then for every member to
+    decide that round."""
+    leader.formation.on_perception(_seen(leader.name, x, 0.0, 0.0, t=t), **kw)
     _key, m = await asyncio.wait_for(got.get(), 5)
     await wait_until(lambda: all(a.formation.rounds.decided == t for a in [leader, *followers]))
     return m
@@ -274,8 +285,12 @@ async def test_followers_agree_on_the_allocation_and_the_leader_publishes_it(bus
             assert b.formation.target()[0] == pytest.approx((-1.299, -0.75), abs=1e-3)
             assert leader.formation.target() is None and leader.formation.slot_error is None
 
-            third = await _one_round(leader, [a, b], got, 0.4, arrived=True)
-            assert third.arrived
+            moving = await _one_round(leader, [a, b], got, 0.4, x=0.1)  # 0.1 m east in 0.2 s
+            assert moving.velocity == pytest.approx((0.5, 0.0))
+            np.testing.assert_allclose(moving.slot_velocities, [[0.5, 0.0], [0.5, 0.0]])
+            assert not a.formation.leader_arrived
+            third = await _one_round(leader, [a, b], got, 0.6, x=0.1, arrived=True)
+            assert third.arrived and third.velocity == (0.0, 0.0)
             await wait_until(lambda: a.formation.leader_arrived and b.formation.leader_arrived)
     finally:
         sub.undeclare()
