@@ -23,8 +23,10 @@ Per robot (:meth:`Metrics.robots`):
   "final", "samples"}`` of the distance from its latest pose to its assigned slot, at each slots message.
 
 Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
-``collisions`` (contacts begun, each pair once) and, when a formation published slots,
-``formation_error_m`` per group ``{"mean", "max"}`` over every sample of the group.
+``collisions`` (contacts begun, each pair once), ``injected`` (every ``obstacles/add`` seen from
+another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]``, ``t`` the simulated
+time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
+``{"mean", "max"}`` over every sample of the group.
 
 Known moving obstacles of the map (``moving``) are drawn but not measured against.
 """
@@ -91,12 +93,14 @@ class Metrics:
         self.conflicts: set[tuple[float, float, float]] = set()
         self.added: dict[str, tuple[ObstacleAdd, float]] = {}  # obstacles added at run time -> (it, sim time added)
         self.ever_added: dict[str, ObstacleAdd] = {}  # for the picture, even if removed later
+        self.seen_added: list[dict[str, Any]] = []  # every message seen on obstacles/add, with its sim time
         self.formation_errors: dict[str, list[float]] = {}  # robot -> one error per slots message
         self.group_errors: dict[str, list[float]] = {}
         self.t = 0.0
         self.messages = 0
         self.ignored_count = 0
         self.ignored: list[dict[str, str]] = []
+        self._scheduled = {u.id for u in scenario.unexpected}  # the runner publishes these itself
         prefix = run_prefix(run_id)
         self.poses_key = wkeys.poses(run_id)
         self._mode = wkeys.mode(run_id, None)[:-1]
@@ -126,7 +130,10 @@ class Metrics:
             elif key == self._conflicts:
                 self.conflicts |= {(c.x, c.y, c.radius) for c in Conflicts.model_validate_json(payload).conflicts}
             elif key == self._add:
-                self.obstacle_added(ObstacleAdd.model_validate_json(payload))
+                obstacle = ObstacleAdd.model_validate_json(payload)
+                self.obstacle_added(obstacle)
+                self.seen_added.append({"id": obstacle.id, "t": round(self.t, 6), "x": obstacle.x, "y": obstacle.y,
+                                        "radius": obstacle.radius, "vx": obstacle.vx, "vy": obstacle.vy})
             elif key == self._remove:
                 self.added.pop(ObstacleRemove.model_validate_json(payload).id, None)
             elif key.startswith(self._formation) and key.endswith("/slots"):
@@ -251,7 +258,8 @@ class Metrics:
 
     def run_wide(self) -> dict[str, Any]:
         out: dict[str, Any] = {"min_separation_m": _finite(min(self.separation.values(), default=math.inf)),
-                               "collisions": self.contacts_begun}
+                               "collisions": self.contacts_begun,
+                               "injected": [a for a in self.seen_added if a["id"] not in self._scheduled]}
         if self.group_errors:
             out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}
                                         for g, e in self.group_errors.items()}

@@ -1,0 +1,185 @@
+"""The runner's own computations: unexpected obstacles published when due, formation error from the
+slots a leader publishes, obstacles added at run time in clearance and collisions.
+
+The pure parts are fed messages directly; one run (the distributed scenario with a parked robot and
+two unexpected obstacles) checks them end to end, with formation slots the test itself publishes on
+the run's bus."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+
+import pytest
+
+from agents.processes import ROOT, free_port
+from agents.run_metrics import Metrics
+from agents.run_unexpected import UnexpectedSchedule
+from agents.transport import Bus, ZenohOptions
+from scenarios import load
+from scenarios.model import Unexpected
+from tests.test_run_support import RunInThread, left_alive
+from world import keys as wkeys
+
+
+def poses(t: float, **robots: tuple[float, float]) -> bytes:
+    return json.dumps({"t": t, "robots": {n: {"x": x, "y": y, "theta": 0.0, "v": 0.0, "omega": 0.0}
+                                          for n, (x, y) in robots.items()}}).encode()
+
+
+def slots_key(run_id: str, group: str) -> str:
+    return wkeys.formation_slots(run_id, group)
+
+
+# -- pure --------------------------------------------------------------------------------------------------
+
+
+def test_unexpected_obstacles_are_due_once_each_at_their_time_or_on_their_trigger():
+    timed = Unexpected(id="a", x=5, y=5, radius=0.3, appear_at=2.0)
+    triggered = Unexpected(id="b", x=10, y=0, radius=0.3, trigger={"robot": "r1", "within": 3.0})
+    schedule = UnexpectedSchedule([timed, triggered])
+    assert schedule.due(1.95, {"r1": (0, 0)}) == []
+    assert schedule.due(2.0, {"r1": (6.0, 0)}) == [(timed, "appear_at")]
+    assert schedule.due(2.05, {"r2": (10, 0)}) == []  # another robot does not trigger it
+    assert schedule.due(2.1, {"r1": (7.0, 0)}) == [(triggered, "trigger")]  # within 3 m of its centre
+    assert schedule.due(3.0, {"r1": (10, 0)}) == []  # never twice
+    assert schedule.appeared() == [
+        {"id": "a", "t": 2.0, "cause": "appear_at", "x": 5.0, "y": 5.0, "radius": 0.3},
+        {"id": "b", "t": 2.1, "cause": "trigger", "x": 10.0, "y": 0.0, "radius": 0.3}]
+    assert timed.add().model_dump() == {"id": "a", "x": 5.0, "y": 5.0, "radius": 0.3, "vx": 0.0, "vy": 0.0}
+
+
+def test_formation_error_is_each_robots_distance_to_its_slot_at_every_slots_message():
+    m = Metrics(load("distributed").scenario, "r")
+    m.on_message(wkeys.poses("r"), poses(1.0, **{"robot-1": (5, 5), "robot-2": (2, 2), "robot-3": (0, 0)}))
+    slots = {"t": 1.0, "leader": "robot-1", "slots": [[2, 3], [3, 0]], "assignment": {"robot-2": 0, "robot-3": 1}}
+    m.on_message(slots_key("r", "team"), json.dumps(slots).encode())
+    m.on_message(wkeys.poses("r"), poses(1.05, **{"robot-1": (5, 5), "robot-2": (2, 2), "robot-3": (1, 0)}))
+    m.on_message(slots_key("r", "team"), json.dumps(slots).encode())
+    robots, run = m.robots(), m.run_wide()
+    assert robots["robot-2"]["formation_error_m"] == {"mean": 1.0, "max": 1.0, "final": 1.0, "samples": 2}
+    assert robots["robot-3"]["formation_error_m"] == {"mean": 2.5, "max": 3.0, "final": 2.0, "samples": 2}
+    assert "formation_error_m" not in robots["robot-1"]  # the leader has no slot
+    assert run["formation_error_m"] == {"team": {"mean": 1.75, "max": 3.0}}
+    assert "formation_error_m" not in Metrics(load("distributed").scenario, "r").run_wide()  # no slots, no field
+
+
+def test_a_slots_message_that_does_not_parse_is_not_counted_and_says_why():
+    m = Metrics(load("distributed").scenario, "r")
+    m.on_message(wkeys.poses("r"), poses(1.0, **{"robot-1": (5, 5)}))
+    m.on_message(slots_key("r", "team"), json.dumps({"t": 1, "leader": "robot-1", "slots": [[0, 0]],
+                                                     "assignment": {"robot-1": 3}}).encode())
+    m.on_message(slots_key("r", "team"), b'{"t": 1, "leader": "robot-1"}')
+    assert "formation_error_m" not in m.robots()["robot-1"] and m.ignored_count == 2
+    assert "assignment" in m.ignored[0]["reason"] and "slots" in m.ignored[1]["reason"]
+    assert m.ignored[0]["key"] == slots_key("r", "team")
+
+
+def test_obstacles_added_at_run_time_count_in_clearance_and_collisions_where_they_are_now():
+    m = Metrics(load("distributed").scenario, "r")
+    m.on_message(wkeys.poses("r"), poses(0.0, **{"robot-3": (4, 10)}))
+    clear = m.clearance["robot-3"]
+    # A box moving at 1 m/s towards robot-3, from 2 m away: in contact one second later.
+    m.on_message(wkeys.obstacles_add("r"), json.dumps({"id": "box", "x": 6, "y": 10, "radius": 0.3,
+                                                       "vx": -1.0}).encode())
+    m.on_message(wkeys.poses("r"), poses(0.5, **{"robot-3": (4, 10)}))
+    assert m.clearance["robot-3"] == pytest.approx(min(clear, 1.5 - 0.3 - 0.2))
+    m.on_message(wkeys.poses("r"), poses(1.9, **{"robot-3": (4, 10)}))
+    m.on_message(wkeys.poses("r"), poses(1.95, **{"robot-3": (4, 10)}))  # still the same contact
+    assert m.robots()["robot-3"]["collisions"] == 1 and m.run_wide()["collisions"] == 1
+    assert m.run_wide()["injected"] == [{"id": "box", "t": 0.0, "x": 6.0, "y": 10.0, "radius": 0.3,
+                                         "vx": -1.0, "vy": 0.0}]
+    m.on_message(wkeys.obstacles_remove("r"), b'{"id": "box"}')
+    m.on_message(wkeys.poses("r"), poses(2.0, **{"robot-3": (4, 10)}))
+    m.on_message(wkeys.poses("r"), poses(2.05, **{"robot-3": (4.1, 10)}))
+    assert m.robots()["robot-3"]["collisions"] == 1  # gone: no new contact
+
+
+def test_mode_switches_carry_the_time_and_the_pose_of_the_switch():
+    m = Metrics(load("distributed").scenario, "r")
+    m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "waiting"}')  # before any pose: no place yet
+    m.on_message(wkeys.poses("r"), poses(2.5, **{"robot-1": (3, 4)}))
+    m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "avoidance"}')
+    m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "avoidance"}')  # no change, no switch
+    assert m.robots()["robot-1"]["mode_switches"] == [{"t": 0.0, "mode": "waiting", "x": None, "y": None},
+                                                      {"t": 2.5, "mode": "avoidance", "x": 3.0, "y": 4.0}]
+
+
+# -- end to end ------------------------------------------------------------------------------------------------
+
+
+PARKED = (2.0, 10.0)  # robot-3 is given its start as goal: it stays there
+
+
+@pytest.fixture
+def scenario_with_extras(tmp_path):
+    """The distributed scenario, robot-3 parked, one obstacle appearing at 2 s out of everyone's way and one
+    appearing on robot-1's way once it comes within 3 m."""
+    data = json.loads((ROOT / "specs" / "scenarios" / "distributed.json").read_text())
+    data["name"] = "distributed-extras"
+    data["organisation"] = str(ROOT / "specs" / "nav-distributed.xml")
+    data["robots"][2]["goal"] = {"x": PARKED[0], "y": PARKED[1]}
+    data["unexpected"] = [
+        {"id": "crate-timed", "x": 14, "y": 10, "radius": 0.3, "appear_at": 2.0},
+        # On robot-1's way from the central rock to its goal.
+        {"id": "crate-trigger", "x": 15.0, "y": 15.7, "radius": 0.3, "trigger": {"robot": "robot-1", "within": 3.0}},
+    ]
+    path = tmp_path / "distributed-extras.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+async def test_a_run_publishes_its_unexpected_obstacles_and_measures_the_formation_error(
+        scenario_with_extras, tmp_path, run_id):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    out = tmp_path / "run"
+    published = 5
+    with RunInThread(scenario_with_extras, out_dir=out, run_id=run_id, listen=endpoint, timeout_s=90) as run:
+        await asyncio.to_thread(run.wait_listening, 30)
+        bus = Bus.open(ZenohOptions(connect=(endpoint,)))
+        moving, seen_trigger = asyncio.Event(), asyncio.Event()
+
+        def on_poses(batch: list[tuple[str, bytes]]) -> None:
+            for _key, payload in batch:
+                p = json.loads(payload)["robots"].get("robot-1")
+                if p and math.hypot(p["x"] - 2, p["y"] - 2) > 1.0:
+                    moving.set()
+
+        def on_perception(batch: list[tuple[str, bytes]]) -> None:
+            for _key, payload in batch:
+                if b"crate-trigger" in payload and any(o["id"] == "crate-trigger" and not o["known"]
+                                                       for o in json.loads(payload)["obstacles"]):
+                    seen_trigger.set()
+
+        subs = [bus.subscribe(wkeys.poses(run_id), on_poses),
+                bus.subscribe(wkeys.perception(run_id, "robot-1"), on_perception)]
+        try:
+            await asyncio.wait_for(moving.wait(), timeout=60)
+            slots = {"t": 0.0, "leader": "robot-1", "slots": [[PARKED[0] + 1.0, PARKED[1]]],
+                     "assignment": {"robot-3": 0}}
+            for _ in range(published):
+                bus.put(slots_key(run_id, "team"), json.dumps(slots).encode())
+            await asyncio.wait_for(seen_trigger.wait(), timeout=30)  # the world has the triggered obstacle
+        finally:
+            for sub in subs:
+                sub.undeclare()
+            bus.close()
+        report = await asyncio.to_thread(run.result, 90)
+
+    assert report["completed"], report["reason"]
+    appeared = report["unexpected"]
+    assert [(u["id"], u["cause"]) for u in appeared] == [("crate-timed", "appear_at"), ("crate-trigger", "trigger")]
+    assert appeared[0]["t"] >= 2.0 and appeared[1]["t"] > appeared[0]["t"]
+    assert appeared[1] | {"t": 0} == {"id": "crate-trigger", "t": 0, "cause": "trigger", "x": 15.0, "y": 15.7,
+                                      "radius": 0.3}
+    robot_1 = report["robots"]["robot-1"]
+    avoided = [s for s in robot_1["mode_switches"] if s["mode"] == "avoidance" and s["t"] >= appeared[1]["t"]]
+    assert avoided and math.hypot(avoided[0]["x"] - 15.0, avoided[0]["y"] - 15.7) < 2.0, robot_1["mode_switches"]
+    assert robot_1["reached_goal"] and robot_1["min_clearance_m"] > 0
+    assert report["injected"] == []  # the runner's own obstacles are not someone else's injections
+    assert report["robots"]["robot-3"]["formation_error_m"] == {"mean": 1.0, "max": 1.0, "final": 1.0,
+                                                               "samples": published}
+    assert report["formation_error_m"] == {"team": {"mean": 1.0, "max": 1.0}}
+    assert report["collisions"] == 0
+    assert left_alive(out) == {}
