@@ -13,6 +13,9 @@ config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario
   ``world`` (agent names; ``setup()`` waits for the world's presence, ``world_timeout`` s);
 * ``lockstep`` (true): hold the world's clock while deliberating (see below); ``hold`` [s] (1.5),
   ``startup_hold`` [s] (30): how long it holds the clock, at most, waiting for its first mission;
+* ``formation``: ``{"group", "members", "rank", "leader", "shape", "side"}`` or null
+  (:class:`~agents.robot.formation.FormationMember`: the leader publishes the slots, the followers
+  agree on who takes which over ACL and chase theirs with :class:`~agents.robot.follower.FollowerDriver`);
 * ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`;
   ``clearance`` [m]: the planner's margin ``c`` beyond the radius.
 
@@ -56,6 +59,8 @@ import numpy as np
 
 from agents.behaviours import CyclicBehaviour, OneShotBehaviour
 from agents.protocols import ProtocolError, request
+from agents.robot.follower import FollowerDriver
+from agents.robot.formation import FormationMember
 from agents.robot.reactive import ReactiveDriver
 from agents.robot.tracking import Map, TrackingDriver
 from agents.robot.transitions import Transitions, mode_of
@@ -75,7 +80,8 @@ class RobotAgent(OrgMember):
         self.context_manager = c.get("context_manager", "context-manager")
         self.supervisor = c.get("supervisor", "supervisor")
         self.world = c.get("world", "world")
-        self.leader = bool(c.get("leader", False))
+        formation = c.get("formation")
+        self.leader = bool(formation) and formation["leader"] == self.name
         self.lockstep = bool(c.get("lockstep", True))
         self.hold = float(c.get("hold", 1.5))
         self.v_max = float(c.get("v_max", 1.0))
@@ -88,6 +94,9 @@ class RobotAgent(OrgMember):
         self.tracking = TrackingDriver(goal_xy, Map.from_config(c.get("map")), radius=radius, v_max=self.v_max,
                                        omega_max=omega_max, goal_tolerance=tolerance,
                                        **{k: float(c[k]) for k in ("clearance",) if k in c}, **avoid)
+        self.formation = FormationMember(self, **formation) if formation else None
+        self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
+            if formation and not self.leader else None
         self.transitions = Transitions(load_spec(Path(c["spec"]))) if c.get("spec") else None
         self.mode = "stop"
         self.controller = "stop"
@@ -118,6 +127,8 @@ class RobotAgent(OrgMember):
         self._publish_mode()
 
     async def takedown(self) -> None:
+        if self.formation is not None:
+            self.formation.close()
         self._subscription.undeclare()
         await super().takedown()
 
@@ -151,7 +162,8 @@ class RobotAgent(OrgMember):
         if choice is None:
             return False
         self.asked.append(choice.transition)
-        request_id = f"{self.name}-{choice.transition}-{self.asked.count(choice.transition)}"
+        # Named after the scene, not the robot: robots sharing a scene (followers) ask once between them.
+        request_id = f"{choice.scene}-{choice.transition}-{self.asked.count(choice.transition)}"
         try:
             await request(self, self.context_manager, TransitionRequest(
                 scene=choice.scene, transition=choice.transition, request_id=request_id), timeout=10)
@@ -248,7 +260,14 @@ class RobotAgent(OrgMember):
         return self.deliberation is not None and not self.deliberation.is_done()
 
     def control(self, p: WorldPerception) -> tuple[float, float]:
-        """One control period: the command of the controller the mode and the perception select."""
+        """One control period: the command of the controller the mode and the perception select; a
+        formation's leader then publishes the slots from where it is (:class:`FormationMember`)."""
+        v, omega = self._control(p)
+        if self.formation is not None and self.leader:
+            self.formation.on_perception(p, arrived=self.arrived)
+        return v, omega
+
+    def _control(self, p: WorldPerception) -> tuple[float, float]:
         if self.arrived or self.mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
@@ -261,8 +280,27 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         if self.mode == "reactive":
             return self._reactive(p)
-        self.controller = "stop"  # follower: not driven yet
+        if self.mode == "follower":
+            return self._follow(p)
+        self.controller = "stop"
         return 0.0, 0.0
+
+    def _follow(self, p: WorldPerception) -> tuple[float, float]:
+        """A follower chases its slot reactively; once its leader has arrived and it holds its slot, it has arrived."""
+        if self.formation is None or self.follower is None:
+            self.controller = "stop"  # a follower mission outside a formation: nothing to follow
+            return 0.0, 0.0
+        self.formation.on_perception(p)
+        target = self.formation.target()
+        if target is None:
+            self.controller = "waiting"
+            return 0.0, 0.0
+        v, omega = self.follower.command(p, *target)
+        self.controller = self.follower.controller
+        if self.formation.leader_arrived and self.follower.settled:
+            self._arrived()
+            return 0.0, 0.0
+        return v, omega
 
     def _tracking(self, p: WorldPerception) -> tuple[float, float]:
         if self.tracking.goal_distance((p.x, p.y, p.theta)) <= self.tracking.goal_tolerance:

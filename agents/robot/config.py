@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from agents.robot.formation import formation_config
 from scenarios import Entry
 from scenarios.model import ScenarioFile
 
@@ -22,14 +23,11 @@ def robot_configs(entry: Entry, spec_text: str, run_id: str, *, spec_path: str |
                   lockstep: bool = True) -> dict[str, dict[str, Any]]:
     """The config of each robot agent (see :mod:`agents.robot.agent`): limits, goal, map, the spec it
     reads its transitions from (``spec_path``, default the scenario's organisation file), the role it
-    offers (the scenario's ``role``, else ``rRobot-<i>`` when the spec has it), formation membership."""
+    offers (the scenario's ``role``, else ``rRobot-<i>`` when the spec has it), its formation
+    (:func:`agents.robot.formation.formation_config`: group, members, rank, leader, shape, side)."""
     s = entry.scenario
     spec = str(spec_path or s.organisation_path(entry.path))
     world_map = robot_map(s)
-    groups: dict[str, list[str]] = {}
-    for r in s.robots:
-        if r.group is not None:
-            groups.setdefault(r.group, []).append(r.name)
     configs = {}
     for i, r in enumerate(s.robots, start=1):
         role = r.role or f"rRobot-{i}"
@@ -45,10 +43,6 @@ def robot_configs(entry: Entry, spec_text: str, run_id: str, *, spec_path: str |
             "map": world_map,
             "lockstep": lockstep,
         }
-        if r.group is not None:
-            leader = next((m.name for m in s.robots if m.group == r.group and m.leader), None)
-            shape = s.formations.get(r.group)
-            config.update(group=r.group, members=groups[r.group], leader=r.leader, leader_name=leader,
-                          rank=r.rank or 1, shape=None if shape is None else shape.model_dump())
+        config["formation"] = formation_config(s, r.name)  # None outside a formation
         configs[r.name] = config
     return configs
