@@ -16,8 +16,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The centralised/distributed (PRP) scenario, headless and lock-step; the runner's exit status is make's.
+DEMO_OUT := runs/demo
 demo: $(STAMP)
-	$(BIN)/python launch.py demo
+	@status=0; $(BIN)/python launch.py run prp --out $(DEMO_OUT) || status=$$?; \
+	echo "demo outputs in $(DEMO_OUT)/: report.json, trajectories.png, run.rrd (view it: rerun $(DEMO_OUT)/run.rrd), logs/"; \
+	exit $$status
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

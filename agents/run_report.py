@@ -1,6 +1,9 @@
-"""The institution's part of a run's report, from the Supervisor's :class:`~institution.ontology.InstitutionReport`.
+"""What a run measured, as the report's fields (:func:`measured`): the metrics of the world's keys
+(:class:`agents.run_metrics.Metrics`: ``pose_messages``, ``robots``, ``makespan_s``, the run-wide fields,
+``ignored_messages`` when some did not parse), the unexpected obstacles published, the ACL counts and
+the institution's part, from the Supervisor's :class:`~institution.ontology.InstitutionReport`.
 
-Top level (:func:`institution_fields`): ``institution`` (the Supervisor's report as it is, or
+Institution, top level (:func:`institution_fields`): ``institution`` (the Supervisor's report as it is, or
 ``None``), ``transitions`` (the context transition log: ``[{"time", "scene", "from", "to",
 "transition"}]``), ``distribution`` (``[{"agent", "role", "group"}]``), ``obligations`` (the
 obligations sent), ``violations`` and ``departures``. Per robot (:func:`robot_fields`): ``replans``
@@ -12,7 +15,25 @@ from __future__ import annotations
 
 from typing import Any
 
+from agents.run_metrics import Metrics
+from agents.run_observer import AclCounter
+from agents.run_unexpected import UnexpectedSchedule
 from institution.ontology import InstitutionReport
+
+
+def measured(metrics: Metrics, schedule: UnexpectedSchedule, acl: AclCounter,
+             institution: InstitutionReport | None) -> dict[str, Any]:
+    robots = metrics.robots()
+    for name, robot in robots.items():
+        robot.update(robot_fields(institution, name))
+    times = [r["time_to_goal_s"] for r in robots.values() if r["time_to_goal_s"] is not None]
+    out: dict[str, Any] = {"pose_messages": metrics.messages, "robots": robots,
+                           "makespan_s": max(times) if times and metrics.all_arrived else None,
+                           **metrics.run_wide(), "unexpected": schedule.appeared(), "acl_messages": acl.as_dict(),
+                           **institution_fields(institution)}
+    if metrics.ignored_count:
+        out["ignored_messages"] = {"count": metrics.ignored_count, "first": metrics.ignored}
+    return out
 
 
 def institution_fields(report: InstitutionReport | None) -> dict[str, Any]:

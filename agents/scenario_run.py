@@ -55,11 +55,12 @@ from agents.protocols import ProtocolError
 from agents.robot.config import robot_configs
 from agents.run_metrics import Metrics
 from agents.run_observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
-from agents.run_report import institution_fields, robot_fields
+from agents.run_report import measured
 from agents.run_unexpected import UnexpectedSchedule
 from agents.transport import Bus, ZenohOptions
 from institution.ontology import InstitutionReport
 from scenarios import Entry, load
+from scenarios.model import ScenarioError
 from world import keys as wkeys
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
@@ -71,12 +72,12 @@ DEPARTURE_WAIT_S = 5.0
 QUERY_TIMEOUT_S = 3.0
 
 
-def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str | None = None,
+def run_scenario(name_or_path: str | Path | Entry, *, out_dir: str | Path, run_id: str | None = None,
                  realtime: float | None = None, viewer: bool = False, rerun_url: str | None = None,
                  timeout_s: float | None = None, dt: float = 0.05, listen: str | None = None,
                  finish_grace_s: float = 10.0, on_progress: Callable[[str], None] | None = None,
                  on_listening: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run the scenario (a name of ``specs/scenarios`` or a file) and return the report (also in
+    """Run the scenario (a name of ``specs/scenarios``, a file, or one loaded) and return the report (also in
     ``out_dir/report.json``). Every process it starts is stopped before it returns or raises.
 
     ``realtime``: a real-time clock at that factor instead of lock-step. ``viewer`` / ``rerun_url``:
@@ -89,7 +90,7 @@ def run_scenario(name_or_path: str | Path, *, out_dir: str | Path, run_id: str |
         raise ValueError("give at most one of viewer and rerun_url")
     if realtime is not None and not realtime > 0:
         raise ValueError(f"realtime: the factor must be positive, got {realtime}")
-    entry = load(name_or_path)
+    entry = name_or_path if isinstance(name_or_path, Entry) else load(name_or_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run_id = run_id or f"{entry.name}-{new_id()[:8]}"
@@ -117,21 +118,9 @@ def _finish_report(run: _Run, started: float) -> None:
     report, metrics = run.report, run.metrics
     report["sim_time_s"] = metrics.t
     report["wall_time_s"] = round(time.monotonic() - started, 3)
-    report["pose_messages"] = metrics.messages
-    robots = metrics.robots()
-    for name, robot in robots.items():
-        robot.update(robot_fields(run.watch_report, name))
-    report["robots"] = robots
-    times = [r["time_to_goal_s"] for r in robots.values() if r["time_to_goal_s"] is not None]
-    report["makespan_s"] = max(times) if times and metrics.all_arrived else None
-    report.update(metrics.run_wide())
-    report["unexpected"] = run.schedule.appeared()
-    report["acl_messages"] = run.acl.as_dict()
-    report.update(institution_fields(run.watch_report))
+    report.update(measured(metrics, run.schedule, run.acl, run.watch_report))
     if run.institution_error:
         report["institution_error"] = run.institution_error
-    if metrics.ignored_count:
-        report["ignored_messages"] = {"count": metrics.ignored_count, "first": metrics.ignored}
     report["recording"] = None if (run.viewer or run.rerun_url) else str(run.out / "run.rrd")
     report["rerun"] = "viewer" if run.viewer else run.rerun_url
     report["processes"] = str(run.out / "processes.json")
@@ -233,8 +222,12 @@ class _Run:
         self.robots = list(configs)
 
         group, router = self.group, self.listen
-        group.spawn_router(router)
-        self._write_pids()
+        try:
+            group.spawn_router(router)
+        except (RuntimeError, TimeoutError) as exc:
+            raise RuntimeError(f"the router could not listen on {router} (the run's entry point, listen): {exc}") from None
+        finally:
+            self._write_pids()
         if self.on_listening is not None:
             self.on_listening(router)
         options = ZenohOptions(connect=(router,))
@@ -466,16 +459,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ValueError(f"--realtime: the factor must be positive, got {args.realtime}")
     if args.timeout is not None and not args.timeout > 0:
         raise ValueError(f"--timeout: must be positive, got {args.timeout}")
-    run_id = args.run_id or f"{Path(str(args.scenario)).stem}-{new_id()[:8]}"
-    out = Path(args.out) if args.out else ROOT / "runs" / run_id
     say = lambda line: print(line, file=sys.stderr, flush=True)
+    try:
+        entry = load(args.scenario)
+    except ScenarioError as exc:
+        say(f"error: {exc}")
+        return 2
+    run_id = args.run_id or f"{entry.name}-{new_id()[:8]}"
+    out = Path(args.out) if args.out else ROOT / "runs" / run_id
     say(f"run {run_id}: outputs in {out}")
 
     def listening(endpoint: str) -> None:
         say(f"run {run_id}: zenoh entry point {endpoint} (connect sniff / inject-obstacle / any zenoh program here)")
         say(f"  watch it: python launch.py sniff --run-id {run_id} --connect {endpoint}")
 
-    report = run_scenario(args.scenario, out_dir=out, run_id=run_id, realtime=args.realtime, viewer=args.viewer,
+    report = run_scenario(entry, out_dir=out, run_id=run_id, realtime=args.realtime, viewer=args.viewer,
                           rerun_url=args.rerun, timeout_s=args.timeout, listen=args.listen, on_progress=say,
                           on_listening=listening)
     print(json.dumps({k: report.get(k) for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}))
