@@ -28,7 +28,7 @@ class UnexpectedSchedule:
         now: list[tuple[Unexpected, Cause]] = []
         for u in list(self.pending):
             cause: Cause | None = None
-            if u.appear_at is not None and t >= u.appear_at:
+            if u.appear_at is not None and t >= u.appear_at - 1e-9:  # t accumulates dt: 2.9999999 is 3
                 cause = "appear_at"
             elif u.trigger is not None and (p := positions.get(u.trigger.robot)) is not None and \
                     math.hypot(p[0] - u.x, p[1] - u.y) <= u.trigger.within:

@@ -218,7 +218,8 @@ class _Run:
         spec_file = out / "organisation.xml"
         spec_file.write_text(self.entry.scenario.organisation_path(self.entry.path).read_text(encoding="utf-8"),
                              encoding="utf-8")
-        configs = robot_configs(self.entry, spec_file.read_text(encoding="utf-8"), run_id)
+        configs = robot_configs(self.entry, spec_file.read_text(encoding="utf-8"), run_id, spec_path=spec_file,
+                                lockstep=self.realtime is None)
         self.robots = list(configs)
 
         group, router = self.group, self.listen
