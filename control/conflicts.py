@@ -64,6 +64,7 @@ SAFETY_RADIUS = 0.7
 __all__ = [
     "SAFETY_RADIUS",
     "authorise",
+    "parked_on",
     "Conflict",
     "Grant",
     "Resolution",
@@ -360,6 +361,33 @@ def authorise(
         len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step
     )
     return grant
+
+
+def parked_on(
+    path: ArrayLike,
+    granted: Sequence[Trajectory],
+    safety_radius: float = SAFETY_RADIUS,
+) -> list[int]:
+    """Indices of the ``granted`` trajectories whose *final* position is within ``2r`` of ``path``.
+
+    A robot that has arrived stays there for good: no speed or delay lets another robot pass
+    through that place afterwards, and passing before it arrives is a race. A supervisor can refuse
+    such a path at once and tell the robot where to plan around (the distance from a point to a
+    polyline is exact, so this is not sampled).
+    """
+    pts = np.asarray(path, dtype=float)[:, :2]
+    if len(granted) == 0:
+        return []
+    ends = np.array([[tr.x[-1], tr.y[-1]] for tr in granted])  # (G, 2)
+    if len(pts) == 1:
+        d = np.linalg.norm(ends - pts[0], axis=1)
+    else:
+        a, b = pts[:-1], pts[1:]  # segments (S, 2)
+        ab = b - a
+        t = np.einsum("gsk,sk->gs", ends[:, None, :] - a[None], ab) / np.maximum(np.einsum("sk,sk->s", ab, ab), 1e-12)
+        nearest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]  # (G, S, 2)
+        d = np.linalg.norm(nearest - ends[:, None, :], axis=-1).min(axis=1)
+    return [int(k) for k in np.flatnonzero(d < 2.0 * safety_radius)]
 
 
 class _Request:

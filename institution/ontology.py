@@ -204,6 +204,8 @@ class PathGrant(BaseModel):
     speed: float
     delay: float = 0.0
     conflicts: list[ConflictZone] = Field(default_factory=list)
+    # refused because authorised robots will stand there for good: plan around these places
+    blocked_by: list[ConflictZone] = Field(default_factory=list)
 
 
 class Authorisation(BaseModel):
@@ -217,6 +219,7 @@ class Authorisation(BaseModel):
     v_max: float
     delay: float
     conflicts: list[ConflictZone] = Field(default_factory=list)
+    blocked_by: list[ConflictZone] = Field(default_factory=list)
 
 
 class Departure(BaseModel):

@@ -15,7 +15,8 @@ FIPA-Request; a refusal, failure or silence is recorded as a violation.
 planned polyline, its v_max, the simulated time it asks at); requests are served one at a time in
 arrival order (FIFO) by :func:`control.conflicts.authorise` against every path already authorised
 (the robot's own previous one is replaced: it re-planned), and answered ``path-grant`` (speed,
-delay, or refused). Every answer is in the report's ``authorisations``; the conflicts found (the
+delay, or refused). A path through a place where an authorised robot will stand for good (its goal)
+is refused at once with ``blocked_by`` (:func:`control.conflicts.parked_on`): the robot plans around. Every answer is in the report's ``authorisations``; the conflicts found (the
 thesis' yellow zones) are published on ``world/conflicts`` for the recording and the picture.
 
 **Joins**: a context whose nested scenes are all final is left by its transition as soon as that
@@ -37,7 +38,7 @@ import numpy as np
 from agents import Agent, Message, OneShotBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, Refuse, request, subscribe
-from control.conflicts import authorise
+from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
@@ -93,19 +94,28 @@ class Supervisor(Agent):
         if self.distribution is None or robot not in {p.agent for p in self.distribution.assignment}:
             raise Refuse(f"{robot} plays no role in the organisation: the Supervisor authorises its members' paths")
         others = [(name, _shifted(tr, -t)) for name, tr in self.paths.items() if name != robot]
-        grant = await asyncio.to_thread(authorise, np.array(content.points), content.v_max,
-                                        [tr for _, tr in others], self.safety_radius)
+        points = np.array(content.points)
+        parked = parked_on(points, [tr for _, tr in others], self.safety_radius)
+        if parked:  # no timing passes a robot that stays there: refuse at once, say where to plan around
+            blocked = [ConflictZone(robot=others[k][0], x=float(others[k][1].x[-1]), y=float(others[k][1].y[-1]))
+                       for k in parked]
+            grant = Grant(0, "refused", 0.0, 0.0, _still(points[0]))
+        else:
+            blocked = []
+            grant = await asyncio.to_thread(authorise, points, content.v_max, [tr for _, tr in others],
+                                            self.safety_radius)
         zones = [ConflictZone(robot=others[c.i][0], x=c.where[0], y=c.where[1]) for c in grant.conflicts]
         self.paths[robot] = _shifted(grant.trajectory, t)  # refused: it stays where it is
         self.report.authorisations.append(Authorisation(
             agent=robot, t=t, replan=content.replan, status=grant.status, speed=grant.speed, v_max=content.v_max,
-            delay=grant.delay, conflicts=zones))
+            delay=grant.delay, conflicts=zones, blocked_by=blocked))
         if zones:
             self._publish_conflicts()
         self.log.info("%s path at t=%.2f: %s at %.3f m/s (delay %.2f s, %d conflicts at full speed)",
                       robot, t, grant.status, grant.speed, grant.delay, len(zones))
         await self.topic.notify(self.report)
-        return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones)
+        return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones,
+                         blocked_by=blocked)
 
     def _publish_conflicts(self) -> None:
         zones = [{"robots": sorted({a.agent, z.robot}), "x": z.x, "y": z.y, "radius": self.safety_radius}
@@ -170,6 +180,11 @@ class Supervisor(Agent):
         except ProtocolError as exc:
             self.report.violations.append(Violation(agent=obligation.agent, norm=obligation.norm,
                                                     mission=obligation.mission, reason=str(exc)))
+
+
+def _still(xy: np.ndarray) -> Trajectory:
+    """A robot standing at ``xy`` (from t = 0 on, in the request's frame)."""
+    return Trajectory(np.array([0.0]), np.array([xy[0]]), np.array([xy[1]]), np.zeros(1), np.zeros(1), np.zeros(1))
 
 
 def _shifted(tr: Trajectory, by: float) -> Trajectory:

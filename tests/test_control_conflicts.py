@@ -12,6 +12,7 @@ import pytest
 from control.conflicts import (
     SAFETY_RADIUS,
     authorise,
+    parked_on,
     brute_force_pairs,
     detect_conflicts,
     neighbour_pairs,
@@ -190,3 +191,14 @@ def test_authorise_against_robots_that_arrived_long_ago_treats_them_as_parked():
     assert authorise(through, 1.0, [parked]).status == "refused"
     clear = np.array([[5.0, -5.0], [15.0, -5.0]])
     assert authorise(clear, 1.0, [parked]).status == "granted"
+
+
+def test_parked_on_finds_the_robots_that_will_stand_on_the_path_for_good():
+    goal_on_path = time_parameterise(np.array([[0.0, 5.0], [10.0, 1.0]]), 1.0)  # ends 1 m from the path
+    goal_aside = time_parameterise(np.array([[0.0, 9.0], [10.0, 9.0]]), 1.0)  # ends 9 m away
+    passing = time_parameterise(np.array([[5.0, -5.0], [5.0, 5.0], [5.0, 9.0]]), 1.0)  # crosses, ends 4 m away
+    path = np.array([[0.0, 0.0], [20.0, 0.0]])
+    assert parked_on(path, [goal_on_path, goal_aside, passing]) == [0]
+    assert parked_on(path, []) == []
+    # Exact distance to the segments, not to the vertices: the end (10, 1) is 1 m from (10, 0), mid-segment.
+    assert parked_on(path, [goal_on_path], safety_radius=0.45) == []

@@ -17,7 +17,7 @@ config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario
   (:class:`~agents.robot.formation.FormationMember`: the leader publishes the slots, the followers
   agree on who takes which over ACL and chase theirs with :class:`~agents.robot.follower.FollowerDriver`);
 * ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`;
-  ``clearance`` [m]: the planner's margin ``c`` beyond the radius.
+  ``clearance`` [m]: the planner's margin ``c`` beyond the radius; ``planner_resolution`` [m] (0.1).
 
 **The organisation decides, the control level executes.** The robot has no navigation mode of its
 own: the missions the Supervisor orders give it one (:func:`mode_of`): ``mPlanification`` ->
@@ -93,6 +93,7 @@ class RobotAgent(OrgMember):
                                        **{k: float(c[k]) for k in ("margin", "xi", "robot_margin") if k in c})
         self.tracking = TrackingDriver(goal_xy, Map.from_config(c.get("map")), radius=radius, v_max=self.v_max,
                                        omega_max=omega_max, goal_tolerance=tolerance,
+                                       resolution=float(c.get("planner_resolution", 0.1)),
                                        **{k: float(c[k]) for k in ("clearance",) if k in c}, **avoid)
         self.formation = FormationMember(self, **formation) if formation else None
         self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
@@ -214,8 +215,13 @@ class RobotAgent(OrgMember):
             self.requests += 1
         grant: PathGrant = answer.content
         if grant.status == "refused":
-            self.log.info("path refused at t=%.2f: retrying in 2 s", p.t)
-            self.retry_at = p.t + 2.0
+            new = self.tracking.avoid_parked([(z.robot, z.x, z.y) for z in grant.blocked_by])
+            if new:  # robots will stand on this path for good: plan around them at once
+                self.log.info("path refused at t=%.2f: %s will stand on it; planning around", p.t, new)
+                self.plan = None
+            else:
+                self.log.info("path refused at t=%.2f: retrying in 2 s", p.t)
+                self.retry_at = p.t + 2.0
             return
         self.tracking.authorised(points, grant.speed, p.t + grant.delay)
         self.plan = None

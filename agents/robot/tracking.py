@@ -107,6 +107,17 @@ class TrackingDriver:
             self.map.discs[o.id] = (o.x, o.y, o.radius)
         return [o.id for o in new]
 
+    def avoid_parked(self, parked: list[tuple[str, float, float]], safety_radius: float = 0.7) -> list[str]:
+        """Put robots that will stand still for good (the Supervisor's ``blocked_by``) on the map, as discs
+        that keep the centres ``2 r`` apart once the planner adds ``R + c``; returns the robots new to it."""
+        new = []
+        for robot, x, y in parked:
+            key = f"parked:{robot}"
+            if key not in self.map.discs:
+                new.append(robot)
+            self.map.discs[key] = (x, y, max(0.05, 2 * safety_radius + 0.05 - self.radius - self.clearance))
+        return new
+
     # -- t4, t5: the authorised trajectory ------------------------------------------------------------
 
     def authorised(self, points: np.ndarray, speed: float, start: float) -> Trajectory:

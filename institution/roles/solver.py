@@ -71,7 +71,7 @@ from institution.roles.cover import (
 from institution.roles.explain import (
     Explanation, Infeasible, agent_bounds_unmet, describe_slots, spec_problems, too_few_agents,
 )
-from institution.roles.structure import Reading, Slot, Structure, instantiate
+from institution.roles.structure import Reading, Structure, instantiate
 from institution.spec.model import StructuralSpec
 
 DEFAULT_READING: Reading = "global"
