@@ -37,10 +37,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import BaseModel, ValidationError, model_validator
 
 from agents.keys import run_prefix
-from scenarios.model import ScenarioFile, clearance
+from scenarios.model import ScenarioFile
 from world import keys as wkeys
 from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
 
@@ -101,6 +102,11 @@ class Metrics:
         self.ignored_count = 0
         self.ignored: list[dict[str, str]] = []
         self._scheduled = {u.id for u in scenario.unexpected}  # the runner publishes these itself
+        walls = scenario.all_walls()
+        self._walls = np.array([(w.x0, w.y0, w.x1, w.y1) for w in walls], float).reshape(-1, 4)
+        self._wall_names = [f"wall {w.id!r}" for w in walls]
+        self._polygons = [(p, (min(x for x, _ in p.points), min(y for _, y in p.points),
+                               max(x for x, _ in p.points), max(y for _, y in p.points))) for p in scenario.polygons]
         prefix = run_prefix(run_id)
         self.poses_key = wkeys.poses(run_id)
         self._mode = wkeys.mode(run_id, None)[:-1]
@@ -149,9 +155,16 @@ class Metrics:
         """One ``world/poses`` message."""
         self.messages += 1
         self.t = float(message.t)
-        robots = {n: (p.x, p.y) for n, p in message.robots.items() if n in self.radius}
+        names = [n for n in message.robots if n in self.radius]
+        if not names:
+            return
+        xy = np.array([(message.robots[n].x, message.robots[n].y) for n in names], float)
+        radii = np.array([self.radius[n] for n in names])
         contacts: set[tuple[str, str]] = set()
-        for name, (x, y) in robots.items():
+        gaps, which = self._clearances(xy)
+        gaps = gaps - radii
+        for i, name in enumerate(names):
+            x, y = float(xy[i, 0]), float(xy[i, 1])
             if name in self.last:
                 lx, ly = self.last[name]
                 step = math.hypot(x - lx, y - ly)
@@ -165,23 +178,22 @@ class Metrics:
             if goal is not None and self.reached_at[name] is None and \
                     math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
                 self.reached_at[name] = self.t
-            gap, which = self._clearance(x, y)
-            gap -= self.radius[name]
-            self.clearance[name] = min(self.clearance[name], gap)
-            if gap < 0:
-                contacts.add((name, which))
-        names = sorted(robots)
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                (ax, ay), (bx, by) = robots[a], robots[b]
-                gap = math.hypot(ax - bx, ay - by) - self.radius[a] - self.radius[b]
-                self.separation[a] = min(self.separation[a], gap)
-                self.separation[b] = min(self.separation[b], gap)
-                if gap < 0:
-                    contacts.add((a, b))
-        for pair in contacts - self.in_contact:
+            self.clearance[name] = min(self.clearance[name], float(gaps[i]))
+            if gaps[i] < 0:
+                contacts.add((name, which[i]))
+        if len(names) > 1:
+            # Every pair at once: centre distance minus both radii.
+            pair = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1]) \
+                - radii[:, None] - radii[None, :]
+            np.fill_diagonal(pair, np.inf)
+            nearest = pair.min(axis=1)
+            for i, name in enumerate(names):
+                self.separation[name] = min(self.separation[name], float(nearest[i]))
+            for i, j in zip(*np.nonzero(np.triu(pair < 0, k=1))):
+                contacts.add(tuple(sorted((names[i], names[j]))))  # type: ignore[arg-type]
+        for contact in contacts - self.in_contact:
             self.contacts_begun += 1
-            for name in pair:
+            for name in contact:
                 if name in self.collisions:
                     self.collisions[name] += 1
         self.in_contact = contacts
@@ -210,14 +222,34 @@ class Metrics:
         self.switches[robot].append({"t": round(self.t, 6), "mode": mode, "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 
-    def _clearance(self, x: float, y: float) -> tuple[float, str]:
-        gap, which = clearance(self.s, x, y)
+    def _clearances(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """For each centre: the gap to the nearest obstacle or wall (negative inside; a centre inside a polygon
+        is at -1), and what it is (the same as :func:`scenarios.model.clearance`, plus the obstacles added)."""
+        n = len(xy)
+        best, which = np.full(n, np.inf), [""] * n
+        discs = [(d.x, d.y, d.radius, f"obstacle {d.id!r}") for d in self.s.obstacles]
         for obstacle, t0 in self.added.values():
-            ox, oy = obstacle.x + obstacle.vx * (self.t - t0), obstacle.y + obstacle.vy * (self.t - t0)
-            d = math.hypot(x - ox, y - oy) - obstacle.radius
-            if d < gap:
-                gap, which = d, f"obstacle {obstacle.id!r}"
-        return gap, which
+            age = self.t - t0
+            discs.append((obstacle.x + obstacle.vx * age, obstacle.y + obstacle.vy * age, obstacle.radius,
+                          f"obstacle {obstacle.id!r}"))
+        candidates = []
+        if discs:
+            c = np.array([d[:3] for d in discs], float)
+            candidates.append((np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
+                               [d[3] for d in discs]))
+        if len(self._walls):
+            candidates.append((_segment_distances(xy, self._walls), self._wall_names))
+        for gaps, names in candidates:
+            k = gaps.argmin(axis=1)
+            nearest = gaps[np.arange(n), k]
+            for i in np.nonzero(nearest < best)[0]:
+                best[i], which[i] = nearest[i], names[k[i]]
+        for polygon, (x0, y0, x1, y1) in self._polygons:
+            inside_box = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+            for i in np.nonzero(inside_box)[0]:
+                if polygon.contains(float(xy[i, 0]), float(xy[i, 1])):
+                    best[i], which[i] = -1.0, f"polygon {polygon.id!r}"
+        return best, which
 
     # -- output -------------------------------------------------------------------------------------
 
@@ -275,6 +307,17 @@ class Metrics:
                     if s["x"] is not None]
         return render(path, **layers, paths_actual=self.trail, paths_planned=self.planned,
                       mode_switches=switches, conflicts=sorted(self.conflicts), title=title)
+
+
+def _segment_distances(xy: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """Distance from each point (rows of ``xy``) to each segment (rows ``x0, y0, x1, y1`` of ``walls``)."""
+    a, d = walls[:, :2], walls[:, 2:] - walls[:, :2]
+    length2 = (d * d).sum(axis=1)
+    rel = xy[:, None, :] - a[None, :, :]
+    t = np.where(length2 > 0, (rel * d[None, :, :]).sum(axis=2) / np.where(length2 > 0, length2, 1.0), 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    closest = a[None, :, :] + t[:, :, None] * d[None, :, :]
+    return np.hypot(xy[:, None, 0] - closest[:, :, 0], xy[:, None, 1] - closest[:, :, 1])
 
 
 def _finite(value: float) -> float | None:

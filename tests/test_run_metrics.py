@@ -11,6 +11,7 @@ import asyncio
 import json
 import math
 
+import numpy as np
 import pytest
 
 from agents.processes import ROOT, free_port
@@ -18,7 +19,7 @@ from agents.run_metrics import Metrics
 from agents.run_unexpected import UnexpectedSchedule
 from agents.transport import Bus, ZenohOptions
 from scenarios import load
-from scenarios.model import Unexpected
+from scenarios.model import Unexpected, clearance
 from tests.test_run_support import RunInThread, left_alive
 from world import keys as wkeys
 
@@ -183,3 +184,16 @@ async def test_a_run_publishes_its_unexpected_obstacles_and_measures_the_formati
     assert report["formation_error_m"] == {"team": {"mean": 1.0, "max": 1.0}}
     assert report["collisions"] == 0
     assert left_alive(out) == {}
+
+
+@pytest.mark.parametrize("name", ["distributed", "warehouse", "centralised"])
+def test_clearance_of_many_robots_at_once_is_the_scenarios_clearance_of_each(name):
+    s = load(name).scenario
+    m = Metrics(s, "r")
+    b = s.bounds
+    rng = np.random.default_rng(7)
+    xy = np.column_stack([rng.uniform(b.x_min - 1, b.x_max + 1, 400), rng.uniform(b.y_min - 1, b.y_max + 1, 400)])
+    gaps, which = m._clearances(xy)
+    for (x, y), gap, what in zip(xy, gaps, which):
+        expected, expected_what = clearance(s, float(x), float(y))
+        assert gap == pytest.approx(expected, abs=1e-9) and what == expected_what, (x, y)
