@@ -16,8 +16,11 @@ planned polyline, its v_max, the simulated time it asks at); requests are served
 arrival order (FIFO) by :func:`control.conflicts.authorise` against every path already authorised
 (the robot's own previous one is replaced: it re-planned), and answered ``path-grant`` (speed,
 delay, or refused). A path through a place where an authorised robot will stand for good (its goal)
-is refused at once with ``blocked_by`` (:func:`control.conflicts.parked_on`): the robot plans around. Every answer is in the report's ``authorisations``; the conflicts found (the
-thesis' yellow zones) are published on ``world/conflicts`` for the recording and the picture.
+is refused at once with ``blocked_by`` (:func:`control.conflicts.parked_on`): the robot plans around.
+So is a path within ``2 contact_radius`` (0.9 m) of a robot with no authorised path, standing
+where it is (the Supervisor follows ``world/poses``): e.g. one still waiting at its start.
+Every answer is in the report's ``authorisations``; the conflicts found (the thesis' yellow zones)
+are published on ``world/conflicts`` for the recording and the picture.
 
 **Joins**: a context whose nested scenes are all final is left by its transition as soon as that
 is so (:func:`institution.scenes.joins_due`; e.g. ``allArrived`` once every robot has arrived): the
@@ -76,12 +79,24 @@ class Supervisor(Agent):
         self.in_force: set[Obligation] = set()
         self.paths: dict[str, Trajectory] = {}  # agent -> its authorised trajectory, in simulated time
         self.safety_radius = float(self.config.get("safety_radius", 0.7))
+        # A robot standing in the way (not supervised yet) blocks a path closer than twice this [m].
+        self.contact_radius = float(self.config.get("contact_radius", 0.45))
+        self.standing: dict[str, tuple[float, float]] = {}  # robot -> where it is (world/poses)
+        self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
         self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise}))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
         self.institute = self.add_behaviour(_Institute(self))
 
+    def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
+        try:
+            robots = json.loads(batch[-1][1])["robots"]
+            self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in robots.items()}
+        except (ValueError, KeyError, TypeError):
+            pass  # the world reports malformed messages itself
+
     async def takedown(self) -> None:
+        self._poses.undeclare()
         if self.processes is not None:
             await asyncio.to_thread(self.processes.stop)
 
@@ -95,10 +110,14 @@ class Supervisor(Agent):
             raise Refuse(f"{robot} plays no role in the organisation: the Supervisor authorises its members' paths")
         others = [(name, _shifted(tr, -t)) for name, tr in self.paths.items() if name != robot]
         points = np.array(content.points)
-        parked = parked_on(points, [tr for _, tr in others], self.safety_radius)
-        if parked:  # no timing passes a robot that stays there: refuse at once, say where to plan around
-            blocked = [ConflictZone(robot=others[k][0], x=float(others[k][1].x[-1]), y=float(others[k][1].y[-1]))
-                       for k in parked]
+        # Where robots will stand for good (authorised ones at their goals), and where robots with no
+        # authorised path stand now (waiting at their start): no timing gets through; plan around.
+        standing = [(name, _still(np.array(xy))) for name, xy in self.standing.items()
+                    if name != robot and name not in self.paths]
+        blockers = [others[k] for k in parked_on(points, [tr for _, tr in others], self.safety_radius)]
+        blockers += [standing[k] for k in parked_on(points, [tr for _, tr in standing], self.contact_radius)]
+        if blockers:
+            blocked = [ConflictZone(robot=name, x=float(tr.x[-1]), y=float(tr.y[-1])) for name, tr in blockers]
             grant = Grant(0, "refused", 0.0, 0.0, _still(points[0]))
         else:
             blocked = []

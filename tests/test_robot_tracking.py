@@ -1,0 +1,98 @@
+"""The tracking driver, pure (in the simulator core, no bus): plan around the known map, follow the
+authorised trajectory with Kanayama, raise aON for an unexpected obstacle ahead, learn it, plan around
+robots that will stand on the path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.robot.tracking import Map, TrackingDriver
+from control.geometry import Disc as GeoDisc
+from control.geometry import path_clearance
+from control.planning import NoPath
+from world.core import Disc, World
+from world.models import Perception
+from world.process import perception_json
+
+DT = 0.05
+ROCK = {"id": "rock", "x": 5.0, "y": 0.0, "radius": 1.0}
+MAP = {"bounds": [-2, -5, 12, 5], "discs": [ROCK], "walls": []}
+
+
+def _driver(**kw) -> TrackingDriver:
+    return TrackingDriver((10.0, 0.0), Map.from_config(MAP), radius=0.2, **kw)
+
+
+def _world(*discs: Disc) -> World:
+    world = World(sensor_range=2.0)
+    world.add_robot("r", 0.0, 0.0, 0.0)
+    world.put_disc(Disc("rock", 5.0, 0.0, 1.0))
+    for d in discs:
+        world.put_disc(d)
+    world.sense()
+    return world
+
+
+def _perceive(world: World, t: float) -> Perception:
+    p = Perception.model_validate_json(perception_json(world, 0))
+    return p.model_copy(update={"t": t})
+
+
+def test_the_plan_keeps_the_clearance_from_the_known_map():
+    driver = _driver(clearance=0.3)
+    path = driver.plan((0.0, 0.0, 0.0))
+    assert np.allclose(path[0], [0, 0]) and np.allclose(path[-1], [10, 0])
+    assert path_clearance(path, [GeoDisc(5.0, 0.0, 1.0)]) >= 0.2 + 0.3 - 1e-6
+
+
+def test_no_path_is_said_not_hidden():
+    walled = TrackingDriver((10.0, 0.0), Map.from_config({"bounds": [-2, -5, 12, 5], "walls": [
+        {"id": "w", "x0": 8.0, "y0": -5.0, "x1": 8.0, "y1": 5.0}]}), radius=0.2)
+    with pytest.raises(NoPath):
+        walled.plan((0.0, 0.0, 0.0))
+
+
+def test_following_the_authorised_trajectory_reaches_the_goal_close_to_the_reference():
+    driver = _driver()
+    path = driver.plan((0.0, 0.0, 0.0))
+    tr = driver.authorised(path, 0.8, start=1.0)
+    world, t, errors = _world(), 0.0, []
+    while t < tr.t[-1] + 5 and driver.goal_distance(tuple(world.pose[0])) > 0.3:
+        p = _perceive(world, t)
+        assert driver.unexpected_ahead(p).event is None  # the rock is on the map: no aON
+        v, omega = driver.command(p)
+        if t < 1.0:
+            assert v == 0 and driver.controller == "waiting"  # the start granted is 1 s from now
+        ref = tr.at(t)[0][:2]
+        errors.append(float(np.hypot(*(ref - world.pose[0, :2]))))
+        world.step(DT, [v], [omega])
+        t += DT
+    assert driver.goal_distance(tuple(world.pose[0])) <= 0.3
+    assert max(errors) < 0.5 and world.metrics.collisions.sum() == 0
+
+
+def test_an_unexpected_obstacle_ahead_raises_aON_once_and_is_learnt():
+    driver = _driver()
+    driver.authorised(driver.plan((0.0, 0.0, 0.0)), 1.0, start=0.0)
+    world = _world(Disc("box", 1.4, 0.0, 0.3))  # not on the map: 1.1 m to its edge, a gap of 0.9 m
+    p = _perceive(world, 0.0)
+    first = driver.unexpected_ahead(p)
+    assert first.event == "aON" and first.controller == "avoidance"
+    assert driver.unexpected_ahead(p).event is None  # no chatter while it stays there
+    assert driver.learn(p) == ["box"] and driver.map.knows("box")
+    assert driver.unexpected_ahead(p).event == "oAN"  # known now: nothing unexpected any more
+
+
+def test_a_moving_obstacle_is_avoided_but_never_put_on_the_map():
+    driver = _driver()
+    world = _world(Disc("person", 1.5, 0.0, 0.3, vx=-0.5))
+    assert driver.learn(_perceive(world, 0.0)) == [] and not driver.map.knows("person")
+
+
+def test_robots_that_will_stand_on_the_path_are_planned_around():
+    driver = _driver(clearance=0.3)
+    assert driver.avoid_parked([("robot-9", 8.0, 0.0)]) == ["robot-9"]
+    assert driver.avoid_parked([("robot-9", 8.0, 0.0)]) == []  # already on the map
+    path = driver.plan((0.0, 0.0, 0.0))
+    assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
