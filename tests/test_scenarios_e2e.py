@@ -1,0 +1,62 @@
+"""Every scenario of specs/scenarios end to end (lock-step, every participant its own process), checked
+on its report: the mission completed, every robot that must arrive did, no collision, the transitions
+the mode calls for in order, supervision where it applies, formations kept. (``distributed`` is in
+test_scenario_run.py, with the report's fields.)"""
+
+from __future__ import annotations
+
+import pytest
+
+from agents.scenario_run import run_scenario
+from control.conflicts import SAFETY_RADIUS
+from scenarios import load
+
+SUPERVISED = {"centralised", "prp"}  # every robot on an authorised path (but while avoiding, in prp)
+FORMATIONS = {"formation", "formation-unexpected", "heterogeneous"}
+
+
+def _in_order(expected: list[str], log: list[str]) -> bool:
+    """``expected`` is a subsequence of ``log``."""
+    it = iter(log)
+    return all(any(t == e for t in it) for e in expected)
+
+
+@pytest.mark.parametrize("name", ["centralised", "prp", "formation", "formation-unexpected", "heterogeneous"])
+def test_scenario_runs_end_to_end(name, tmp_path, run_id):
+    entry = load(name)
+    s = entry.scenario
+    report = run_scenario(name, out_dir=tmp_path / name, run_id=f"{run_id}-{name}", timeout_s=150)
+    assert report["completed"], report["reason"]
+    assert report["institution"]["finished"] and report["institution"]["violations"] == []
+
+    robots = report["robots"]
+    must = s.expected.reach_goal or [r.name for r in s.robots if r.goal is not None]
+    assert all(robots[n]["reached_goal"] for n in must), {n: robots[n]["reached_goal"] for n in must}
+    assert report["collisions"] <= s.expected.collisions and all(r["collisions"] == 0 for r in robots.values())
+
+    # The transitions the scenario's mode calls for, each robot's in order (the log is the ContextManager's).
+    log = [t["transition"] for t in report["transitions"] if t["transition"]]
+    for robot, expected in s.expected.transitions.items():
+        assert _in_order(expected, log), (robot, expected, log)
+    # The organisation ended by its own join (e.g. allArrived), fired by the Supervisor.
+    root_joins = {t.id for scene in entry.spec.contextual.scenes for t in scene.transitions}
+    assert set(log) & root_joins, log
+
+    authorisations = report["institution"]["authorisations"]
+    for robot, expected in s.expected.transitions.items():
+        if any(t.startswith(("aON", "obstacle")) for t in expected):
+            # after the unexpected obstacle: planned again from where it was, and asked again (t7)
+            assert any(a["agent"] == robot and a["replan"] for a in authorisations), robot
+            assert robots[robot]["replans"] >= 1 and len(robots[robot]["granted_speeds"]) >= 2
+    if name in SUPERVISED:
+        # Paths that conflict at full speed: the later robot is slowed (or delayed), FIFO.
+        assert any(a["status"] in {"slowed", "delayed"} and a["conflicts"] for a in authorisations), authorisations
+        centre_gap = min(r["min_separation_m"] for r in robots.values()) + 2 * max(r.radius for r in s.robots)
+        assert centre_gap >= SAFETY_RADIUS
+    if name in FORMATIONS:
+        followers = [r.name for r in s.robots if r.group is not None and not r.leader]
+        for f in followers:
+            error = robots[f]["formation_error_m"]
+            assert error["samples"] > 50 and error["mean"] < 1.0 and error["final"] < 0.75, (f, error)
+    assert (tmp_path / name / "trajectories.png").stat().st_size > 0
+    assert (tmp_path / name / "run.rrd").stat().st_size > 0
