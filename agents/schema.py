@@ -15,6 +15,8 @@ from pathlib import Path
 
 from agents.acl import BusError, Message, NotUnderstoodContent
 from agents.directory import ServiceDescription
+from agents.robot.formation import FormationSlots, SlotDistances
+from institution.ontology import PathGrant, PathRequest
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "wire.md"
 BEGIN = "<!-- BEGIN GENERATED SCHEMAS: python -m agents.schema --write -->"
@@ -24,6 +26,10 @@ MODELS = {
     "Rejected payload report (robotopia/<run>/errors)": BusError,
     "not-understood content": NotUnderstoodContent,
     "Service description (answer of robotopia/<run>/df/<type>/<agent>/<name>)": ServiceDescription,
+    "path-request content (ontology robotopia.institution, robot -> supervisor)": PathRequest,
+    "path-grant content (ontology robotopia.institution, supervisor -> robot)": PathGrant,
+    "Formation slots (robotopia/<run>/formation/<group>/slots)": FormationSlots,
+    "slot-distances content (ontology robotopia.formation, follower -> group)": SlotDistances,
 }
 
 
