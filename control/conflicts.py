@@ -22,9 +22,10 @@ Each later one is checked against all granted ones; if it conflicts, its
 speed is lowered: the discrete levels ``v_max·k/K`` (``k = K … 1``) are tried
 from the top and the first conflict-free level ``v_k`` is refined by bisection
 on ``[v_k, v_{k+1}]`` (the largest conflict-free speed below the first
-conflicting one, to ``speed_tolerance``).  If no level works, the start is
-delayed by multiples of ``delay_step`` (each with the same speed search), up to
-the time by which every granted robot has arrived; after that the world is
+conflicting one, to ``speed_tolerance``).  If no level works, or only one
+below ``SLOWEST · v_max`` (a crawl), the start is delayed by multiples of
+``delay_step`` (each with the same speed search) and the choice that arrives
+first wins, up to the time by which every granted robot has arrived; after that the world is
 static, so a remaining conflict (a granted robot parked on the path, or two
 overlapping starts) cannot be solved by timing: the request is **refused**
 (the robot stays at its start, and later requests must avoid it there).
@@ -59,6 +60,8 @@ from control.planning import path_length, time_parameterise
 from control.tracking import Trajectory
 
 SAFETY_RADIUS = 0.7
+SLOWEST = 0.25
+"""Below this fraction of ``v_max`` a slowed start is weighed against delayed ones (earliest arrival wins)."""
 """Thesis safety radius around each robot [m]; discs conflict below ``2 * SAFETY_RADIUS``."""
 
 __all__ = [
@@ -473,10 +476,14 @@ def _largest_free_speed(
     levels: int,
     tolerance: float,
     threshold: float,
+    slowest: float = SLOWEST,
 ) -> tuple[float, float] | None:
-    """``(speed, delay)``: for the first delay with a free level, the largest free speed (levels, then bisection)."""
-    speeds = v_max * np.arange(levels, 0, -1) / levels
-    for delay in delays:
+    """``(speed, delay)``: without delay, the largest free speed (levels, then bisection) if it is at
+    least ``slowest · v_max`` (the thesis: lower the speed); else, of every delay, the choice that
+    arrives first (``delay + L / speed``; a crawl started now can arrive later than a wait at full speed)."""
+
+    def fastest(delay: float) -> float | None:
+        speeds = v_max * np.arange(levels, 0, -1) / levels
         for k, v in enumerate(speeds):
             if req.free(float(v), delay, threshold):
                 lo, hi = float(v), float(speeds[k - 1]) if k > 0 else float(v)
@@ -484,5 +491,19 @@ def _largest_free_speed(
                 while hi - lo > tolerance * v_max:
                     mid = 0.5 * (lo + hi)
                     lo, hi = (mid, hi) if req.free(mid, delay, threshold) else (lo, mid)
-                return lo, delay
-    return None
+                return lo
+        return None
+
+    best: tuple[float, float] | None = None
+    length = max(req.length, 1e-9)
+    for delay in delays:
+        if best is not None and delay + length / v_max >= best[1] + length / best[0]:
+            break  # no later start can arrive sooner
+        speed = fastest(delay)
+        if speed is None:
+            continue
+        if delay == delays[0] and speed >= slowest * v_max:
+            return speed, delay
+        if best is None or delay + length / speed < best[1] + length / best[0]:
+            best = (speed, delay)
+    return best

@@ -4,7 +4,7 @@ The thesis' organisations name a role per robot (rRobot-1 .. rRobot-3), each wit
 (sRobot-N: PlanningMode, ReactiveMode, Arrived; aONN, oANN, arrivedN) and norms (NPlanningMode-N,
 NReactiveMode-N). For a fleet that is repetitive, so this writes it::
 
-    python specs/generate.py --robots 24 --id nav-warehouse > specs/nav-warehouse.xml
+    python specs/generate.py --robots 20 --id nav-warehouse > specs/nav-warehouse.xml
 
 ``tests/test_specs_generated.py`` checks that the file in the tree is what this writes.
 """

@@ -13,11 +13,11 @@ generate = runpy.run_path(str(SPECS / "generate.py"))
 
 def test_the_warehouse_organisation_is_the_generated_one_and_valid():
     path = SPECS / "nav-warehouse.xml"
-    assert path.read_text(encoding="utf-8") == generate["prp"](24, "nav-warehouse"), \
-        "regenerate it: python specs/generate.py --robots 24 --id nav-warehouse > specs/nav-warehouse.xml"
+    assert path.read_text(encoding="utf-8") == generate["prp"](20, "nav-warehouse"), \
+        "regenerate it: python specs/generate.py --robots 20 --id nav-warehouse > specs/nav-warehouse.xml"
     spec, problems = validate(path)
     assert problems == [] and spec is not None
-    assert {f"rRobot-{i}" for i in range(1, 25)} <= set(spec.structural.roles)
+    assert {f"rRobot-{i}" for i in range(1, 21)} <= set(spec.structural.roles)
 
 
 def test_a_generated_organisation_of_any_size_validates(tmp_path):
