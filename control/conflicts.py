@@ -370,8 +370,13 @@ def parked_on(
     path: ArrayLike,
     granted: Sequence[Trajectory],
     safety_radius: float = SAFETY_RADIUS,
+    margin: float | None = None,
 ) -> list[int]:
-    """Indices of the ``granted`` trajectories whose *final* position is within ``2r`` of ``path``.
+    """Indices of the ``granted`` trajectories whose *final* position is within ``2r + margin`` of ``path``.
+
+    ``margin`` defaults to the sampling margin :func:`authorise` certifies with (``0.05 r``): a robot
+    standing between ``2r`` and ``2r + margin`` from the path would otherwise make every timing fail
+    while no conflict is reported.
 
     A robot that has arrived stays there for good: no speed or delay lets another robot pass
     through that place afterwards, and passing before it arrives is a race. A supervisor can refuse
@@ -390,7 +395,8 @@ def parked_on(
         t = np.einsum("gsk,sk->gs", ends[:, None, :] - a[None], ab) / np.maximum(np.einsum("sk,sk->s", ab, ab), 1e-12)
         nearest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]  # (G, S, 2)
         d = np.linalg.norm(nearest - ends[:, None, :], axis=-1).min(axis=1)
-    return [int(k) for k in np.flatnonzero(d < 2.0 * safety_radius)]
+    extra = 0.05 * safety_radius if margin is None else margin
+    return [int(k) for k in np.flatnonzero(d < 2.0 * safety_radius + extra)]
 
 
 class _Request:

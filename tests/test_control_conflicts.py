@@ -202,3 +202,12 @@ def test_parked_on_finds_the_robots_that_will_stand_on_the_path_for_good():
     assert parked_on(path, []) == []
     # Exact distance to the segments, not to the vertices: the end (10, 1) is 1 m from (10, 0), mid-segment.
     assert parked_on(path, [goal_on_path], safety_radius=0.45) == []
+
+
+def test_parked_on_covers_the_certification_margin_of_authorise():
+    # Parked 1.42 m from the path: beyond 2r = 1.4, but inside the margin authorise certifies with, so
+    # every timing would fail; parked_on must say so (else the request is refused with no reason).
+    parked = time_parameterise(np.array([[0.0, 9.0], [10.0, 1.42]]), 1.0)
+    path = np.array([[0.0, 0.0], [20.0, 0.0]])
+    assert parked_on(path, [parked]) == [0]
+    assert authorise(path, 1.0, [_shifted(parked, -100.0)]).status == "refused"

@@ -49,8 +49,7 @@ def test_the_catalogue_holds_the_shipped_scenarios() -> None:
 
 def test_thesis_scenarios_give_every_robot_a_role() -> None:
     for name in SHIPPED:
-        if name != "warehouse":  # nav-prp.xml has three robot roles: see the warehouse test
-            assert load(name).warnings == [], name
+        assert load(name).warnings == [], name
 
 
 def test_unexpected_obstacles_sit_on_a_robots_straight_path() -> None:
@@ -85,10 +84,16 @@ def test_warehouse_is_large_with_people_walking() -> None:
     s = entry.scenario
     assert len(s.robots) >= 20 and len(s.moving) >= 3
     assert all(d.waypoints and d.speed > 0 for d in s.moving)
-    assert s.polygons and s.organisation.endswith("nav-prp.xml")
+    assert s.polygons and s.organisation.endswith("nav-warehouse.xml")  # one robot role per robot
     world = world_from_scenario(s.to_world())
     assert len(world.names) == len(s.robots)
-    # the organisation's three robot roles leave the others idle: reported, not hidden
+
+
+def test_robots_the_organisation_has_no_role_for_are_reported_not_hidden(tmp_path: Path) -> None:
+    def fourth(data: dict) -> None:
+        data["robots"].append({**data["robots"][0], "name": "robot-4", "start": {"x": 5, "y": 5, "theta": 0},
+                               "goal": {"x": 15, "y": 15}})
+    entry = load(broken(tmp_path, fourth))  # nav-prp.xml has three robot roles
     assert entry.warnings and "play no role" in entry.warnings[0]
 
 
@@ -211,8 +216,8 @@ def test_list_prints_one_scenario_per_line_name_first(capsys: pytest.CaptureFixt
     assert code == 0
     assert [line.split()[0] for line in lines] == sorted(SHIPPED)
     warehouse = next(line for line in lines if line.startswith("warehouse"))
-    assert warehouse.split()[1:3] == ["warehouse", "24"]
-    assert "warning" in err and "warehouse.json" in err
+    assert warehouse.split()[1:3] == ["warehouse", "20"]
+    assert "warning" not in err
 
 
 def test_list_reports_a_broken_file_and_still_lists_the_good_ones(tmp_path: Path,

@@ -21,11 +21,13 @@ def _in_order(expected: list[str], log: list[str]) -> bool:
     return all(any(t == e for t in it) for e in expected)
 
 
-@pytest.mark.parametrize("name", ["centralised", "prp", "formation", "formation-unexpected", "heterogeneous"])
+@pytest.mark.parametrize("name", ["centralised", "prp", "formation", "formation-unexpected", "heterogeneous",
+                                  pytest.param("warehouse", marks=pytest.mark.timeout(450))])
 def test_scenario_runs_end_to_end(name, tmp_path, run_id):
     entry = load(name)
     s = entry.scenario
-    report = run_scenario(name, out_dir=tmp_path / name, run_id=f"{run_id}-{name}", timeout_s=150)
+    report = run_scenario(name, out_dir=tmp_path / name, run_id=f"{run_id}-{name}",
+                          timeout_s=min(s.timeouts.wall or 150, 400))
     assert report["completed"], report["reason"]
     assert report["institution"]["finished"] and report["institution"]["violations"] == []
 
@@ -53,6 +55,12 @@ def test_scenario_runs_end_to_end(name, tmp_path, run_id):
         assert any(a["status"] in {"slowed", "delayed"} and a["conflicts"] for a in authorisations), authorisations
         centre_gap = min(r["min_separation_m"] for r in robots.values()) + 2 * max(r.radius for r in s.robots)
         assert centre_gap >= SAFETY_RADIUS
+    if name == "warehouse":
+        # 20 robots, crossing paths: the Supervisor slows or delays some, and sends others round
+        # places where robots will stand; people and pallets make robots avoid (aON) and re-plan (oAN).
+        assert sum(a["status"] in {"slowed", "delayed"} for a in authorisations) >= 3, authorisations
+        assert any(t.startswith("aON") for t in log) and any(t.startswith("oAN") for t in log)
+        assert report["min_separation_m"] > 0
     if name in FORMATIONS:
         followers = [r.name for r in s.robots if r.group is not None and not r.leader]
         for f in followers:

@@ -115,7 +115,8 @@ class TrackingDriver:
             key = f"parked:{robot}"
             if key not in self.map.discs:
                 new.append(robot)
-            self.map.discs[key] = (x, y, max(0.05, 2 * safety_radius + 0.05 - self.radius - self.clearance))
+            # 2r plus more than the Supervisor's certification margin (0.05 r), once R + c is added
+            self.map.discs[key] = (x, y, max(0.05, 2 * safety_radius + 0.1 - self.radius - self.clearance))
         return new
 
     # -- t4, t5: the authorised trajectory ------------------------------------------------------------
