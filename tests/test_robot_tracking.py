@@ -96,3 +96,12 @@ def test_robots_that_will_stand_on_the_path_are_planned_around():
     assert driver.avoid_parked([("robot-9", 8.0, 0.0)]) == []  # already on the map
     path = driver.plan((0.0, 0.0, 0.0))
     assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
+
+
+def test_a_person_coming_from_behind_at_a_waiting_robot_raises_aON():
+    driver = _driver()
+    world = _world(Disc("person", -1.3, 0.0, 0.3, vx=0.6))  # behind the robot, walking at it
+    assert driver.unexpected_ahead(_perceive(world, 0.0)).event == "aON"
+    walking_away = _driver()
+    world = _world(Disc("person", -1.3, 0.0, 0.3, vx=-0.6))
+    assert walking_away.unexpected_ahead(_perceive(world, 0.0)).event is None

@@ -340,7 +340,9 @@ class RobotAgent(OrgMember):
     def _reactive(self, p: WorldPerception) -> tuple[float, float]:
         v, omega = self.reactive.command(p, "reactive")
         self.controller = self.reactive.controller
-        if self.avoiding and self.controller != "avoidance" and self._unexpected_behind(p):
+        # oAN as soon as what was unexpected is behind or clear: known walls and racks are the planner's
+        # business (a reactive robot in an aisle would otherwise hug the racks all along it).
+        if self.avoiding and self._unexpected_behind(p):
             self.tracking.learn(p)
             self.avoiding = False
             self.plan = None
@@ -356,14 +358,14 @@ class RobotAgent(OrgMember):
         return v, omega
 
     def _unexpected_behind(self, p: WorldPerception) -> bool:
-        """No obstacle off the map within the clear distance ahead (oAN: avoided)."""
+        """oAN: no obstacle off the map between the robot and its goal within the clear distance (the
+        goal's direction, not the heading: going round an obstacle, the robot faces away from it)."""
         clear = self.tracking.selector.params.clear_distance
+        goal = self.tracking.goal
         for o in p.obstacles:
-            if self.tracking.map.knows(o.id):
+            if self.tracking.map.knows(o.id) or o.distance - self.tracking.radius > clear:
                 continue
-            bearing = math.atan2(o.y - p.y, o.x - p.x) - p.theta
-            ahead = math.cos(bearing) > 0
-            if ahead and o.distance - self.tracking.radius <= clear:
+            if goal is None or (o.x - p.x) * (goal[0] - p.x) + (o.y - p.y) * (goal[1] - p.y) > 0:
                 return False
         return True
 

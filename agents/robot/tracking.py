@@ -13,7 +13,8 @@ on the map is *unexpected* to it (including moving people: the planner cannot ac
   has ended, pursuit of the goal point (Kanayama with ``v_r = 0`` cannot correct a lateral error).
   A robot perceived close ahead brakes it (the supervised paths keep 1.4 m between centres; the
   brake only covers tracking lag and unsupervised robots). The :class:`~control.selection.ActionSelector`
-  raises ``aON`` when an unexpected obstacle ahead comes within the danger distance.
+  raises ``aON`` when an unexpected obstacle ahead (or coming at the robot, from any side) comes
+  within the danger distance.
 """
 
 from __future__ import annotations
@@ -134,7 +135,11 @@ class TrackingDriver:
         unknown = [o for o in p.obstacles if not self.map.knows(o.id)]
         if unknown:
             o = min(unknown, key=lambda o: o.distance)
-            seen = Perception(obstacle_distance=o.distance - self.radius, obstacle_bearing=_bearing(p, o.x, o.y),
+            # Something coming at the robot counts as ahead whatever its side: a person walking into a
+            # robot that waits (for its start, for a plan) must be avoided too.
+            coming = (o.vx * (p.x - o.x) + o.vy * (p.y - o.y)) > 0
+            seen = Perception(obstacle_distance=o.distance - self.radius,
+                              obstacle_bearing=0.0 if coming else _bearing(p, o.x, o.y),
                               unexpected=True, goal_distance=seen.goal_distance)
         return self.selector.update("tracking", seen)
 
