@@ -189,11 +189,14 @@ class PathRequest(BaseModel):
 
 
 class ConflictZone(BaseModel):
-    """Where this robot's path at full speed met an already authorised one (the thesis' yellow zones)."""
+    """Where this robot's path at full speed met an already authorised one (the thesis' yellow zones);
+    in ``blocked_by``: where a robot stands, for good (at its goal) or for now (``standing``: no
+    authorised path yet, e.g. waiting at its start)."""
 
     robot: str
     x: float
     y: float
+    standing: bool = False
 
 
 @institution.content("path-grant")

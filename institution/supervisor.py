@@ -114,10 +114,12 @@ class Supervisor(Agent):
         # authorised path stand now (waiting at their start): no timing gets through; plan around.
         standing = [(name, _still(np.array(xy))) for name, xy in self.standing.items()
                     if name != robot and name not in self.paths]
-        blockers = [others[k] for k in parked_on(points, [tr for _, tr in others], self.safety_radius)]
-        blockers += [standing[k] for k in parked_on(points, [tr for _, tr in standing], self.contact_radius)]
+        blockers = [(*others[k], False) for k in parked_on(points, [tr for _, tr in others], self.safety_radius)]
+        blockers += [(*standing[k], True)
+                     for k in parked_on(points, [tr for _, tr in standing], self.contact_radius)]
         if blockers:
-            blocked = [ConflictZone(robot=name, x=float(tr.x[-1]), y=float(tr.y[-1])) for name, tr in blockers]
+            blocked = [ConflictZone(robot=name, x=float(tr.x[-1]), y=float(tr.y[-1]), standing=now)
+                       for name, tr, now in blockers]
             grant = Grant(0, "refused", 0.0, 0.0, _still(points[0]))
         else:
             blocked = []

@@ -92,10 +92,18 @@ def test_a_moving_obstacle_is_avoided_but_never_put_on_the_map():
 
 def test_robots_that_will_stand_on_the_path_are_planned_around():
     driver = _driver(clearance=0.3)
-    assert driver.avoid_parked([("robot-9", 8.0, 0.0)]) == ["robot-9"]
-    assert driver.avoid_parked([("robot-9", 8.0, 0.0)]) == []  # already on the map
+    assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == ["robot-9"]
+    assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == []  # already on the map
     path = driver.plan((0.0, 0.0, 0.0))
     assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
+    driver.forget_parked()
+    assert not driver.map.knows("parked:robot-9")
+    # One only standing for now (waiting at its start) is given room for contact, not the 1.4 m...
+    driver.avoid_parked([("robot-8", 8.0, 0.0, True)])
+    assert 0.9 <= path_clearance(driver.plan((0.0, 0.0, 0.0)), [GeoDisc(8.0, 0.0, 0.0)]) < 1.4
+    # ... and a disc the robot is already in is left out: it could not plan out of it.
+    driver.forget_parked()
+    assert driver.avoid_parked([("robot-7", 0.5, 0.0, False)], pose=(0.0, 0.0)) == []
 
 
 def test_a_person_coming_from_behind_at_a_waiting_robot_raises_aON():
@@ -105,3 +113,26 @@ def test_a_person_coming_from_behind_at_a_waiting_robot_raises_aON():
     walking_away = _driver()
     world = _world(Disc("person", -1.3, 0.0, 0.3, vx=-0.6))
     assert walking_away.unexpected_ahead(_perceive(world, 0.0)).event is None
+
+
+def test_a_braked_robot_has_its_reference_wait_instead_of_cutting_corners():
+    # An L-shaped path round a corner; a robot standing in the way brakes the tracker to a stop for 5 s.
+    driver = TrackingDriver((4.0, 4.0), Map.from_config({"bounds": [-2, -2, 6, 6]}), radius=0.2)
+    driver.authorised(np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]]), 1.0, start=0.0)
+    world = World(sensor_range=2.0)
+    world.add_robot("r", 0.0, 0.0, 0.0)
+    world.add_robot("blocker", 0.6, 0.0, 0.0)
+    world.sense()
+    t, worst = 0.0, 0.0
+    while t < 20 and driver.goal_distance(tuple(world.pose[0])) > 0.3:
+        if abs(t - 5.0) < DT / 2:
+            world.pose[1] = [10.0, -10.0, 0.0]  # the blocker leaves after 5 s
+        p = Perception.model_validate_json(perception_json(world, 0)).model_copy(update={"t": t})
+        v, omega = driver.command(p)
+        x, y = world.pose[0, :2]
+        worst = max(worst, min(abs(y), abs(x - 4.0)) if 0.5 < x < 3.5 or 0.5 < y < 3.5 else 0.0)
+        world.step(DT, [v, 0.0], [omega, 0.0])
+        t += DT
+    assert driver.goal_distance(tuple(world.pose[0])) <= 0.3
+    assert driver.late > 4.0  # its reference waited for it
+    assert worst < 0.3  # it kept to the L: no diagonal across the corner

@@ -215,7 +215,7 @@ class RobotAgent(OrgMember):
             self.requests += 1
         grant: PathGrant = answer.content
         if grant.status == "refused":
-            new = self.tracking.avoid_parked([(z.robot, z.x, z.y) for z in grant.blocked_by])
+            new = self.tracking.avoid_parked([(z.robot, z.x, z.y, z.standing) for z in grant.blocked_by], (p.x, p.y))
             if new:  # robots will stand on this path for good: plan around them at once
                 self.log.info("path refused at t=%.2f: %s will stand on it; planning around", p.t, new)
                 self.plan = None
@@ -224,6 +224,7 @@ class RobotAgent(OrgMember):
                 self.retry_at = p.t + 2.0
             return
         self.tracking.authorised(points, grant.speed, p.t + grant.delay)
+        self.tracking.forget_parked()
         self.plan = None
         self.log.info("path authorised at t=%.2f: %s, %.3f m/s from t=%.2f", p.t, grant.status, grant.speed,
                       p.t + grant.delay)

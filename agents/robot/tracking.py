@@ -63,7 +63,7 @@ class TrackingDriver:
     def __init__(self, goal: tuple[float, float] | None, world_map: Map, *, radius: float = 0.2,
                  v_max: float = 1.0, omega_max: float = 2.0, goal_tolerance: float = 0.3,
                  clearance: float = 0.3, resolution: float = 0.1, danger_distance: float = 1.0,
-                 clear_distance: float = 1.5, gains: KanayamaGains = KanayamaGains()):
+                 clear_distance: float = 1.5, gains: KanayamaGains = KanayamaGains(), lag: float = 0.4):
         self.goal = None if goal is None else np.asarray(goal, dtype=float)
         self.map = world_map
         self.radius = radius
@@ -75,6 +75,9 @@ class TrackingDriver:
         self.selector = ActionSelector(SelectionParams(danger_distance=danger_distance,
                                                        clear_distance=clear_distance, goal_tolerance=goal_tolerance))
         self.trajectory: Trajectory | None = None
+        self.tau: float | None = None
+        self._last_t: float | None = None
+        self.lag = lag
         self.controller = "stop"
 
     # -- t1, t2: planning ------------------------------------------------------------------------
@@ -108,17 +111,28 @@ class TrackingDriver:
             self.map.discs[o.id] = (o.x, o.y, o.radius)
         return [o.id for o in new]
 
-    def avoid_parked(self, parked: list[tuple[str, float, float]], safety_radius: float = 0.7) -> list[str]:
-        """Put robots that will stand still for good (the Supervisor's ``blocked_by``) on the map, as discs
-        that keep the centres ``2 r`` apart once the planner adds ``R + c``; returns the robots new to it."""
+    def avoid_parked(self, parked: list[tuple[str, float, float, bool]], pose: tuple[float, float] | None = None,
+                     safety_radius: float = 0.7, contact_radius: float = 0.45) -> list[str]:
+        """Put robots that stand in the way (the Supervisor's ``blocked_by``) on the map, as discs that keep
+        the centres ``2 r`` apart (``2 contact_radius`` from one only standing for now, e.g. at its start)
+        once the planner adds ``R + c``; returns the robots new to it. A disc the robot is already in is
+        left out (it could not plan out of it; the Supervisor still checks the timing)."""
         new = []
-        for robot, x, y in parked:
+        for robot, x, y, standing in parked:
             key = f"parked:{robot}"
+            # more than the Supervisor's certification margin (0.05 r) beyond 2 r
+            radius = max(0.05, 2 * (contact_radius if standing else safety_radius) + 0.1 - self.radius - self.clearance)
+            if pose is not None and math.hypot(pose[0] - x, pose[1] - y) < radius + self.radius + self.clearance:
+                continue
             if key not in self.map.discs:
                 new.append(robot)
-            # 2r plus more than the Supervisor's certification margin (0.05 r), once R + c is added
-            self.map.discs[key] = (x, y, max(0.05, 2 * safety_radius + 0.1 - self.radius - self.clearance))
+            self.map.discs[key] = (x, y, radius)
         return new
+
+    def forget_parked(self) -> None:
+        """Forget where robots stood: they matter for one plan (they move on; the Supervisor says again)."""
+        for key in [k for k in self.map.discs if k.startswith("parked:")]:
+            del self.map.discs[key]
 
     # -- t4, t5: the authorised trajectory ------------------------------------------------------------
 
@@ -126,6 +140,8 @@ class TrackingDriver:
         """The granted trajectory: ``points`` at constant ``speed`` from simulated time ``start``."""
         length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
         self.trajectory = time_parameterise(points, speed, t0=start, ds=min(0.05, max(length, 1e-3)))
+        self.tau: float | None = None  # the reference's own clock (see command)
+        self._last_t: float | None = None
         return self.trajectory
 
     def unexpected_ahead(self, p: WorldPerception) -> Selection:
@@ -147,20 +163,43 @@ class TrackingDriver:
         return math.inf if self.goal is None else float(np.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1]))
 
     def command(self, p: WorldPerception) -> tuple[float, float]:
-        """Kanayama on the authorised trajectory at the perception's time, braked by robots close ahead."""
+        """Kanayama on the authorised trajectory, braked by robots close ahead.
+
+        The reference runs on its own clock ``tau``, which follows simulated time at the rate
+        ``s = brake * catch-up`` in ``[0, 1]``: a robot that brakes, or lags more than ``lag`` behind
+        its reference, has it wait for it (``v_r``, ``omega_r`` scaled by ``s``), instead of chasing a
+        reference far ahead straight across the corners it cuts (racks, in a warehouse)::
+
+            tau_{k+1} = tau_k + s_k (t_{k+1} - t_k),  s = b (1 - clip((|p_r(tau) - p| - lag) / lag, 0, 1))
+        """
         pose = np.array([p.x, p.y, p.theta])
         if self.trajectory is None or self.goal is None:
             self.controller = "stop"
             return 0.0, 0.0
         self.controller = "tracking"
-        if p.t >= self.trajectory.t[-1]:
+        brake = _brake(p, self.radius)
+        tau = p.t if self.tau is None else self.tau
+        if self._last_t is not None:
+            pose_r = self.trajectory.at(tau)[0]
+            lag = float(np.hypot(pose_r[0] - p.x, pose_r[1] - p.y))
+            rate = brake * (1.0 - float(np.clip((lag - self.lag) / self.lag, 0.0, 1.0)))
+            tau += rate * max(p.t - self._last_t, 0.0)
+        else:
+            rate = brake
+        self.tau, self._last_t = tau, p.t
+        if tau >= self.trajectory.t[-1]:
             v, w = pursuit_command(pose, self.goal, np.zeros(2), self.limits)
         else:
-            pose_r, v_r, omega_r = self.trajectory.at(p.t)
-            if p.t < self.trajectory.t[0]:
+            pose_r, v_r, omega_r = self.trajectory.at(tau)
+            if tau < self.trajectory.t[0]:
                 self.controller = "waiting"  # a delayed start: hold the start pose
-            v, w = kanayama(pose, pose_r, v_r, omega_r, self.gains, self.limits)
-        return float(v) * _brake(p, self.radius), float(w)
+            v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
+        return float(v) * brake, float(w)
+
+    @property
+    def late(self) -> float:
+        """How far [s] the reference's clock is behind simulated time (braking, lagging)."""
+        return 0.0 if self.tau is None or self._last_t is None else self._last_t - self.tau
 
 
 def _bearing(p: WorldPerception, x: float, y: float) -> float:
