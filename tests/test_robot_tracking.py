@@ -136,3 +136,15 @@ def test_a_braked_robot_has_its_reference_wait_instead_of_cutting_corners():
     assert driver.goal_distance(tuple(world.pose[0])) <= 0.3
     assert driver.late > 4.0  # its reference waited for it
     assert worst < 0.3  # it kept to the L: no diagonal across the corner
+
+
+def test_a_robot_braked_to_a_standstill_by_another_counts_the_time():
+    driver = _driver()
+    driver.authorised(driver.plan((0.0, 0.0, 0.0)), 1.0, start=0.0)
+    world = World(sensor_range=2.0)
+    world.add_robot("r", 0.0, 0.0, 0.0)
+    world.add_robot("other", 0.45, 0.0, 3.14159)  # head on, 5 cm between the discs
+    world.sense()
+    for k in range(40):
+        driver.command(Perception.model_validate_json(perception_json(world, 0)).model_copy(update={"t": k * DT}))
+    assert driver.stuck_for == pytest.approx(39 * DT)

@@ -11,6 +11,7 @@ config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario
   "y", "radius"}], "walls": [{"id", "x0", "y0", "x1", "y1"}]}``;
 * ``wants``: the roles it offers to play; ``role_manager``, ``context_manager``, ``supervisor``,
   ``world`` (agent names; ``setup()`` waits for the world's presence, ``world_timeout`` s);
+* ``stuck_after`` [s] (3): braked to a standstill by robots in the way that long counts as blocked;
 * ``lockstep`` (true): hold the world's clock while deliberating (see below); ``hold`` [s] (1.5),
   ``startup_hold`` [s] (30): how long it holds the clock, at most, waiting for its first mission;
 * ``formation``: ``{"group", "members", "rank", "leader", "shape", "side"}`` or null
@@ -84,6 +85,7 @@ class RobotAgent(OrgMember):
         self.leader = bool(formation) and formation["leader"] == self.name
         self.lockstep = bool(c.get("lockstep", True))
         self.hold = float(c.get("hold", 1.5))
+        self.stuck_after = float(c.get("stuck_after", 3.0))
         self.v_max = float(c.get("v_max", 1.0))
         radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
         tolerance = float(c.get("goal_tolerance", 0.3))
@@ -314,7 +316,9 @@ class RobotAgent(OrgMember):
             self._arrived()
             return 0.0, 0.0
         selection = self.tracking.unexpected_ahead(p)
-        if selection.event == "aON":
+        # Braked to a standstill by robots in the way for a while (two meeting head on wait for each
+        # other for ever): that is an unexpected obstacle too.
+        if selection.event == "aON" or self.tracking.stuck_for > self.stuck_after:
             self.tracking.learn(p)
             self.tracking.trajectory = None
             self.controller = "avoidance"
@@ -359,12 +363,13 @@ class RobotAgent(OrgMember):
         return v, omega
 
     def _unexpected_behind(self, p: WorldPerception) -> bool:
-        """oAN: no obstacle off the map between the robot and its goal within the clear distance (the
-        goal's direction, not the heading: going round an obstacle, the robot faces away from it)."""
+        """oAN: no obstacle off the map, nor robot, between the robot and its goal within the clear
+        distance (the goal's direction, not the heading: going round, the robot faces away from it)."""
         clear = self.tracking.selector.params.clear_distance
         goal = self.tracking.goal
-        for o in p.obstacles:
-            if self.tracking.map.knows(o.id) or o.distance - self.tracking.radius > clear:
+        things = [o for o in p.obstacles if not self.tracking.map.knows(o.id)] + list(p.robots)
+        for o in things:
+            if o.distance - self.tracking.radius > clear:
                 continue
             if goal is None or (o.x - p.x) * (goal[0] - p.x) + (o.y - p.y) * (goal[1] - p.y) > 0:
                 return False

@@ -78,6 +78,7 @@ class TrackingDriver:
         self.tau: float | None = None
         self._last_t: float | None = None
         self.lag = lag
+        self.stuck_for = 0.0  # [s] of simulated time braked to a standstill by robots in the way
         self.controller = "stop"
 
     # -- t1, t2: planning ------------------------------------------------------------------------
@@ -142,6 +143,7 @@ class TrackingDriver:
         self.trajectory = time_parameterise(points, speed, t0=start, ds=min(0.05, max(length, 1e-3)))
         self.tau: float | None = None  # the reference's own clock (see command)
         self._last_t: float | None = None
+        self.stuck_for = 0.0
         return self.trajectory
 
     def unexpected_ahead(self, p: WorldPerception) -> Selection:
@@ -186,7 +188,10 @@ class TrackingDriver:
             tau += rate * max(p.t - self._last_t, 0.0)
         else:
             rate = brake
+        dt = 0.0 if self._last_t is None else max(p.t - self._last_t, 0.0)
         self.tau, self._last_t = tau, p.t
+        # Stopped by a robot in the way (e.g. two meeting head on, each braking for the other).
+        self.stuck_for = self.stuck_for + dt if brake < 0.05 else 0.0
         if tau >= self.trajectory.t[-1]:
             v, w = pursuit_command(pose, self.goal, np.zeros(2), self.limits)
         else:
