@@ -313,12 +313,15 @@ def _grant(
     delay_step: float | None,
 ) -> tuple[Grant, list[Conflict]]:
     """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones."""
-    req = _Request(robot, path, near, step, limit)
+    req = _FastRequest(robot, path, near, step, limit)
     at_full = req.clashes(req.trajectory(v_max, 0.0))
     delays = [0.0]
     if near:
         d_step = delay_step if delay_step is not None else max(req.t_granted / 10.0, step)
         delays += list(np.arange(1, int(np.ceil(req.t_granted / d_step)) + 1) * d_step)
+    # A robot parked for good on the path from t_end on: no start later than t_end - s*/v_max can pass.
+    latest = req.latest_delay(v_max, limit + margin)
+    delays = [d for d in delays if d < latest]
     choice = _largest_free_speed(req, v_max, delays, levels, speed_tolerance, limit + margin)
     if choice is None:
         return Grant(robot, "refused", 0.0, 0.0, req.trajectory(0.0, 0.0), tuple(at_full)), at_full
@@ -513,3 +516,60 @@ def _largest_free_speed(
         if best is None or delay + length / speed < best[1] + length / best[0]:
             best = (speed, delay)
     return best
+
+
+_COARSE = 8
+
+
+class _FastRequest(_Request):
+    """:meth:`_Request.free`'s test, cheaper: squared distances, no ``(G, T, 2)`` concatenation, and every
+    8th of the very same samples tried first (a violation there is a violation of the full test)."""
+
+    def __init__(self, robot: int, path: NDArray[np.float64], near: list[tuple[int, Trajectory]], step: float,
+                 limit: float) -> None:
+        super().__init__(robot, path, near, step, limit)
+        self.final = self.Pg[:, -1] if near else np.zeros((0, 2))
+        self.Pg_coarse = self.Pg[:, ::_COARSE]
+
+    def free(self, speed: float, delay: float, threshold: float) -> bool:
+        if not self.near:
+            return True
+        tr = self.trajectory(speed, delay)
+        k = self.k_granted
+        T = max(k, int(np.ceil(float(tr.t[-1]) / self.step)) + 1)
+        thr2 = threshold * threshold
+        times = np.arange(T) * self.step
+        Pn = np.column_stack([np.interp(times, tr.t, tr.x), np.interp(times, tr.t, tr.y)])
+        if (((self.Pg_coarse - Pn[:k:_COARSE]) ** 2).sum(-1) < thr2).any():
+            return False
+        if T > k and (((Pn[k::_COARSE, None, :] - self.final[None]) ** 2).sum(-1) < thr2).any():
+            return False
+        if (((self.Pg - Pn[:k]) ** 2).sum(-1) < thr2).any():
+            return False
+        if T > k and (((Pn[k:, None, :] - self.final[None]) ** 2).sum(-1) < thr2).any():
+            return False
+        return True
+
+    def latest_delay(self, v_max: float, threshold: float) -> float:
+        """No delay from this one on can be free: a granted robot parks for good (from ``t_end``) within
+        ``threshold`` of the path at arc length ``s*``, which the new robot cannot reach before
+        ``delay + s*/v_max``."""
+        if not self.near:
+            return np.inf
+        P = self.path
+        a, b = P[:-1], P[1:]
+        ab = b - a
+        L2 = np.maximum((ab * ab).sum(1), 1e-24)
+        seg_s = np.concatenate([[0.0], np.cumsum(np.sqrt((ab * ab).sum(1)))])
+        half = v_max * self.step / 2.0
+        bound = np.inf
+        for g, (_, tr) in enumerate(self.near):
+            q = self.final[g]
+            t_end = max(float(tr.t[-1]), 0.0)
+            u = np.clip(((q - a) * ab).sum(1) / L2, 0.0, 1.0)
+            d = np.linalg.norm(a + u[:, None] * ab - q, axis=1)
+            m = int(np.argmin(d))
+            if d[m] + half < threshold:
+                s_star = seg_s[m] + u[m] * np.sqrt(L2[m])
+                bound = min(bound, t_end - s_star / v_max + self.step / 2.0)
+        return bound

@@ -141,42 +141,41 @@ def navigation_function(
     lower, settled cells.
     """
     rows, cols = grid.shape
-    free = grid.free.ravel()
-    cost = (
-        np.ones(rows * cols)
-        if cell_cost is None
-        else np.asarray(cell_cost, dtype=float).ravel()
-    )
-    D = np.full(rows * cols, np.inf)
-    g = goal[0] * cols + goal[1]
-    if not free[g]:
-        return D.reshape(rows, cols)
-    D[g] = 0.0
-    heap = [(0.0, g)]
-    # Python lists are much faster than numpy scalars in this inner loop.
-    D_l, free_l, cost_l = D.tolist(), free.tolist(), cost.tolist()
-    done = [False] * (rows * cols)
-    pending = {i * cols + j for i, j in stop_at} if stop_at is not None else set()
+    C = cols + 2  # one ring of occupied cells: no bounds checks in the loop
+    freep = np.zeros((rows + 2, C), bool)
+    freep[1:-1, 1:-1] = grid.free
+    costp = np.ones((rows + 2, C))
+    if cell_cost is not None:
+        costp[1:-1, 1:-1] = np.asarray(cell_cost, dtype=float)
+    N = (rows + 2) * C
+    gk = (goal[0] + 1) * C + goal[1] + 1
+    if not freep.ravel()[gk]:
+        return np.full((rows, cols), np.inf)
+    free_l, cost_l = freep.ravel().tolist(), costp.ravel().tolist()
+    D_l = [np.inf] * N
+    D_l[gk] = 0.0
+    done = [False] * N
+    nb = [(di * C + dj, step) for di, dj, step in NEIGHBOURS]
+    pending = {(i + 1) * C + j + 1 for i, j in stop_at} if stop_at is not None else None
+    heap = [(0.0, gk)]
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        dk, k = heapq.heappop(heap)
+        dk, k = pop(heap)
         if done[k]:
             continue
         done[k] = True
-        if stop_at is not None:
+        if pending is not None:
             pending.discard(k)
             if not pending:
                 break
-        i, j = divmod(k, cols)
-        for di, dj, step in NEIGHBOURS:
-            ni, nj = i + di, j + dj
-            if 0 <= ni < rows and 0 <= nj < cols:
-                n = ni * cols + nj
-                # Moving from n to k costs the step times the cost of the cell entered (k).
-                nd = dk + step * cost_l[k]
-                if free_l[n] and nd < D_l[n]:
-                    D_l[n] = nd
-                    heapq.heappush(heap, (nd, n))
-    return np.array(D_l).reshape(rows, cols) * grid.resolution
+        ck = cost_l[k]
+        for off, step in nb:
+            n = k + off
+            nd = dk + step * ck
+            if free_l[n] and nd < D_l[n]:
+                D_l[n] = nd
+                push(heap, (nd, n))
+    return np.array(D_l).reshape(rows + 2, C)[1:-1, 1:-1] * grid.resolution
 
 
 def descend(

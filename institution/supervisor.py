@@ -134,13 +134,15 @@ class Supervisor(Agent):
             self._publish_conflicts()
         self.log.info("%s path at t=%.2f: %s at %.3f m/s (delay %.2f s, %d conflicts at full speed)",
                       robot, t, grant.status, grant.speed, grant.delay, len(zones))
-        await self.topic.notify(self.report)
+        # Not streamed to the report's subscribers each time: with many robots the report grows to
+        # hundreds of kB and path requests come several a second (it is in every later report).
         return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones,
                          blocked_by=blocked)
 
-    def _publish_conflicts(self) -> None:
+    def _publish_conflicts(self, recent: int = 50) -> None:
+        """The conflict zones of the last ``recent`` authorisations (the key replaces the set each time)."""
         zones = [{"robots": sorted({a.agent, z.robot}), "x": z.x, "y": z.y, "radius": self.safety_radius}
-                 for a in self.report.authorisations for z in a.conflicts]
+                 for a in self.report.authorisations[-recent:] for z in a.conflicts]
         self.bus.put(wkeys.conflicts(self.run_id), json.dumps({"conflicts": zones}).encode())
 
     async def join(self, contexts: CurrentContexts) -> None:

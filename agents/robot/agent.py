@@ -86,6 +86,7 @@ class RobotAgent(OrgMember):
         self.lockstep = bool(c.get("lockstep", True))
         self.hold = float(c.get("hold", 1.5))
         self.stuck_after = float(c.get("stuck_after", 3.0))
+        self.mode_timeout = float(c.get("mode_timeout", 15.0))  # wall s for the missions a transition brings
         self.v_max = float(c.get("v_max", 1.0))
         radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
         tolerance = float(c.get("goal_tolerance", 0.3))
@@ -175,14 +176,14 @@ class RobotAgent(OrgMember):
             return False
         # The Supervisor's orders follow the transition (a mission given, another withdrawn, in any
         # order): wait until they add up to the mode the spec gives there.
-        deadline = asyncio.get_running_loop().time() + 5.0
+        deadline = asyncio.get_running_loop().time() + self.mode_timeout
         while choice.mode is not None and self.mode != choice.mode:
             self._missions_changed.clear()
             try:
                 await asyncio.wait_for(self._missions_changed.wait(), deadline - asyncio.get_running_loop().time())
             except TimeoutError:
-                self.log.warning("not in mode %s 5 s after %s (missions %s)", choice.mode, choice.transition,
-                                 sorted(self.missions))
+                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.mode, self.mode_timeout,
+                                 choice.transition, sorted(self.missions))
                 break
         return True
 
@@ -244,8 +245,11 @@ class RobotAgent(OrgMember):
         await self.ask("cleared")
 
     async def arrive(self) -> None:
+        """At the goal: the spec's arrival transition; from a context that has none (reactive mode in the
+        PRP spec), back to the one that has first (oAN, then arrived)."""
         self.log.info("arrived at the goal")
-        await self.ask("arrived")
+        if not await self.ask("arrived") and await self.ask("cleared"):
+            await self.ask("arrived")
 
     # -- the control loop ------------------------------------------------------------
 
@@ -335,11 +339,13 @@ class RobotAgent(OrgMember):
 
     def _blocked(self, p: WorldPerception) -> Callable[[], Awaitable[None]]:
         async def blocked() -> None:
-            if await self.ask("blocked"):
-                self.avoiding = self.mode == "reactive"
-            else:  # no transition for it in the spec: re-plan at once, the obstacle on the map (t6)
+            spec_has_it = self.transitions is not None and \
+                self.transitions.choose("blocked", self.norms, self.roles, self.leader) is not None
+            if not spec_has_it:  # re-plan at once, the obstacle on the map (t6)
                 self.plan = None
                 await self.plan_and_authorise(p)
+            elif await self.ask("blocked"):
+                self.avoiding = self.mode == "reactive"
         return blocked
 
     def _reactive(self, p: WorldPerception) -> tuple[float, float]:
@@ -354,11 +360,8 @@ class RobotAgent(OrgMember):
             self.deliberate(lambda: self.ask("cleared"))
             return 0.0, 0.0
         if self.reactive.arrived:
-            if self.avoiding:  # arrived while avoiding: back to planning first (there it arrives)
-                self.avoiding = False
-                self.deliberate(lambda: self.ask("cleared"))
-            else:
-                self._arrived()
+            self.avoiding = False
+            self._arrived()
             return 0.0, 0.0
         return v, omega
 
