@@ -1,7 +1,8 @@
 """The runner's view of the organisation: ACL traffic counts and the Supervisor's report, over ACL.
 
 * :class:`AclCounter` counts every ACL message of a run by performative: it subscribes to
-  ``robotopia/<run>/acl/**`` (each payload is one message or a JSON array of them, :func:`agents.wire.decode`).
+  ``robotopia/<run>/acl/**`` (each payload is one message or a JSON array of them; only the
+  ``performative`` field is read).
   A message sent to several receivers is delivered, and counted, once per receiver (as the sniffer
   shows it); payloads that are not messages are counted under ``"invalid"``.
 * :class:`RunObserver` is the in-process agent (name ``run-observer``) the runner talks to the
@@ -13,16 +14,17 @@
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from collections.abc import Callable
 
 from agents import Agent, Performative
 from agents.keys import run_prefix
 from agents.protocols import ProtocolError, request, subscribe
-from agents.wire import Rejected, decode
 from institution.ontology import ContextsQuery, CurrentContexts, InstitutionReport, ReportQuery, institution
 from institution.spec.model import ContextualSpec, Scene
 
+PERFORMATIVES = frozenset(p.value for p in Performative)
 SUPERVISOR = "supervisor"
 CONTEXT_MANAGER = "context-manager"
 
@@ -35,9 +37,17 @@ class AclCounter:
         self.counts: Counter[str] = Counter()
 
     def on_batch(self, batch: list[tuple[str, bytes]]) -> None:
+        # Only the performative is wanted: parsing JSON is enough, validating every message (some carry
+        # a Supervisor report of hundreds of kB) would make the runner fall behind the run.
         for _key, payload in batch:
-            for item in decode(payload):
-                self.counts["invalid" if isinstance(item, Rejected) else item.performative.value] += 1
+            try:
+                data = json.loads(payload)
+            except ValueError:
+                self.counts["invalid"] += 1
+                continue
+            for item in data if isinstance(data, list) else [data]:
+                performative = item.get("performative") if isinstance(item, dict) else None
+                self.counts[performative if performative in PERFORMATIVES else "invalid"] += 1
 
     def as_dict(self) -> dict[str, int]:
         return dict(sorted(self.counts.items()))

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import Agent, Message, OneShotBehaviour, ZenohOptions
+from agents import Agent, Message, OneShotBehaviour, TickerBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, Refuse, request, subscribe
 from control.conflicts import Grant, authorise, parked_on
@@ -86,6 +86,10 @@ class Supervisor(Agent):
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
         self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise}))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
+        # Subscribers see every enforcement, but coalesced: with many robots the report is large and
+        # obligations change several times a second; phases, departures and the end go at once.
+        self._report_changed = False
+        self.add_behaviour(_Stream(self, period=float(self.config.get("report_period", 0.5))))
         self.institute = self.add_behaviour(_Institute(self))
 
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
@@ -190,7 +194,7 @@ class Supervisor(Agent):
         orders = [(o, True) for o in new] + [(o, False) for o in withdrawn]
         await asyncio.gather(*(self._order(o, active) for o, active in orders))
         if orders:
-            await self.topic.notify(self.report)  # subscribers see every enforcement, not only phases
+            self._report_changed = True  # streamed by _Stream, at most twice a second
 
     async def _order(self, obligation: Obligation, active: bool) -> None:
         order = ObligationOrder(norm=obligation.norm, type=obligation.type, role=obligation.role,
@@ -269,6 +273,19 @@ class _FollowGoals(OneShotBehaviour):
         async with subscribe(self.sup, "goal-manager", timeout=self.sup.timeout) as progress:
             async for update in progress:
                 self.sup.report.goals[update.content.scheme] = update.content
+
+
+class _Stream(TickerBehaviour):
+    """Sends the report to its subscribers when it changed since the last tick."""
+
+    def __init__(self, supervisor: Supervisor, period: float):
+        super().__init__(period)
+        self.sup = supervisor
+
+    async def run(self) -> None:
+        if self.sup._report_changed:
+            self.sup._report_changed = False
+            await self.sup.topic.notify(self.sup.report)
 
 
 class _Departures(OneShotBehaviour):
