@@ -12,6 +12,7 @@ config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario
 * ``wants``: the roles it offers to play; ``role_manager``, ``context_manager``, ``supervisor``,
   ``world`` (agent names; ``setup()`` waits for the world's presence, ``world_timeout`` s);
 * ``stuck_after`` [s] (3): braked to a standstill by robots in the way that long counts as blocked;
+  ``min_reactive`` [s] (1): avoidance lasts at least that long before ``oAN``;
 * ``lockstep`` (true): hold the world's clock while deliberating (see below); ``hold`` [s] (1.5),
   ``startup_hold`` [s] (30): how long it holds the clock, at most, waiting for its first mission;
 * ``formation``: ``{"group", "members", "rank", "leader", "shape", "side"}`` or null
@@ -86,6 +87,8 @@ class RobotAgent(OrgMember):
         self.lockstep = bool(c.get("lockstep", True))
         self.hold = float(c.get("hold", 1.5))
         self.stuck_after = float(c.get("stuck_after", 3.0))
+        self.min_reactive = float(c.get("min_reactive", 1.0))  # [s] of avoidance at least before oAN
+        self.reactive_since: float | None = None
         self.mode_timeout = float(c.get("mode_timeout", 15.0))  # wall s for the missions a transition brings
         self.v_max = float(c.get("v_max", 1.0))
         radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
@@ -145,8 +148,10 @@ class RobotAgent(OrgMember):
             self.replanned = False
             if mode == "tracking":
                 self.tracking.trajectory = None  # a new stint of planning: plan (or send the new plan) first
+                self.tracking.stuck_for = 0.0
             if mode == "reactive":
                 self.reactive.selector.avoiding = False
+                self.reactive_since: float | None = None  # set at its first perception
             self.mode = mode
         self._first_mission_seen = True
         self._missions_changed.set()
@@ -322,7 +327,8 @@ class RobotAgent(OrgMember):
         selection = self.tracking.unexpected_ahead(p)
         # Braked to a standstill by robots in the way for a while (two meeting head on wait for each
         # other for ever): that is an unexpected obstacle too.
-        if selection.event == "aON" or self.tracking.stuck_for > self.stuck_after:
+        stuck = self.tracking.trajectory is not None and self.tracking.stuck_for > self.stuck_after
+        if selection.event == "aON" or stuck:
             self.tracking.learn(p)
             self.tracking.trajectory = None
             self.controller = "avoidance"
@@ -353,7 +359,10 @@ class RobotAgent(OrgMember):
         self.controller = self.reactive.controller
         # oAN as soon as what was unexpected is behind or clear: known walls and racks are the planner's
         # business (a reactive robot in an aisle would otherwise hug the racks all along it).
-        if self.avoiding and self._unexpected_behind(p):
+        if self.reactive_since is None:
+            self.reactive_since = p.t
+        # At least min_reactive s of avoidance before oAN: no aON / oAN chatter at message speed.
+        if self.avoiding and p.t - self.reactive_since >= self.min_reactive and self._unexpected_behind(p):
             self.tracking.learn(p)
             self.avoiding = False
             self.plan = None
