@@ -63,7 +63,8 @@ class TrackingDriver:
     def __init__(self, goal: tuple[float, float] | None, world_map: Map, *, radius: float = 0.2,
                  v_max: float = 1.0, omega_max: float = 2.0, goal_tolerance: float = 0.3,
                  clearance: float = 0.3, resolution: float = 0.1, danger_distance: float = 1.0,
-                 clear_distance: float = 1.5, gains: KanayamaGains = KanayamaGains(), lag: float = 0.4):
+                 clear_distance: float = 1.5, gains: KanayamaGains = KanayamaGains(), lag: float = 0.4,
+                 obstacle_weight: float = 0.0, learn_margin: float = 0.15):
         self.goal = None if goal is None else np.asarray(goal, dtype=float)
         self.map = world_map
         self.radius = radius
@@ -78,6 +79,8 @@ class TrackingDriver:
         self.tau: float | None = None
         self._last_t: float | None = None
         self.lag = lag
+        self.obstacle_weight = obstacle_weight
+        self.learn_margin = learn_margin
         self.stuck_for = 0.0  # [s] of simulated time braked to a standstill by robots in the way
         self.controller = "stop"
 
@@ -95,8 +98,11 @@ class TrackingDriver:
         reason = ""
         for c in (self.clearance, self.clearance / 3, 0.02):
             try:
+                # obstacle_weight > 0 keeps paths mid-aisle, but then they pass by the docks where robots
+                # wait, and the Supervisor refuses them (measured in the warehouse): off by default.
                 result = plan_navigation_function(start, goal, self.map.obstacles(), self.radius, c,
-                                                  resolution=self.resolution, bounds=self.map.bounds)
+                                                  resolution=self.resolution, bounds=self.map.bounds,
+                                                  obstacle_weight=self.obstacle_weight, influence=1.0)
             except NoPath as exc:
                 reason = str(exc)
                 continue
@@ -108,8 +114,8 @@ class TrackingDriver:
     def learn(self, p: WorldPerception) -> list[str]:
         """Put the static unexpected obstacles perceived now on the map; returns their ids."""
         new = [o for o in p.obstacles if not self.map.knows(o.id) and o.vx == 0 and o.vy == 0]
-        for o in new:
-            self.map.discs[o.id] = (o.x, o.y, o.radius)
+        for o in new:  # as seen, plus a margin: it was perceived, not surveyed
+            self.map.discs[o.id] = (o.x, o.y, o.radius + self.learn_margin)
         return [o.id for o in new]
 
     def avoid_parked(self, parked: list[tuple[str, float, float, bool]], pose: tuple[float, float] | None = None,
