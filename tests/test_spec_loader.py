@@ -124,7 +124,7 @@ def test_every_spec_file_validates(path):
 def test_the_spec_files_are_the_thesis_organisations():
     assert {p.name for p in SPEC_FILES} == {"chapter6-planning.xml", "nav-centralised.xml", "nav-distributed.xml",
                                              "nav-prp.xml", "nav-formation.xml",
-                                             "nav-heterogeneous.xml"}
+                                             "nav-heterogeneous.xml", "nav-warehouse.xml"}
     chapter6 = load_spec(SPECS / "chapter6-planning.xml")
     assert set(chapter6.structural.roles) >= {"rSupervisor", "rRobot-1", "rRobot-2", "rRobot-3"}
     assert set(chapter6.functional.schemes["schNavigation"].missions) == {"mPlan", "mCalc", "mReact", "mSupervisor"}
