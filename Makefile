@@ -39,6 +39,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/roles.py --suite
 	$(BIN)/python bench/world.py --suite
 	$(BIN)/python bench/planner.py
+	$(BIN)/python bench/supervision.py
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python
