@@ -127,8 +127,15 @@ def render(path: str | Path, *, bounds: Any, obstacles: Iterable[Any] = (), wall
         handles.append(Patch(facecolor="orange", edgecolor="darkorange", alpha=0.3, label="conflict"))
 
     robots = list(dict.fromkeys([*paths_actual, *paths_planned, *goals]))
-    palette = colormaps["tab10"]  # one colour per robot
-    colour = {r: palette(i % 10) for i, r in enumerate(robots)}
+    # One colour per robot: tab10 up to ten, tab20 up to twenty, a continuous map beyond.
+    if len(robots) <= 10:
+        colour = {r: colormaps["tab10"](i) for i, r in enumerate(robots)}
+    elif len(robots) <= 20:
+        colour = {r: colormaps["tab20"](i) for i, r in enumerate(robots)}
+    else:
+        colour = {r: colormaps["turbo"](i / max(len(robots) - 1, 1)) for i, r in enumerate(robots)}
+    # Many robots: named at their start rather than in the legend (which would cover the map).
+    name_in_legend = len(robots) <= 10
     for r in robots:
         c = colour[r]
         planned = _points(paths_planned.get(r, []))
@@ -140,11 +147,16 @@ def render(path: str | Path, *, bounds: Any, obstacles: Iterable[Any] = (), wall
             ax.plot(*actual[0], marker="o", markersize=8, color=c, markeredgecolor="black", zorder=5)
         if r in goals:
             ax.plot(*goals[r], marker="x", markersize=10, markeredgewidth=2.5, color=c, zorder=5)
-        handles.append(Line2D([], [], color=c, linewidth=2, label=r))
+        if name_in_legend:
+            handles.append(Line2D([], [], color=c, linewidth=2, label=r))
+        elif len(actual):
+            ax.text(actual[0][0], actual[0][1], f" {r}", color=c, fontsize=6, ha="left", va="bottom", zorder=7)
 
     for r, mx, my, label in mode_switches:
         c = colour.get(r, "black")
         ax.plot(mx, my, marker="D", markersize=6, color=c, markeredgecolor="black", zorder=6)
+        if not name_in_legend:
+            continue  # many robots: the labels would hide the map; the report lists the switches
         ax.annotate(label, (mx, my), xytext=(4, 4), textcoords="offset points", fontsize=7, zorder=7,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": c, "alpha": 0.8})
 
