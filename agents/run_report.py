@@ -4,8 +4,8 @@
 the institution's part, from the Supervisor's :class:`~institution.ontology.InstitutionReport`.
 
 Institution, top level (:func:`institution_fields`): ``institution`` (the Supervisor's report as it is, or
-``None``), ``transitions`` (the context transition log: ``[{"time", "scene", "from", "to",
-"transition"}]``), ``distribution`` (``[{"agent", "role", "group"}]``), ``obligations`` (the
+``None``), ``transitions`` (the context transition log: ``[{"time", "sim_time", "scene", "from", "to",
+"transition"}]``; ``time`` on the ContextManager's clock, ``sim_time`` the requester's simulated time), ``distribution`` (``[{"agent", "role", "group"}]``), ``obligations`` (the
 obligations sent), ``violations`` and ``departures``. Per robot (:func:`robot_fields`): ``replans``
 (its authorisations with ``replan`` true) and ``granted_speeds`` (the ``speed`` of each of its
 authorisations, in order).
@@ -43,7 +43,7 @@ def institution_fields(report: InstitutionReport | None) -> dict[str, Any]:
     dump = report.model_dump(mode="json")
     return {
         "institution": dump,
-        "transitions": [{"time": c.time, "scene": c.scene, "from": c.source, "to": c.target,
+        "transitions": [{"time": c.time, "sim_time": c.sim_time, "scene": c.scene, "from": c.source, "to": c.target,
                          "transition": c.transition} for c in report.transitions],
         "distribution": dump["distribution"]["assignment"] if report.distribution is not None else [],
         "obligations": dump["obligations_sent"],

@@ -24,8 +24,8 @@ from institution.scenes import Change, Contexts, IllegalTransition
 
 
 def _wire(changes: list[Change]) -> list[ContextChange]:
-    return [ContextChange(time=c.time, scene=c.scene, source=c.source, target=c.target, transition=c.transition)
-            for c in changes]
+    return [ContextChange(time=c.time, scene=c.scene, source=c.source, target=c.target, transition=c.transition,
+                          sim_time=c.sim_time) for c in changes]
 
 
 class ContextManager(Agent):
@@ -62,7 +62,8 @@ class ContextManager(Agent):
         if self.contexts is None:
             raise Refuse("no contextual specification is loaded yet (the Supervisor sends it)")
         try:
-            outcome = self.contexts.transition(content.scene, content.transition, self.now(), content.request_id)
+            outcome = self.contexts.transition(content.scene, content.transition, self.now(), content.request_id,
+                                               content.sim_time)
         except IllegalTransition as exc:
             raise Refuse(str(exc)) from None
         if outcome.applied and not outcome.duplicate:

@@ -45,14 +45,16 @@ class TransitionRequest(BaseModel):
     scene: str
     transition: str
     request_id: str | None = None  # the same id is applied once, however often it is sent
+    sim_time: float | None = None  # the requester's simulated time, when there is a simulation
 
 
 class ContextChange(BaseModel):
-    time: float
+    time: float  # seconds since the ContextManager loaded the SC (its own clock)
     scene: str
     source: str | None
     target: str | None
     transition: str | None
+    sim_time: float | None = None  # the simulated time the transition was asked at, if given
 
 
 @institution.content("transition-done")

@@ -13,7 +13,7 @@ never twice for one request id, and keeps the log of every change.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from institution.spec.model import Context, ContextualSpec, Scene
 
@@ -31,6 +31,7 @@ class Change:
     source: str | None
     target: str | None  # None when a nested scene is abandoned by an interrupt
     transition: str | None
+    sim_time: float | None = None  # the requester's simulated time, if it gave one
 
 
 class SceneMachine:
@@ -139,7 +140,8 @@ class Contexts:
     def finished(self) -> bool:
         return all(root.is_final for root in self.roots)
 
-    def transition(self, scene: str, transition: str, time: float, request_id: str | None = None) -> Outcome:
+    def transition(self, scene: str, transition: str, time: float, request_id: str | None = None,
+                   sim_time: float | None = None) -> Outcome:
         """Apply ``transition`` in ``scene``; the same ``request_id`` is never applied twice."""
         if request_id is not None and request_id in self._done:
             previous = self._done[request_id]
@@ -147,7 +149,7 @@ class Contexts:
         machine = self.machines().get(scene)
         if machine is None:
             raise IllegalTransition(f"scene {scene!r} is not running (running: {sorted(self.machines())})")
-        changes = machine.apply(transition, time)
+        changes = [replace(c, sim_time=sim_time) for c in machine.apply(transition, time)]
         self.log += changes
         outcome = Outcome(True, changes)
         if request_id is not None:

@@ -82,6 +82,7 @@ class Supervisor(Agent):
         # A robot standing in the way (not supervised yet) blocks a path closer than twice this [m].
         self.contact_radius = float(self.config.get("contact_radius", 0.45))
         self.standing: dict[str, tuple[float, float]] = {}  # robot -> where it is (world/poses)
+        self.sim_time: float | None = None  # of the latest world/poses
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
         self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise}))
@@ -94,8 +95,9 @@ class Supervisor(Agent):
 
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
         try:
-            robots = json.loads(batch[-1][1])["robots"]
-            self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in robots.items()}
+            poses = json.loads(batch[-1][1])
+            self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
+            self.sim_time = float(poses["t"])
         except (ValueError, KeyError, TypeError):
             pass  # the world reports malformed messages itself
 
@@ -154,8 +156,8 @@ class Supervisor(Agent):
         for scene, transition in joins_due(self.spec.contextual, contexts.current):
             try:
                 await request(self, "context-manager", TransitionRequest(
-                    scene=scene, transition=transition, request_id=f"{self.name}-join-{scene}-{transition}"),
-                    timeout=self.timeout)
+                    scene=scene, transition=transition, request_id=f"{self.name}-join-{scene}-{transition}",
+                    sim_time=self.sim_time), timeout=self.timeout)
             except ProtocolError as exc:  # a robot's transition may have raced it: the next update retries
                 self.log.info("join %s/%s not applied: %s", scene, transition, exc)
 

@@ -51,7 +51,10 @@ def test_distributed_scenario_every_robot_arrives_without_collision(tmp_path):
     logged = [t["transition"] for t in report["transitions"] if t["transition"]]
     assert {"arrived1", "arrived2", "arrived3"} <= set(logged), logged
     assert logged.index("allArrived") > max(logged.index(f"arrived{i}") for i in (1, 2, 3))
-    assert all(set(t) == {"time", "scene", "from", "to", "transition"} for t in report["transitions"])
+    assert all(set(t) == {"time", "sim_time", "scene", "from", "to", "transition"} for t in report["transitions"])
+    arrivals = [t for t in report["transitions"] if (t["transition"] or "").startswith("arrived")]
+    # asked at the robot's simulated time: within the run, when it was at its goal
+    assert all(0 < t["sim_time"] <= report["sim_time_s"] for t in arrivals), arrivals
     assert {(d["agent"], d["role"]) for d in report["distribution"]} == {
         ("supervisor", "rSupervisor"), ("robot-1", "rRobot-1"), ("robot-2", "rRobot-2"), ("robot-3", "rRobot-3")}
     assert report["obligations"] and {o["agent"] for o in report["obligations"]} >= {"robot-1", "robot-2", "robot-3"}

@@ -107,6 +107,7 @@ class RobotAgent(OrgMember):
         self.transitions = Transitions(load_spec(Path(c["spec"]))) if c.get("spec") else None
         self.mode = "stop"
         self.controller = "stop"
+        self.sim_time: float | None = None  # of the last perception
         self.arrived = False
         self.answered = -1  # the last step a command was sent for
         self.steps_driven = 0
@@ -175,7 +176,8 @@ class RobotAgent(OrgMember):
         request_id = f"{choice.scene}-{choice.transition}-{self.asked.count(choice.transition)}"
         try:
             await request(self, self.context_manager, TransitionRequest(
-                scene=choice.scene, transition=choice.transition, request_id=request_id), timeout=10)
+                scene=choice.scene, transition=choice.transition, request_id=request_id, sim_time=self.sim_time),
+                timeout=10)
         except ProtocolError as exc:
             self.report_error("transition-refused", f"{choice.transition} in {choice.scene}: {exc}")
             return False
@@ -280,6 +282,7 @@ class RobotAgent(OrgMember):
     def control(self, p: WorldPerception) -> tuple[float, float]:
         """One control period: the command of the controller the mode and the perception select; a
         formation's leader then publishes the slots from where it is (:class:`FormationMember`)."""
+        self.sim_time = p.t
         v, omega = self._control(p)
         if self.formation is not None and self.leader:
             self.formation.on_perception(p, arrived=self.arrived)
