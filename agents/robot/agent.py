@@ -152,7 +152,7 @@ class RobotAgent(OrgMember):
                 self.tracking.stuck_for = 0.0
             if mode == "reactive":
                 self.reactive.selector.avoiding = False
-                self.reactive_since: float | None = None  # set at its first perception
+                self.reactive_since = None  # set at its first perception
             self.mode = mode
         self._first_mission_seen = True
         self._missions_changed.set()
