@@ -132,7 +132,11 @@ class Supervisor(Agent):
             grant = await asyncio.to_thread(authorise, points, content.v_max, [tr for _, tr in others],
                                             self.safety_radius)
         zones = [ConflictZone(robot=others[c.i][0], x=c.where[0], y=c.where[1]) for c in grant.conflicts]
-        self.paths[robot] = _shifted(grant.trajectory, t)  # refused: it stays where it is
+        if grant.status == "refused":
+            # It waits where it is, for now (not for good): from world/poses, as a robot standing there.
+            self.paths.pop(robot, None)
+        else:
+            self.paths[robot] = _shifted(grant.trajectory, t)
         self.report.authorisations.append(Authorisation(
             agent=robot, t=t, replan=content.replan, status=grant.status, speed=grant.speed, v_max=content.v_max,
             delay=grant.delay, conflicts=zones, blocked_by=blocked))
