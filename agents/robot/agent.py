@@ -73,6 +73,10 @@ from institution.spec.loader import load_spec
 from world import keys as wkeys
 from world.models import Perception as WorldPerception
 
+#: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
+RETRY_S = 2.0
+
+
 class RobotAgent(OrgMember):
     async def setup(self) -> None:
         await super().setup()
@@ -203,13 +207,8 @@ class RobotAgent(OrgMember):
 
     async def plan_and_authorise(self, p: WorldPerception) -> None:
         """t1-t4: plan from here (unless a fresh plan is ready), send it, take the speed granted."""
-        if self.plan is None:
-            try:
-                self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
-            except NoPath as exc:
-                self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
-                self.retry_at = p.t + 2.0
-                return
+        if self.plan is None and not await self._plan_from(p):
+            return
         points = self.plan
         self.bus.put(wkeys.paths(self.run_id, self.name),
                      json.dumps({"points": [[round(x, 4), round(y, 4)] for x, y in points]}).encode())
@@ -219,7 +218,7 @@ class RobotAgent(OrgMember):
                 replan=self.requests > 0), timeout=10)
         except ProtocolError as exc:
             self.report_error("path-not-authorised", f"the Supervisor did not authorise the path: {exc}")
-            self.retry_at = p.t + 2.0
+            self.retry_at = p.t + RETRY_S
             return
         finally:
             self.requests += 1
@@ -230,8 +229,8 @@ class RobotAgent(OrgMember):
                 self.log.info("path refused at t=%.2f: %s will stand on it; planning around", p.t, new)
                 self.plan = None
             else:
-                self.log.info("path refused at t=%.2f: retrying in 2 s", p.t)
-                self.retry_at = p.t + 2.0
+                self.log.info("path refused at t=%.2f: retrying in %.0f s", p.t, RETRY_S)
+                self.retry_at = p.t + RETRY_S
             return
         self.tracking.authorised(points, grant.speed, p.t + grant.delay)
         self.tracking.forget_parked()
@@ -239,14 +238,20 @@ class RobotAgent(OrgMember):
         self.log.info("path authorised at t=%.2f: %s, %.3f m/s from t=%.2f", p.t, grant.status, grant.speed,
                       p.t + grant.delay)
 
-    async def replan(self, p: WorldPerception) -> None:
-        """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
-        self.tracking.learn(p)
+    async def _plan_from(self, p: WorldPerception) -> bool:
+        """t1-t2 in a thread (the drive loop goes on); no path: said on the errors key, retried later."""
         try:
             self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
         except NoPath as exc:
             self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
-            self.retry_at = p.t + 2.0
+            self.retry_at = p.t + RETRY_S
+            return False
+        return True
+
+    async def replan(self, p: WorldPerception) -> None:
+        """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
+        self.tracking.learn(p)
+        if not await self._plan_from(p):
             return
         self.replanned = True
         await self.ask("cleared")
