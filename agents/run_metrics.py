@@ -23,7 +23,8 @@ Per robot (:meth:`Metrics.robots`):
   "final", "samples"}`` of the distance from its latest pose to its assigned slot, at each slots message.
 
 Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
-``collisions`` (contacts begun, each pair once), ``injected`` (every ``obstacles/add`` seen from
+``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
+``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode), ``injected`` (every ``obstacles/add`` seen from
 another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]``, ``t`` the simulated
 time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
 ``{"mean", "max"}`` over every sample of the group.
@@ -47,6 +48,8 @@ from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPa
 
 #: How many unparsable messages the report keeps (the count is kept for all).
 IGNORED_KEPT = 10
+#: How many contacts the report describes (the count is kept for all).
+CONTACTS_KEPT = 50
 
 
 class FormationSlots(BaseModel):
@@ -87,6 +90,7 @@ class Metrics:
         self.collisions = dict.fromkeys(names, 0)
         self.contacts_begun = 0
         self.in_contact: set[tuple[str, str]] = set()
+        self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
         self.modes: dict[str, str] = {}
@@ -193,10 +197,19 @@ class Metrics:
                 contacts.add(tuple(sorted((names[i], names[j]))))  # type: ignore[arg-type]
         for contact in contacts - self.in_contact:
             self.contacts_begun += 1
+            if len(self.contact_log) < CONTACTS_KEPT:
+                self.contact_log.append(self._describe(contact))
             for name in contact:
                 if name in self.collisions:
                     self.collisions[name] += 1
         self.in_contact = contacts
+
+    def _describe(self, contact: tuple[str, str]) -> dict[str, Any]:
+        """A contact as the report keeps it: when, who with what, where each robot was and in which mode."""
+        robots = [n for n in contact if n in self.radius]
+        return {"t": round(self.t, 3), "between": list(contact),
+                "where": {n: [round(self.last[n][0], 3), round(self.last[n][1], 3)] for n in robots if n in self.last},
+                "modes": {n: self.modes.get(n, "waiting") for n in robots}}
 
     def obstacle_added(self, obstacle: ObstacleAdd) -> None:
         """An obstacle appeared now (an existing id is moved: the world replaces it)."""
@@ -291,6 +304,7 @@ class Metrics:
     def run_wide(self) -> dict[str, Any]:
         out: dict[str, Any] = {"min_separation_m": _finite(min(self.separation.values(), default=math.inf)),
                                "collisions": self.contacts_begun,
+                               "contacts": self.contact_log,
                                "injected": [a for a in self.seen_added if a["id"] not in self._scheduled]}
         if self.group_errors:
             out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}

@@ -175,7 +175,7 @@ class _Run:
         self.report, self.on_progress, self.on_listening = report, on_progress, on_listening
         self.group: ProcessGroup = None  # type: ignore[assignment]  # set by run_scenario
         self.metrics = Metrics(entry.scenario, run_id)
-        self.schedule = UnexpectedSchedule(entry.scenario.unexpected)
+        self.schedule = UnexpectedSchedule(entry.scenario.unexpected, {r.name: r.radius for r in entry.scenario.robots})
         self.acl = AclCounter(run_id)
         self.watch: InstitutionWatch | None = None
         self.institution_error: str | None = None

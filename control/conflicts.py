@@ -311,9 +311,11 @@ def _grant(
     levels: int,
     speed_tolerance: float,
     delay_step: float | None,
+    floors: NDArray[np.float64] | None = None,
 ) -> tuple[Grant, list[Conflict]]:
-    """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones."""
-    req = _FastRequest(robot, path, near, step, limit)
+    """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones
+    (``floors``: per near robot, a smaller distance that is enough, see :func:`authorise`)."""
+    req = _FastRequest(robot, path, near, step, limit, floors)
     at_full = req.clashes(req.trajectory(v_max, 0.0))
     delays = [0.0]
     if near:
@@ -349,6 +351,11 @@ def authorise(
     stays at its goal).  The answer is FIFO's for the request that comes last:
     the largest conflict-free speed, else a delayed start, else ``refused``;
     ``Grant.robot`` is ``len(granted)`` and ``Conflict.i`` indexes ``granted``.
+
+    **Moving away is always allowed.** A robot that already stands within ``2r`` of one that has
+    arrived (``t[-1] <= 0``: parked for good; it got there unsupervised, avoiding something) could
+    otherwise never be authorised again: every path starts in conflict. Against such a parked robot
+    the requirement is to get no closer than it starts (to the sampling margin) instead of ``2r``.
     """
     pts = np.asarray(path, dtype=float)[:, :2]
     V = max([float(v_max)] + [float(np.max(tr.v)) for tr in granted])
@@ -363,8 +370,14 @@ def authorise(
         other = _box(np.vstack([xy, tr.at(0.0)[0][None, :2]]), (limit + margin) / 2)
         if np.all(other[:2] <= box[2:]) and np.all(box[:2] <= other[2:]):
             near.append((k, tr))
+    floors = np.full(len(near), np.inf)
+    for g, (_, tr) in enumerate(near):
+        if float(tr.t[-1]) <= 0.0:
+            start_distance = float(np.hypot(pts[0, 0] - tr.x[-1], pts[0, 1] - tr.y[-1]))
+            if start_distance < limit + margin:
+                floors[g] = start_distance - 1e-9
     grant, _ = _grant(
-        len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step
+        len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step, floors
     )
     return grant
 
@@ -385,6 +398,9 @@ def parked_on(
     through that place afterwards, and passing before it arrives is a race. A supervisor can refuse
     such a path at once and tell the robot where to plan around (the distance from a point to a
     polyline is exact, so this is not sampled).
+
+    A path that *starts* that close to one of them is on it only if it gets closer still: moving
+    away is allowed (as in :func:`authorise`).
     """
     pts = np.asarray(path, dtype=float)[:, :2]
     if len(granted) == 0:
@@ -399,7 +415,10 @@ def parked_on(
         nearest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]  # (G, S, 2)
         d = np.linalg.norm(nearest - ends[:, None, :], axis=-1).min(axis=1)
     extra = 0.05 * safety_radius if margin is None else margin
-    return [int(k) for k in np.flatnonzero(d < 2.0 * safety_radius + extra)]
+    limit = 2.0 * safety_radius + extra
+    start = np.linalg.norm(ends - pts[0], axis=1)
+    leaving = (start < limit) & (d >= start - 1e-9)
+    return [int(k) for k in np.flatnonzero((d < limit) & ~leaving)]
 
 
 class _Request:
@@ -412,6 +431,7 @@ class _Request:
         near: list[tuple[int, Trajectory]],
         step: float,
         limit: float,
+        floors: NDArray[np.float64] | None = None,
     ) -> None:
         self.robot, self.path, self.near, self.step, self.limit = (
             robot,
@@ -420,6 +440,8 @@ class _Request:
             step,
             limit,
         )
+        # Per near robot, a distance below the threshold that is enough (moving away from a parked one).
+        self.floors = np.full(len(near), np.inf) if floors is None else np.asarray(floors, float)
         self.length = path_length(path)
         # Never negative: granted trajectories that ended in the past stand still from t = 0.
         self.t_granted = max([0.0] + [float(tr.t[-1]) for _, tr in near])
@@ -472,9 +494,13 @@ class _Request:
         ]
         return [c for c in found if c is not None]
 
+    def thresholds(self, threshold: float) -> NDArray[np.float64]:
+        """The distance required from each near robot: ``threshold``, or its floor if smaller."""
+        return np.minimum(threshold, self.floors)
+
     def free(self, speed: float, delay: float, threshold: float) -> bool:
         return not self.near or bool(
-            self.gaps(self.trajectory(speed, delay))[2].min() >= threshold
+            (self.gaps(self.trajectory(speed, delay))[2] >= self.thresholds(threshold)[:, None]).all()
         )
 
 
@@ -526,8 +552,8 @@ class _FastRequest(_Request):
     8th of the very same samples tried first (a violation there is a violation of the full test)."""
 
     def __init__(self, robot: int, path: NDArray[np.float64], near: list[tuple[int, Trajectory]], step: float,
-                 limit: float) -> None:
-        super().__init__(robot, path, near, step, limit)
+                 limit: float, floors: NDArray[np.float64] | None = None) -> None:
+        super().__init__(robot, path, near, step, limit, floors)
         self.final = self.Pg[:, -1] if near else np.zeros((0, 2))
         self.Pg_coarse = self.Pg[:, ::_COARSE]
 
@@ -537,16 +563,16 @@ class _FastRequest(_Request):
         tr = self.trajectory(speed, delay)
         k = self.k_granted
         T = max(k, int(np.ceil(float(tr.t[-1]) / self.step)) + 1)
-        thr2 = threshold * threshold
+        thr2 = self.thresholds(threshold) ** 2  # (G,)
         times = np.arange(T) * self.step
         Pn = np.column_stack([np.interp(times, tr.t, tr.x), np.interp(times, tr.t, tr.y)])
-        if (((self.Pg_coarse - Pn[:k:_COARSE]) ** 2).sum(-1) < thr2).any():
+        if (((self.Pg_coarse - Pn[:k:_COARSE]) ** 2).sum(-1) < thr2[:, None]).any():
             return False
-        if T > k and (((Pn[k::_COARSE, None, :] - self.final[None]) ** 2).sum(-1) < thr2).any():
+        if T > k and (((Pn[k::_COARSE, None, :] - self.final[None]) ** 2).sum(-1) < thr2[None, :]).any():
             return False
-        if (((self.Pg - Pn[:k]) ** 2).sum(-1) < thr2).any():
+        if (((self.Pg - Pn[:k]) ** 2).sum(-1) < thr2[:, None]).any():
             return False
-        if T > k and (((Pn[k:, None, :] - self.final[None]) ** 2).sum(-1) < thr2).any():
+        if T > k and (((Pn[k:, None, :] - self.final[None]) ** 2).sum(-1) < thr2[None, :]).any():
             return False
         return True
 
@@ -563,7 +589,9 @@ class _FastRequest(_Request):
         seg_s = np.concatenate([[0.0], np.cumsum(np.sqrt((ab * ab).sum(1)))])
         half = v_max * self.step / 2.0
         bound = np.inf
+        limits = self.thresholds(threshold)
         for g, (_, tr) in enumerate(self.near):
+            threshold = float(limits[g])
             q = self.final[g]
             t_end = max(float(tr.t[-1]), 0.0)
             u = np.clip(((q - a) * ab).sum(1) / L2, 0.0, 1.0)

@@ -211,3 +211,19 @@ def test_parked_on_covers_the_certification_margin_of_authorise():
     path = np.array([[0.0, 0.0], [20.0, 0.0]])
     assert parked_on(path, [parked]) == [0]
     assert authorise(path, 1.0, [_shifted(parked, -100.0)]).status == "refused"
+
+
+def test_a_robot_already_too_close_to_a_parked_one_may_move_away_but_not_closer():
+    # Parked at (10, 0) for good; the requester ends its avoidance 1 m from it (inside 2r = 1.4 m).
+    parked = _shifted(time_parameterise(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0), -100.0)
+    away = np.array([[11.0, 0.0], [13.0, 0.0], [16.0, 3.0]])
+    closer = np.array([[11.0, 0.0], [10.5, -0.6], [8.0, -5.0]])  # brushes past it at 0.6 m
+    grant = authorise(away, 1.0, [parked])
+    assert grant.status == "granted" and grant.speed == 1.0
+    assert authorise(closer, 1.0, [parked]).status == "refused"
+    assert parked_on(away, [parked]) == [] and parked_on(closer, [parked]) == [0]
+    # Only against parked robots: one still on its way to a place near the start is avoided by 2r.
+    coming = time_parameterise(np.array([[20.0, 0.0], [12.0, 0.0]]), 1.0)  # arrives at t = 8, 1 m from the start
+    early = authorise(np.array([[11.0, 0.0], [11.0, 10.0]]), 1.0, [coming])
+    assert early.status in {"granted", "slowed"}  # it leaves before the other comes
+    assert min_separation(early.trajectory, coming) >= LIMIT - 1e-9

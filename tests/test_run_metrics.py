@@ -51,6 +51,14 @@ def test_unexpected_obstacles_are_due_once_each_at_their_time_or_on_their_trigge
     assert timed.add().model_dump() == {"id": "a", "x": 5.0, "y": 5.0, "radius": 0.3, "vx": 0.0, "vy": 0.0}
 
 
+def test_an_obstacle_due_on_a_robot_waits_until_the_place_is_free():
+    pallet = Unexpected(id="p", x=5, y=5, radius=0.5, appear_at=2.0)
+    schedule = UnexpectedSchedule([pallet], radii={"r1": 0.25})
+    assert schedule.due(2.0, {"r1": (5.7, 5)}) == []  # 0.7 m: the discs would be 0.05 m apart
+    assert schedule.due(2.5, {"r1": (5.9, 5)}) == [(pallet, "appear_at")]  # 0.15 m apart: free
+    assert schedule.appeared()[0]["t"] == 2.5
+
+
 def test_formation_error_is_each_robots_distance_to_its_slot_at_every_slots_message():
     m = Metrics(load("distributed").scenario, "r")
     m.on_message(wkeys.poses("r"), poses(1.0, **{"robot-1": (5, 5), "robot-2": (2, 2), "robot-3": (0, 0)}))
@@ -89,6 +97,8 @@ def test_obstacles_added_at_run_time_count_in_clearance_and_collisions_where_the
     m.on_message(wkeys.poses("r"), poses(1.9, **{"robot-3": (4, 10)}))
     m.on_message(wkeys.poses("r"), poses(1.95, **{"robot-3": (4, 10)}))  # still the same contact
     assert m.robots()["robot-3"]["collisions"] == 1 and m.run_wide()["collisions"] == 1
+    assert m.run_wide()["contacts"] == [{"t": 1.9, "between": ["robot-3", "obstacle 'box'"],
+                                         "where": {"robot-3": [4.0, 10.0]}, "modes": {"robot-3": "waiting"}}]
     assert m.run_wide()["injected"] == [{"id": "box", "t": 0.0, "x": 6.0, "y": 10.0, "radius": 0.3,
                                          "vx": -1.0, "vy": 0.0}]
     m.on_message(wkeys.obstacles_remove("r"), b'{"id": "box"}')

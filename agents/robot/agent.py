@@ -38,6 +38,13 @@ t3 send the path to the Supervisor (``path-request``), t4 the speed granted (``p
 it with Kanayama's law. After ``oAN`` / ``replanned`` it plans again from where it is, the obstacle now
 on its map, and asks again (t7; ``replan: true``).
 
+**Collision guard.** Whatever controller drives, the speed it commands last passes
+:func:`control.safety.admissible_speed` against what the robot perceives: it is lowered (never
+steered) so that the robot ends no closer than a few centimetres to a wall, an obstacle or a
+person (their velocity extrapolated), 0.12 m to another robot, unless it moves away. The
+organisation's plans and the reactive controllers keep far wider margins; the guard is for what
+they cannot see coming (a limit cycle round a person, with a rack behind).
+
 **Lock-step.** The world publishes ``world/perception/<robot>`` after every step; the robot answers
 each with exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>``. While it deliberates
 (plans, waits for its authorisation or for the missions a transition brings) it holds its answer
@@ -67,6 +74,7 @@ from agents.robot.reactive import ReactiveDriver
 from agents.robot.tracking import Map, TrackingDriver
 from agents.robot.transitions import Transitions, mode_of
 from control.planning import NoPath
+from control.safety import admissible_speed
 from institution.member import OrgMember
 from institution.ontology import ObligationOrder, PathGrant, PathRequest, TransitionRequest
 from institution.spec.loader import load_spec
@@ -75,6 +83,11 @@ from world.models import Perception as WorldPerception
 
 #: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
 RETRY_S = 2.0
+#: The collision guard (:meth:`RobotAgent._guard`): the gap kept to obstacles and walls, the gap kept to
+#: other robots (> 2 v_max dt: both may move a step, 0.1 m at 1 m/s and 20 Hz) and its look-ahead [s].
+GUARD_GAP = 0.05
+GUARD_ROBOT_GAP = 0.12
+GUARD_HORIZON_S = 0.1
 
 
 class RobotAgent(OrgMember):
@@ -115,6 +128,9 @@ class RobotAgent(OrgMember):
         self.arrived = False
         self.answered = -1  # the last step a command was sent for
         self.steps_driven = 0
+        self.guarded_steps = 0  # steps whose speed the collision guard lowered
+        self.held_for = 0.0  # sim seconds the guard has held it still (see _held)
+        self._guard_t: float | None = None
         self.requests = 0  # path requests sent (the first is a plan, the others re-plans)
         self.asked: list[str] = []  # transitions asked for, in order
         self.plan: np.ndarray | None = None  # the latest plan, not yet authorised
@@ -289,9 +305,35 @@ class RobotAgent(OrgMember):
         formation's leader then publishes the slots from where it is (:class:`FormationMember`)."""
         self.sim_time = p.t
         v, omega = self._control(p)
+        safe = self._guard(p, v)
+        self._held(p, v, safe)
+        v = safe
         if self.formation is not None and self.leader:
             self.formation.on_perception(p, arrived=self.arrived)
         return v, omega
+
+    def _guard(self, p: WorldPerception, v: float) -> float:
+        """The last word on the speed, whatever controller drives (:func:`control.safety.admissible_speed`):
+        never closer than ``GUARD_GAP`` to what it sees, unless it moves away; robots, whose motion is not
+        perceived, get ``GUARD_ROBOT_GAP`` (more than both moving one step)."""
+        if v == 0.0 or not (p.obstacles or p.robots or p.walls):
+            return v
+        discs = [(o.x, o.y, o.radius) for o in p.obstacles] + [(r.x, r.y, r.radius) for r in p.robots]
+        velocities = [(o.vx, o.vy) for o in p.obstacles] + [(0.0, 0.0)] * len(p.robots)
+        gaps = [GUARD_GAP] * len(p.obstacles) + [GUARD_ROBOT_GAP] * len(p.robots)
+        safe = admissible_speed((p.x, p.y, p.theta), v, radius=self.tracking.radius, horizon=GUARD_HORIZON_S,
+                                min_gap=GUARD_GAP, discs=discs, disc_velocities=velocities, disc_gaps=gaps,
+                                walls=[(w.x, w.y) for w in p.walls])
+        if safe != v:
+            self.guarded_steps += 1
+        return safe
+
+    def _held(self, p: WorldPerception, v: float, safe: float) -> None:
+        """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
+        dt = 0.0 if self._guard_t is None else max(p.t - self._guard_t, 0.0)
+        self._guard_t = p.t
+        held = abs(v) > 0.05 and abs(safe) < 0.05 * abs(v)
+        self.held_for = self.held_for + dt if held else 0.0
 
     def _control(self, p: WorldPerception) -> tuple[float, float]:
         if self.arrived or self.mode == "stop" or self.deliberating:
@@ -334,8 +376,10 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         selection = self.tracking.unexpected_ahead(p)
         # Braked to a standstill by robots in the way for a while (two meeting head on wait for each
-        # other for ever): that is an unexpected obstacle too.
-        stuck = self.tracking.trajectory is not None and self.tracking.stuck_for > self.stuck_after
+        # other for ever), or held by the collision guard (the reference behind a rack's corner it was
+        # pushed against): that is an unexpected obstacle too.
+        stuck = self.tracking.trajectory is not None and \
+            max(self.tracking.stuck_for, self.held_for) > self.stuck_after
         if selection.event == "aON" or stuck:
             self.tracking.learn(p)
             self.tracking.trajectory = None
