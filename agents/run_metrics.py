@@ -29,7 +29,8 @@ another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]
 time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
 ``{"mean", "max"}`` over every sample of the group.
 
-Known moving obstacles of the map (``moving``) are drawn but not measured against.
+The scenario's moving obstacles (``moving``: people walking their loops) count in clearances and
+collisions too, where they are at each poses message's time (:func:`world.core.position_at`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from pydantic import BaseModel, ValidationError, model_validator
 from agents.keys import run_prefix
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
+from world.core import position_at
 from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
 
 #: How many unparsable messages the report keeps (the count is kept for all).
@@ -241,6 +243,8 @@ class Metrics:
         n = len(xy)
         best, which = np.full(n, np.inf), [""] * n
         discs = [(d.x, d.y, d.radius, f"obstacle {d.id!r}") for d in self.s.obstacles]
+        discs += [(*position_at(d.x, d.y, d.vx, d.vy, d.waypoints, d.speed, self.t), d.radius, f"obstacle {d.id!r}")
+                  for d in self.s.moving]
         for obstacle, t0 in self.added.values():
             age = self.t - t0
             discs.append((obstacle.x + obstacle.vx * age, obstacle.y + obstacle.vy * age, obstacle.radius,
