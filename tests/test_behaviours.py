@@ -97,11 +97,13 @@ async def test_ticker_keeps_its_period_and_stops_when_killed(bus, run_id):
                 self.kill("enough")
 
     async with Agent("a", run_id).started(bus) as agent:
+        added = loop.time()
         ticker = agent.add_behaviour(Tick(0.02))
         assert await ticker.join(timeout=5) == "enough"
     assert ticker.ticks == 5 and len(stamps) == 5  # a kill from inside run() ends after that run
-    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-    assert all(gap >= 0.02 - 0.002 for gap in gaps)  # never early (fixed rate, 2 ms clock slack)
+    # Never early (2 ms clock slack): tick k is due (k + 1) periods after it was added, or later if
+    # it overran. Fixed rate, so a late tick is followed by a shorter gap: gaps are not the measure.
+    assert all(stamp >= added + (k + 1) * 0.02 - 0.002 for k, stamp in enumerate(stamps))
 
 
 async def test_kill_interrupts_a_waiting_behaviour_and_runs_on_end(bus, run_id):

@@ -198,7 +198,7 @@ async def test_a_run_publishes_its_unexpected_obstacles_and_measures_the_formati
 
 @pytest.mark.parametrize("name", ["distributed", "warehouse", "centralised"])
 def test_clearance_of_many_robots_at_once_is_the_scenarios_clearance_of_each(name):
-    s = load(name).scenario
+    s = load(name).scenario.model_copy(update={"moving": []})  # people: the test below
     m = Metrics(s, "r")
     b = s.bounds
     rng = np.random.default_rng(7)

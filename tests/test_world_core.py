@@ -206,3 +206,32 @@ def test_position_at_is_where_the_world_has_moved_a_disc():
     walker, drifter = world.discs["walker"], world.discs["drifter"]
     assert position_at(0, 0, 0, 0, walker.waypoints, 0.7, world.t) == pytest.approx((walker.x, walker.y), abs=1e-9)
     assert position_at(1, 1, 0.2, -0.1, None, 0.0, world.t) == pytest.approx((drifter.x, drifter.y), abs=1e-9)
+
+
+def test_a_person_who_gives_way_waits_for_a_robot_in_the_way_then_walks_on():
+    world = World()
+    world.add_robot("r", 3.0, 0.0, radius=0.25)
+    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0, give_way=0.3))
+    world.put_disc(Disc("blind", 0, 1.0, 0.3, waypoints=[(0, 1.0), (6, 1.0)], speed=1.0))
+    for _ in range(60):  # 3 s: the person would be at x = 3, on the robot
+        world.step(0.05, [0.0], [0.0])
+    person = world.discs["person"]
+    gap = 3.0 - person.x - 0.3 - 0.25
+    assert 0.3 <= gap < 0.3 + 0.05 + 1e-9 and (person.vx, person.vy) == (0.0, 0.0)  # stopped a step short
+    assert world.discs["blind"].x == pytest.approx(3.0)  # one that does not give way walks on
+    world.add_robot("r", 3.0, 5.0, radius=0.25)  # the robot leaves
+    world.step(0.05, [0.0], [0.0])
+    assert person.x > 3.0 - 0.85 and person.vx == pytest.approx(1.0)
+
+
+def test_poses_say_where_the_moving_obstacles_are():
+    import json
+
+    from world.process import poses_json
+    world = World()
+    world.add_robot("r", 3.0, 0.0)
+    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0))
+    world.put_disc(Disc("rack", 9, 9, 0.5))
+    world.step(0.5, [0.0], [0.0])
+    message = json.loads(poses_json(world))
+    assert message["obstacles"] == {"person": {"x": pytest.approx(0.5), "y": 0.0, "vx": 1.0, "vy": 0.0}}

@@ -68,6 +68,12 @@ class Disc:
     known: bool = True  # on the map beforehand (scenario) vs unexpected (added at run time)
     waypoints: list[tuple[float, float]] | None = None
     speed: float = 0.0
+    give_way: float = 0.0  # > 0: it waits while its next step would bring it within this gap of a robot
+
+    @property
+    def moving(self) -> bool:
+        return (self.waypoints is not None and len(self.waypoints) >= 2 and self.speed > 0) or \
+            bool(self.vx or self.vy)
 
 
 @dataclass(frozen=True)
@@ -426,16 +432,33 @@ class World:
         moved = False
         for disc in self.discs.values():
             if disc.waypoints is not None and len(disc.waypoints) >= 2:
-                disc._path_s += disc.speed * dt  # type: ignore[attr-defined]
-                disc.x, disc.y, ux, uy = _loop_path(disc).position(disc._path_s)  # type: ignore[attr-defined]
+                s = disc._path_s + disc.speed * dt  # type: ignore[attr-defined]
+                x, y, ux, uy = _loop_path(disc).position(s)
+                if self._gives_way(disc, x, y):
+                    disc.vx = disc.vy = 0.0  # waiting: seen standing
+                    continue
+                disc._path_s = s  # type: ignore[attr-defined]
+                disc.x, disc.y = x, y
                 disc.vx, disc.vy = ux * disc.speed, uy * disc.speed
                 moved = True
             elif disc.vx or disc.vy:
-                disc.x += disc.vx * dt
-                disc.y += disc.vy * dt
+                x, y = disc.x + disc.vx * dt, disc.y + disc.vy * dt
+                if self._gives_way(disc, x, y):
+                    continue
+                disc.x, disc.y = x, y
                 moved = True
         if moved:
             self._disc_arrays = None
+
+    def _gives_way(self, disc: Disc, x: float, y: float) -> bool:
+        """A disc that gives way (a person) does not step to ``(x, y)`` if that brings it closer to a robot
+        it would then be within ``give_way`` of (disc to disc); stepping away is always allowed."""
+        if disc.give_way <= 0.0 or not len(self.names):
+            return False
+        xy = self.pose[:, :2]
+        after = np.hypot(xy[:, 0] - x, xy[:, 1] - y)
+        before = np.hypot(xy[:, 0] - disc.x, xy[:, 1] - disc.y)
+        return bool(np.any((after - self.radius - disc.radius < disc.give_way) & (after < before)))
 
     def cell_size(self) -> float:
         r_max = float(self.radius.max()) if len(self.radius) else 0.0

@@ -64,11 +64,19 @@ class RobotPose(BaseModel):
     omega: float
 
 
+class ObstaclePose(BaseModel):
+    x: float
+    y: float
+    vx: float
+    vy: float
+
+
 class Poses(BaseModel):
-    """``world/poses``: every robot, one message per publication."""
+    """``world/poses``: every robot, and where the moving obstacles (people) are, one message per publication."""
 
     t: float
     robots: dict[str, RobotPose]
+    obstacles: dict[str, ObstaclePose] = {}  # the moving ones only (static ones do not change)
 
 
 class SeenRobot(BaseModel):
@@ -153,6 +161,7 @@ class Disc(BaseModel):
     vy: float = 0.0
     waypoints: list[tuple[float, float]] | None = Field(default=None, min_length=2)
     speed: float = Field(default=0.0, ge=0)
+    give_way: float = Field(default=0.0, ge=0)  # > 0: it waits rather than come within this gap of a robot
 
 
 class Wall(BaseModel):

@@ -55,16 +55,22 @@ def world_from_scenario(scenario: Scenario) -> World:
     for robot in scenario.robots:
         world.add_robot(robot.name, robot.x, robot.y, robot.theta, robot.radius)
     for d in scenario.obstacles:
-        world.put_disc(Disc(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed))
+        world.put_disc(Disc(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed,
+                             give_way=d.give_way))
     world.walls = [Wall(w.id, w.x0, w.y0, w.x1, w.y1) for w in scenario.walls]
     return world
 
 
 def poses_json(world: World) -> bytes:
-    """``{"t", "robots": {name: {"x", "y", "theta", "v", "omega"}}}`` for every robot."""
+    """``{"t", "robots": {name: {"x", "y", "theta", "v", "omega"}}, "obstacles": {id: {"x", "y", "vx", "vy"}}}``:
+    every robot, and the obstacles that move (the key is left out when none does)."""
     rows = zip(world.names, world.pose.tolist(), world.v.tolist(), world.omega.tolist())
     robots = {name: {"x": p[0], "y": p[1], "theta": p[2], "v": v, "omega": w} for name, p, v, w in rows}
-    return json.dumps({"t": world.t, "robots": robots}).encode()
+    message = {"t": world.t, "robots": robots}
+    moving = {d.id: {"x": d.x, "y": d.y, "vx": d.vx, "vy": d.vy} for d in world.discs.values() if d.moving}
+    if moving:
+        message["obstacles"] = moving
+    return json.dumps(message).encode()
 
 
 def perception_json(world: World, i: int) -> bytes:
