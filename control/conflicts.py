@@ -312,6 +312,7 @@ def _grant(
     speed_tolerance: float,
     delay_step: float | None,
     floors: NDArray[np.float64] | None = None,
+    min_speed: float = 0.0,
 ) -> tuple[Grant, list[Conflict]]:
     """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones
     (``floors``: per near robot, a smaller distance that is enough, see :func:`authorise`)."""
@@ -324,7 +325,8 @@ def _grant(
     # A robot parked for good on the path from t_end on: no start later than t_end - s*/v_max can pass.
     latest = req.latest_delay(v_max, limit + margin)
     delays = [d for d in delays if d < latest]
-    choice = _largest_free_speed(req, v_max, delays, levels, speed_tolerance, limit + margin)
+    choice = _largest_free_speed(req, v_max, delays, levels, speed_tolerance, limit + margin,
+                                 min_speed=min_speed)
     if choice is None:
         return Grant(robot, "refused", 0.0, 0.0, req.trajectory(0.0, 0.0), tuple(at_full)), at_full
     speed, delay = choice
@@ -342,6 +344,7 @@ def authorise(
     speed_tolerance: float = 1e-3,
     delay_step: float | None = None,
     dt: float | None = None,
+    min_speed: float = SLOWEST,
 ) -> Grant:
     """A supervisor serving requests as they come (the on-line form of :func:`resolve`).
 
@@ -351,6 +354,12 @@ def authorise(
     stays at its goal).  The answer is FIFO's for the request that comes last:
     the largest conflict-free speed, else a delayed start, else ``refused``;
     ``Grant.robot`` is ``len(granted)`` and ``Conflict.i`` indexes ``granted``.
+
+    **No crawling.** A speed below ``min_speed · v_max`` (default :data:`SLOWEST`) is never granted:
+    in a crowd the only free speed at some start can be a few cm/s, a trajectory of ten minutes that
+    every later request then has to keep clear of. Such a request is refused instead; the robot
+    asks again a little later, when the others have moved on (the off-line :func:`resolve` keeps
+    the thesis' behaviour: any speed above zero).
 
     **Moving away is always allowed.** A robot that already stands within ``2r`` of one that has
     arrived (``t[-1] <= 0``: parked for good; it got there unsupervised, avoiding something) could
@@ -377,7 +386,8 @@ def authorise(
             if start_distance < limit + margin:
                 floors[g] = start_distance - 1e-9
     grant, _ = _grant(
-        len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step, floors
+        len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step, floors,
+        min_speed
     )
     return grant
 
@@ -512,6 +522,7 @@ def _largest_free_speed(
     tolerance: float,
     threshold: float,
     slowest: float = SLOWEST,
+    min_speed: float = 0.0,
 ) -> tuple[float, float] | None:
     """``(speed, delay)``: without delay, the largest free speed (levels, then bisection) if it is at
     least ``slowest · v_max`` (the thesis: lower the speed); else, of every delay, the choice that
@@ -535,7 +546,7 @@ def _largest_free_speed(
         if best is not None and delay + length / v_max >= best[1] + length / best[0]:
             break  # no later start can arrive sooner
         speed = fastest(delay)
-        if speed is None:
+        if speed is None or speed < min_speed * v_max:
             continue
         if delay == delays[0] and speed >= slowest * v_max:
             return speed, delay

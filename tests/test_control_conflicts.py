@@ -227,3 +227,17 @@ def test_a_robot_already_too_close_to_a_parked_one_may_move_away_but_not_closer(
     early = authorise(np.array([[11.0, 0.0], [11.0, 10.0]]), 1.0, [coming])
     assert early.status in {"granted", "slowed"}  # it leaves before the other comes
     assert min_separation(early.trajectory, coming) >= LIMIT - 1e-9
+
+
+def test_the_on_line_supervisor_never_grants_a_crawl():
+    from control.conflicts import _largest_free_speed
+
+    class OnlyACrawlIsFree:  # the situation seen in a crowd: at every start only a few cm/s get through
+        length = 36.0
+
+        def free(self, speed, delay, threshold):
+            return speed <= 0.06
+
+    crawl = _largest_free_speed(OnlyACrawlIsFree(), 1.0, [0.0, 13.5, 27.0], 20, 1e-3, 1.4)
+    assert crawl is not None and crawl[0] < 0.07  # the thesis' rule alone: a ten-minute trajectory
+    assert _largest_free_speed(OnlyACrawlIsFree(), 1.0, [0.0, 13.5, 27.0], 20, 1e-3, 1.4, min_speed=0.25) is None
