@@ -47,7 +47,15 @@ from agents.keys import run_prefix
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
 from world.core import position_at
-from world.models import Conflicts, Mode, ObstacleAdd, ObstaclePose, ObstacleRemove, PlannedPath, Poses
+from world.models import (
+    Conflicts,
+    Mode,
+    ObstacleAdd,
+    ObstaclePose,
+    ObstacleRemove,
+    PlannedPath,
+    Poses,
+)
 
 #: How many unparsable messages the report keeps (the count is kept for all).
 IGNORED_KEPT = 10

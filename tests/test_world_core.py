@@ -7,7 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from world.core import Disc, Wall, World, _by_observer, _Grid, _loop_path, _loop_position, ragged_arange
+from world.core import (
+    Disc,
+    Wall,
+    World,
+    _by_observer,
+    _Grid,
+    _loop_path,
+    _loop_position,
+    ragged_arange,
+)
 
 
 def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float = 1.5) -> World:

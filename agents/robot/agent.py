@@ -76,7 +76,12 @@ from agents.robot.transitions import Transitions, mode_of
 from control.planning import NoPath
 from control.safety import admissible_speed
 from institution.member import OrgMember
-from institution.ontology import ObligationOrder, PathGrant, PathRequest, TransitionRequest
+from institution.ontology import (
+    ObligationOrder,
+    PathGrant,
+    PathRequest,
+    TransitionRequest,
+)
 from institution.spec.loader import load_spec
 from world import keys as wkeys
 from world.models import Perception as WorldPerception
@@ -130,6 +135,7 @@ class RobotAgent(OrgMember):
         self.steps_driven = 0
         self.guarded_steps = 0  # steps whose speed the collision guard lowered
         self.held_for = 0.0  # sim seconds the guard has held it still (see _held)
+        self._progress: tuple[float, float, float] | None = None  # where and since when it stands (_no_progress)
         self._guard_t: float | None = None
         self.requests = 0  # path requests sent (the first is a plan, the others re-plans)
         self.asked: list[str] = []  # transitions asked for, in order
@@ -379,7 +385,7 @@ class RobotAgent(OrgMember):
         # other for ever), or held by the collision guard (the reference behind a rack's corner it was
         # pushed against): that is an unexpected obstacle too.
         stuck = self.tracking.trajectory is not None and \
-            max(self.tracking.stuck_for, self.held_for) > self.stuck_after
+            (max(self.tracking.stuck_for, self.held_for) > self.stuck_after or self._no_progress(p))
         if selection.event == "aON" or stuck:
             self.tracking.learn(p)
             self.tracking.trajectory = None
@@ -387,6 +393,7 @@ class RobotAgent(OrgMember):
             self.deliberate(self._blocked(p))
             return 0.0, 0.0
         if self.tracking.trajectory is None:
+            self._progress = None
             self.controller = "planning"
             if p.t >= self.retry_at:
                 self.deliberate(lambda: self.plan_and_authorise(p))
@@ -394,6 +401,16 @@ class RobotAgent(OrgMember):
         v, omega = self.tracking.command(p)
         self.controller = self.tracking.controller
         return v, omega
+
+    def _no_progress(self, p: WorldPerception) -> bool:
+        """The watchdog under the rules above: tracking (not waiting for a delayed start) and not 10 cm
+        further for twice ``stuck_after``, whatever the reason, is being blocked."""
+        anchor = self._progress
+        if anchor is None or self.tracking.controller == "waiting" or \
+                math.hypot(p.x - anchor[0], p.y - anchor[1]) > 0.1:
+            self._progress = (p.x, p.y, p.t)
+            return False
+        return p.t - anchor[2] > 2 * self.stuck_after
 
     def _blocked(self, p: WorldPerception) -> Callable[[], Awaitable[None]]:
         async def blocked() -> None:

@@ -204,7 +204,13 @@ class TrackingDriver:
             pose_r, v_r, omega_r = self.trajectory.at(tau)
             if tau < self.trajectory.t[0]:
                 self.controller = "waiting"  # a delayed start: hold the start pose
-            v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
+                v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
+            elif rate < 0.5 and brake > 0.5:
+                # Far behind a reference that waits for it: with v_r ~ 0 Kanayama's omega is ~ 0, and a
+                # reference abeam gives e_x ~ 0 too, so it would stand for ever; go to the point instead.
+                v, w = pursuit_command(pose, pose_r[:2], np.zeros(2), self.limits)
+            else:
+                v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
         return float(v) * brake, float(w)
 
     @property
