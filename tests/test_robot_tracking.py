@@ -148,3 +148,18 @@ def test_a_robot_braked_to_a_standstill_by_another_counts_the_time():
     for k in range(40):
         driver.command(Perception.model_validate_json(perception_json(world, 0)).model_copy(update={"t": k * DT}))
     assert driver.stuck_for == pytest.approx(39 * DT)
+
+
+def test_far_behind_a_waiting_reference_abeam_it_still_goes_there():
+    """Kanayama with v_r ~ 0 and the reference abeam (e_x ~ 0) commands nothing at all; the driver
+    goes to the reference point instead, and then follows on to the goal."""
+    driver = TrackingDriver((0.0, 6.0), Map.from_config(MAP), radius=0.2)
+    driver.authorised(np.array([[0.0, 1.0], [0.0, 6.0]]), 1.0, start=0.0)  # north along x = 0
+    world = World(sensor_range=2.0)
+    world.add_robot("r", -1.5, 1.0, np.pi / 2)  # 1.5 m west of the start, facing north: abeam, lagging
+    world.sense()
+    driver.command(_perceive(world, 0.0))
+    for k in range(1, 400):
+        v, omega = driver.command(_perceive(world, k * DT))
+        world.step(DT, [v], [omega])
+    assert np.hypot(world.pose[0, 0] - 0.0, world.pose[0, 1] - 6.0) < driver.goal_tolerance
