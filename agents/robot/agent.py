@@ -173,6 +173,7 @@ class RobotAgent(OrgMember):
         if mode != self.mode:
             self.log.info("missions %s -> mode %s", sorted(self.missions), mode)
             self.replanned = False
+            self._progress = None  # the watchdog starts afresh in every mode
             if mode == "tracking":
                 self.tracking.trajectory = None  # a new stint of planning: plan (or send the new plan) first
                 self.tracking.stuck_for = 0.0
@@ -385,7 +386,8 @@ class RobotAgent(OrgMember):
         # other for ever), or held by the collision guard (the reference behind a rack's corner it was
         # pushed against): that is an unexpected obstacle too.
         stuck = self.tracking.trajectory is not None and \
-            (max(self.tracking.stuck_for, self.held_for) > self.stuck_after or self._no_progress(p))
+            (max(self.tracking.stuck_for, self.held_for) > self.stuck_after or
+             self._no_progress(p, waiting=self.tracking.controller == "waiting"))
         if selection.event == "aON" or stuck:
             self.tracking.learn(p)
             self.tracking.trajectory = None
@@ -402,11 +404,11 @@ class RobotAgent(OrgMember):
         self.controller = self.tracking.controller
         return v, omega
 
-    def _no_progress(self, p: WorldPerception) -> bool:
-        """The watchdog under the rules above: tracking (not waiting for a delayed start) and not 10 cm
-        further for twice ``stuck_after``, whatever the reason, is being blocked."""
+    def _no_progress(self, p: WorldPerception, waiting: bool = False) -> bool:
+        """The watchdog under the rules above: driving (not ``waiting``, e.g. for a delayed start) and not
+        10 cm further for twice ``stuck_after``, whatever the reason, is being stuck."""
         anchor = self._progress
-        if anchor is None or self.tracking.controller == "waiting" or \
+        if anchor is None or waiting or \
                 math.hypot(p.x - anchor[0], p.y - anchor[1]) > 0.1:
             self._progress = (p.x, p.y, p.t)
             return False
@@ -430,8 +432,11 @@ class RobotAgent(OrgMember):
         # business (a reactive robot in an aisle would otherwise hug the racks all along it).
         if self.reactive_since is None:
             self.reactive_since = p.t
-        # At least min_reactive s of avoidance before oAN: no aON / oAN chatter at message speed.
-        if self.avoiding and p.t - self.reactive_since >= self.min_reactive and self._unexpected_behind(p):
+        # At least min_reactive s of avoidance before oAN: no aON / oAN chatter at message speed. Held
+        # still by the guard (a limit cycle round a person who waits for it, a rack behind) is over too:
+        # re-plan round what it met rather than stand there.
+        stuck = self.held_for > self.stuck_after or self._no_progress(p)
+        if self.avoiding and p.t - self.reactive_since >= self.min_reactive and (self._unexpected_behind(p) or stuck):
             self.tracking.learn(p)
             self.avoiding = False
             self.plan = None
