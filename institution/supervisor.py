@@ -18,7 +18,10 @@ arrival order (FIFO) by :func:`control.conflicts.authorise` against every path a
 delay, or refused). A path through a place where an authorised robot will stand for good (its goal)
 is refused at once with ``blocked_by`` (:func:`control.conflicts.parked_on`): the robot plans around.
 So is a path within ``2 contact_radius`` (0.9 m) of a robot with no authorised path, standing
-where it is (the Supervisor follows ``world/poses``): e.g. one still waiting at its start.
+where it is (the Supervisor follows ``world/poses``): e.g. one still waiting at its start. But
+robots that stand in each other's way (A refused for B, B for A; or round a longer cycle) would
+wait for ever: a robot standing there because it waits for the requester is not in its way, so
+the first of them to ask again goes (the wait-for graph of the refusals is broken there).
 Every answer is in the report's ``authorisations``; the conflicts found (the thesis' yellow zones)
 are published on ``world/conflicts`` for the recording and the picture.
 
@@ -82,6 +85,7 @@ class Supervisor(Agent):
         # A robot standing in the way (not supervised yet) blocks a path closer than twice this [m].
         self.contact_radius = float(self.config.get("contact_radius", 0.45))
         self.standing: dict[str, tuple[float, float]] = {}  # robot -> where it is (world/poses)
+        self.waiting: dict[str, set[str]] = {}  # robot refused -> the standing robots that were in its way
         self.sim_time: float | None = None  # of the latest world/poses
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
@@ -121,8 +125,11 @@ class Supervisor(Agent):
         standing = [(name, _still(np.array(xy))) for name, xy in self.standing.items()
                     if name != robot and name not in self.paths]
         blockers = [(*others[k], False) for k in parked_on(points, [tr for _, tr in others], self.safety_radius)]
+        # A robot that stands waiting (through others, maybe) for this one is not in its way: a cycle of
+        # robots each standing in the next one's way waits for ever unless one goes first; this one does.
         blockers += [(*standing[k], True)
-                     for k in parked_on(points, [tr for _, tr in standing], self.contact_radius)]
+                     for k in parked_on(points, [tr for _, tr in standing], self.contact_radius)
+                     if not self._waits_for(standing[k][0], robot)]
         if blockers:
             blocked = [ConflictZone(robot=name, x=float(tr.x[-1]), y=float(tr.y[-1]), standing=now)
                        for name, tr, now in blockers]
@@ -135,8 +142,10 @@ class Supervisor(Agent):
         if grant.status == "refused":
             # It waits where it is, for now (not for good): from world/poses, as a robot standing there.
             self.paths.pop(robot, None)
+            self.waiting[robot] = {b.robot for b in blocked if b.standing}
         else:
             self.paths[robot] = _shifted(grant.trajectory, t)
+            self.waiting.pop(robot, None)
         self.report.authorisations.append(Authorisation(
             agent=robot, t=t, replan=content.replan, status=grant.status, speed=grant.speed, v_max=content.v_max,
             delay=grant.delay, conflicts=zones, blocked_by=blocked))
@@ -148,6 +157,21 @@ class Supervisor(Agent):
         # hundreds of kB and path requests come several a second (it is in every later report).
         return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones,
                          blocked_by=blocked)
+
+    def _waits_for(self, robot: str, other: str) -> bool:
+        """Whether ``robot`` was refused last because of robots standing in its way, ``other`` among them
+        or one that waits for ``other`` in turn (the wait-for graph of refusals)."""
+        seen, todo = set(), [robot]
+        while todo:
+            name = todo.pop()
+            if name in seen:
+                continue
+            seen.add(name)
+            waits = self.waiting.get(name, set())
+            if other in waits:
+                return True
+            todo.extend(waits)
+        return False
 
     def _publish_conflicts(self, recent: int = 50) -> None:
         """The conflict zones of the last ``recent`` authorisations (the key replaces the set each time)."""
@@ -175,6 +199,7 @@ class Supervisor(Agent):
             self.report.violations.append(Violation(agent=agent, norm=o.norm, mission=o.mission,
                                                     reason=f"{agent} left the run (its presence vanished)"))
         self.paths.pop(agent, None)
+        self.waiting.pop(agent, None)
         await self.topic.notify(self.report)
 
     def start_managers(self) -> None:

@@ -139,3 +139,16 @@ def test_every_goal_implementation_named_by_our_specs_loads(spec):
              if g.implementation]
     for path in named:
         resolve(path)  # raises, naming the path, if it does not import
+
+
+def test_the_supervisor_breaks_cycles_of_robots_standing_in_each_others_way():
+    """A refused for B standing in its way, B for C, C for A: each waits for the next for ever unless
+    one goes first. The wait-for graph of the refusals tells the Supervisor which standing robots
+    wait, through others, for the one asking: those are not in its way."""
+    from institution.supervisor import Supervisor
+
+    s = Supervisor("supervisor", "r")
+    s.waiting = {"A": {"B"}, "B": {"C"}, "C": {"A"}, "D": {"E"}}
+    assert s._waits_for("B", "A") and s._waits_for("C", "A")  # B waits for C, who waits for A
+    assert not s._waits_for("E", "D")  # E waits for nobody: D must go round it
+    assert not s._waits_for("D", "A")
