@@ -163,3 +163,17 @@ def test_far_behind_a_waiting_reference_abeam_it_still_goes_there():
         v, omega = driver.command(_perceive(world, k * DT))
         world.step(DT, [v], [omega])
     assert np.hypot(world.pose[0, 0] - 0.0, world.pose[0, 1] - 6.0) < driver.goal_tolerance
+
+
+def test_a_robot_closer_to_a_learnt_obstacle_than_its_margin_still_plans_away_from_it():
+    """It avoided a pallet reactively and stands 0.07 m from it: inside the margin the pallet was learnt
+    with (+0.15 m), whatever the clearance. The plan starts there and never gets closer to it."""
+    driver = TrackingDriver((10.0, 0.0), Map.from_config({"bounds": [-2, -5, 12, 5]}), radius=0.25)
+    world = World(sensor_range=2.0)
+    world.add_robot("r", 3.0, -0.82, 0.0)
+    world.put_disc(Disc("pallet", 3.0, 0.0, 0.5, known=False))
+    world.sense()
+    assert driver.learn(_perceive(world, 0.0)) == ["pallet"]
+    path = driver.plan((3.0, -0.82, 0.0))
+    dense = np.concatenate([np.linspace(a, b, 20) for a, b in zip(path[:-1], path[1:])])
+    assert np.allclose(path[-1], [10, 0]) and np.hypot(dense[:, 0] - 3.0, dense[:, 1]).min() >= 0.82 - 0.02

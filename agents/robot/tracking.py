@@ -50,8 +50,16 @@ class Map:
                    {w["id"]: (float(w["x0"]), float(w["y0"]), float(w["x1"]), float(w["y1"]))
                     for w in config.get("walls", [])})
 
-    def obstacles(self) -> list[Obstacle]:
-        return [Disc(x, y, r) for x, y, r in self.discs.values()] + [wall(*w) for w in self.walls.values()]
+    def obstacles(self, around: tuple[float, float] | None = None, keep_out: float = 0.0) -> list[Obstacle]:
+        """The map's obstacles; a disc within ``keep_out`` of the point ``around`` (the robot, its radius
+        plus the planner's clearance) is shrunk to leave it just outside: a robot that avoided a pallet
+        stands closer to it than the margin it was learnt with, and could not plan out of it."""
+        discs = []
+        for x, y, r in self.discs.values():
+            if around is not None:
+                r = min(r, max(math.hypot(around[0] - x, around[1] - y) - keep_out - 0.01, 0.01))
+            discs.append(Disc(x, y, r))
+        return discs + [wall(*w) for w in self.walls.values()]
 
     def knows(self, obstacle_id: str) -> bool:
         return obstacle_id in self.discs or obstacle_id in self.walls
@@ -100,7 +108,8 @@ class TrackingDriver:
             try:
                 # obstacle_weight > 0 keeps paths mid-aisle, but then they pass by the docks where robots
                 # wait, and the Supervisor refuses them (measured in the warehouse): off by default.
-                result = plan_navigation_function(start, goal, self.map.obstacles(), self.radius, c,
+                obstacles = self.map.obstacles(around=(pose[0], pose[1]), keep_out=self.radius + c)
+                result = plan_navigation_function(start, goal, obstacles, self.radius, c,
                                                   resolution=self.resolution, bounds=self.map.bounds,
                                                   obstacle_weight=self.obstacle_weight, influence=1.0)
             except NoPath as exc:
