@@ -64,24 +64,24 @@ def test_scenario_runs_end_to_end(name, tmp_path, run_id):
     assert (tmp_path / name / "run.rrd").stat().st_size > 0
 
 
-@pytest.mark.slow  # not in make test: see the known gaps below; run it with `pytest -m slow`
+@pytest.mark.slow  # not in make test (see the docstring); run it with `pytest -m slow`
 @pytest.mark.timeout(450)
 def test_warehouse_runs_end_to_end(tmp_path, run_id):
     """20 robots among racks, crossing paths, people walking, pallets dropped: every robot arrives, the
-    organisation finishes, the Supervisor slows or delays conflicting paths and sends robots round
-    places where others stand, and robots avoid what was unexpected (aON) and re-plan (oAN).
+    organisation finishes, no contact at all (robot, rack, pallet or person), the Supervisor slows or
+    delays conflicting paths and sends robots round places where others stand, and robots avoid what
+    was unexpected (aON) and re-plan (oAN).
 
-    Known gaps (the issue's note), why it is left out of ``make test``: not every run completes (two
-    robots can still wait for each other until the simulated timeout, more often on a loaded
-    machine), and zero collisions is not reached: robots still touch one another, or a rack, while
-    avoiding reactively in crowds (1 to 6 contacts a run here). The report counts every contact and
-    the picture shows where."""
+    Opt-in (``pytest -m slow``), not in ``make test``: 60-100 s of wall time here, and not yet
+    reliable enough to gate every landing on (measured in the issue's note: the last runs all
+    completed with no contact, earlier versions of this session's fixes still ended in gridlocks)."""
     s = load("warehouse").scenario
     report = run_scenario("warehouse", out_dir=tmp_path / "warehouse", run_id=f"{run_id}-warehouse", timeout_s=400)
     assert report["completed"], report["reason"]
     assert report["institution"]["finished"] and report["institution"]["violations"] == []
     assert len(report["robots"]) == len(s.robots) >= 20
     assert all(r["reached_goal"] for r in report["robots"].values())
+    assert report["collisions"] == 0, report["contacts"]
     authorisations = report["institution"]["authorisations"]
     assert sum(a["status"] in {"slowed", "delayed"} for a in authorisations) >= 3
     assert any(a["blocked_by"] for a in authorisations)  # planned round robots standing in the way
