@@ -133,7 +133,6 @@ class RobotAgent(OrgMember):
         self.arrived = False
         self.answered = -1  # the last step a command was sent for
         self.steps_driven = 0
-        self.guarded_steps = 0  # steps whose speed the collision guard lowered
         self.held_for = 0.0  # sim seconds the guard has held it still (see _held)
         self._progress: tuple[float, float, float] | None = None  # where and since when it stands (_no_progress)
         self._guard_t: float | None = None
@@ -328,12 +327,9 @@ class RobotAgent(OrgMember):
         discs = [(o.x, o.y, o.radius) for o in p.obstacles] + [(r.x, r.y, r.radius) for r in p.robots]
         velocities = [(o.vx, o.vy) for o in p.obstacles] + [(0.0, 0.0)] * len(p.robots)
         gaps = [GUARD_GAP] * len(p.obstacles) + [GUARD_ROBOT_GAP] * len(p.robots)
-        safe = admissible_speed((p.x, p.y, p.theta), v, radius=self.tracking.radius, horizon=GUARD_HORIZON_S,
+        return admissible_speed((p.x, p.y, p.theta), v, radius=self.tracking.radius, horizon=GUARD_HORIZON_S,
                                 min_gap=GUARD_GAP, discs=discs, disc_velocities=velocities, disc_gaps=gaps,
                                 walls=[(w.x, w.y) for w in p.walls])
-        if safe != v:
-            self.guarded_steps += 1
-        return safe
 
     def _held(self, p: WorldPerception, v: float, safe: float) -> None:
         """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
