@@ -30,8 +30,7 @@ time it was seen at) and, when a formation published slots, ``formation_error_m`
 ``{"mean", "max"}`` over every sample of the group.
 
 The scenario's moving obstacles (``moving``: people walking their loops) count in clearances and
-collisions too, where the poses message says they are (its ``obstacles``; a world that does not say
-has them where :func:`world.core.position_at` puts them at that time).
+collisions too, where the poses messages say they are (``obstacles``; until one does, where they start).
 """
 
 from __future__ import annotations
@@ -46,16 +45,7 @@ from pydantic import BaseModel, ValidationError, model_validator
 from agents.keys import run_prefix
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
-from world.core import position_at
-from world.models import (
-    Conflicts,
-    Mode,
-    ObstacleAdd,
-    ObstaclePose,
-    ObstacleRemove,
-    PlannedPath,
-    Poses,
-)
+from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
 
 #: How many unparsable messages the report keeps (the count is kept for all).
 IGNORED_KEPT = 10
@@ -113,7 +103,8 @@ class Metrics:
         self.formation_errors: dict[str, list[float]] = {}  # robot -> one error per slots message
         self.group_errors: dict[str, list[float]] = {}
         self.t = 0.0
-        self.moving_at: dict[str, ObstaclePose] = {}  # the moving obstacles, from the latest poses
+        # The moving obstacles (people) where the latest poses say they are; at first where they start.
+        self.moving_at = {d.id: d.waypoints[0] if d.waypoints else (d.x, d.y) for d in scenario.moving}
         self.messages = 0
         self.ignored_count = 0
         self.ignored: list[dict[str, str]] = []
@@ -171,7 +162,7 @@ class Metrics:
         """One ``world/poses`` message."""
         self.messages += 1
         self.t = float(message.t)
-        self.moving_at = message.obstacles
+        self.moving_at.update({k: (o.x, o.y) for k, o in message.obstacles.items() if k in self.moving_at})
         names = [n for n in message.robots if n in self.radius]
         if not names:
             return
@@ -254,11 +245,7 @@ class Metrics:
         n = len(xy)
         best, which = np.full(n, np.inf), [""] * n
         discs = [(d.x, d.y, d.radius, f"obstacle {d.id!r}") for d in self.s.obstacles]
-        for d in self.s.moving:
-            seen = self.moving_at.get(d.id)
-            x, y = (seen.x, seen.y) if seen is not None else position_at(d.x, d.y, d.vx, d.vy, d.waypoints, d.speed,
-                                                                         self.t)
-            discs.append((x, y, d.radius, f"obstacle {d.id!r}"))
+        discs += [(*self.moving_at[d.id], d.radius, f"obstacle {d.id!r}") for d in self.s.moving]
         for obstacle, t0 in self.added.values():
             age = self.t - t0
             discs.append((obstacle.x + obstacle.vx * age, obstacle.y + obstacle.vy * age, obstacle.radius,

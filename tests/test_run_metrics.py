@@ -209,11 +209,13 @@ def test_clearance_of_many_robots_at_once_is_the_scenarios_clearance_of_each(nam
         assert gap == pytest.approx(expected, abs=1e-9) and what == expected_what, (x, y)
 
 
-def test_people_walking_their_loops_count_in_clearance_and_collisions():
+def test_people_count_in_clearance_and_collisions_where_the_poses_say_they_are():
     s = load("warehouse").scenario
-    person = next(d for d in s.moving if d.id == "person-1")  # (20, 2) -> (20, 28) and back, 0.6 m/s
+    person = next(d for d in s.moving if d.id == "person-1")
     m = Metrics(s, "r")
-    y = person.waypoints[0][1] + person.speed * 5.0
-    m.on_message(wkeys.poses("r"), poses(5.0, **{"robot-1": (20.4, y)}))
+    assert m.moving_at["person-1"] == tuple(person.waypoints[0])  # until a poses message says: its start
+    message = json.loads(poses(5.0, **{"robot-1": (20.4, 5.0)}))
+    message["obstacles"] = {"person-1": {"x": 20.0, "y": 5.0, "vx": 0.0, "vy": 0.6}}
+    m.on_message(wkeys.poses("r"), json.dumps(message).encode())
     assert m.clearance["robot-1"] == pytest.approx(0.4 - person.radius - 0.25)
     assert m.run_wide()["contacts"][0]["between"] == ["robot-1", "obstacle 'person-1'"]

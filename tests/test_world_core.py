@@ -205,18 +205,6 @@ def test_by_observer_is_the_stable_sort_of_observer_plus_squashed_distance(offse
     assert np.array_equal(_by_observer(observer, distance), expected)
 
 
-def test_position_at_is_where_the_world_has_moved_a_disc():
-    from world.core import position_at
-    world = World()
-    world.put_disc(Disc("walker", 0, 0, 0.3, waypoints=[(0, 0), (4, 0), (4, 3)], speed=0.7))
-    world.put_disc(Disc("drifter", 1, 1, 0.3, vx=0.2, vy=-0.1))
-    for _ in range(300):
-        world.step(0.05, [], [])
-    walker, drifter = world.discs["walker"], world.discs["drifter"]
-    assert position_at(0, 0, 0, 0, walker.waypoints, 0.7, world.t) == pytest.approx((walker.x, walker.y), abs=1e-9)
-    assert position_at(1, 1, 0.2, -0.1, None, 0.0, world.t) == pytest.approx((drifter.x, drifter.y), abs=1e-9)
-
-
 def test_a_person_who_gives_way_waits_for_a_robot_in_the_way_then_walks_on():
     world = World()
     world.add_robot("r", 3.0, 0.0, radius=0.25)

@@ -102,16 +102,6 @@ def _loop_position(waypoints: FloatArray, s: float) -> tuple[float, float, float
     return float(point[0]), float(point[1]), float(direction[0]), float(direction[1])
 
 
-def position_at(x: float, y: float, vx: float, vy: float, waypoints: list[tuple[float, float]] | None,
-                speed: float, t: float) -> tuple[float, float]:
-    """Where a scenario's disc is at simulated time ``t`` (what :meth:`World.step` integrates): on its
-    loop through ``waypoints`` at arc length ``speed * t`` from the first one, else ``(x, y) + t (vx, vy)``."""
-    if waypoints is not None and len(waypoints) >= 2:
-        px, py, _, _ = _loop_position(np.asarray(waypoints, float), speed * t)
-        return px, py
-    return x + vx * t, y + vy * t
-
-
 class _LoopPath:
     """A closed polyline's geometry, computed once (as :func:`_loop_position` does) and read per step in plain floats.
 

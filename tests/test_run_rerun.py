@@ -1,0 +1,69 @@
+"""``launch.py run SCENARIO --rerun URL``: the world streams the run to a Rerun server instead of ``run.rrd``.
+
+The server is the Rerun CLI's own, headless: ``rerun --port P --save FILE`` listens for SDKs as a viewer
+does and writes what it receives to FILE, so what a viewer would have been shown is read back from it.
+Its usage analytics are switched off in a configuration directory of the test's own (no network).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.processes import ProcessGroup, free_port
+from agents.scenario_run import run_scenario
+from scenarios.catalogue import load
+
+RERUN = Path(sys.executable).with_name("rerun")
+
+
+def wait_listening(port: int, timeout: float) -> None:
+    """Until something accepts TCP connections on the loopback ``port`` (bounded)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1.0):
+                return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"nothing listens on 127.0.0.1:{port} after {timeout} s") from None
+            time.sleep(0.05)  # polling a port: the handshake itself is the connect above
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # what `rerun --save` writes: read by stream()
+def test_a_run_streams_its_recording_to_a_rerun_url(tmp_path, run_id):
+    from rerun.chunk import RrdReader
+
+    config = tmp_path / "rerun-config"
+    env = {"XDG_CONFIG_HOME": str(config), "XDG_DATA_HOME": str(config)}
+    subprocess.run([str(RERUN), "analytics", "disable"], env={**os.environ, **env}, check=True,
+                   capture_output=True, timeout=60)
+    port, saved, out = free_port(), tmp_path / "received.rrd", tmp_path / "run"
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    with ProcessGroup(log_dir=tmp_path / "logs", env=env) as processes:
+        processes.spawn("rerun", [str(RERUN), "--port", str(port), "--save", str(saved)])
+        wait_listening(port, 60)
+        report = run_scenario("distributed", out_dir=out, run_id=f"{run_id}-rerun", timeout_s=60, rerun_url=url)
+    assert report["completed"], report["reason"]
+    assert report["rerun"] == url and report["recording"] is None and not (out / "run.rrd").exists()
+
+    rows = []
+    for chunk in RrdReader(saved).stream():
+        if chunk.entity_path == "/world/robots":
+            batch = chunk.to_record_batch()
+            rows += zip(batch.column("sim").to_pylist(), batch.column("Points2D:positions").to_pylist())
+    assert rows, "the server received no robot positions"
+    rows.sort(key=lambda row: row[0])
+    last = np.array(rows[-1][1])  # the robots where the run ended: at their goals
+    goals = [r.goal for r in load("distributed").scenario.robots]
+    assert len(last) == len(goals)
+    assert all(min(math.hypot(x - g.x, y - g.y) for x, y in last) <= 0.3 + 1e-6 for g in goals), last
+    assert abs(rows[-1][0].total_seconds() - report["sim_time_s"]) < 1.0  # streamed to the end
