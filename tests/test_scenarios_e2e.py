@@ -64,7 +64,6 @@ def test_scenario_runs_end_to_end(name, tmp_path, run_id):
     assert (tmp_path / name / "run.rrd").stat().st_size > 0
 
 
-@pytest.mark.slow  # not in make test (see the docstring); run it with `pytest -m slow`
 @pytest.mark.timeout(450)
 def test_warehouse_runs_end_to_end(tmp_path, run_id):
     """20 robots among racks, crossing paths, people walking, pallets dropped: every robot arrives, the
@@ -72,9 +71,7 @@ def test_warehouse_runs_end_to_end(tmp_path, run_id):
     delays conflicting paths and sends robots round places where others stand, and robots avoid what
     was unexpected (aON) and re-plan (oAN).
 
-    Opt-in (``pytest -m slow``), not in ``make test``: 60-100 s of wall time here, and not yet
-    reliable enough to gate every landing on (measured in the issue's note: the last runs all
-    completed with no contact, earlier versions of this session's fixes still ended in gridlocks)."""
+    The longest test of the suite: 45-100 s of wall time here (2 vCPU) for 120-180 s simulated."""
     s = load("warehouse").scenario
     report = run_scenario("warehouse", out_dir=tmp_path / "warehouse", run_id=f"{run_id}-warehouse", timeout_s=400)
     assert report["completed"], report["reason"]
