@@ -24,7 +24,10 @@ Per robot (:meth:`Metrics.robots`):
 
 Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
 ``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
-``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode), ``injected`` (every ``obstacles/add`` seen from
+``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode),
+``min_separation_supervised_m`` (the smallest gap between two robots while both were ``tracking``
+a path the Supervisor authorised; ``null`` if that never happened) with ``closest_supervised``
+(``{"t", "between"}``, when and who), ``injected`` (every ``obstacles/add`` seen from
 another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]``, ``t`` the simulated
 time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
 ``{"mean", "max"}`` over every sample of the group.
@@ -91,6 +94,8 @@ class Metrics:
         self.collisions = dict.fromkeys(names, 0)
         self.contacts_begun = 0
         self.in_contact: set[tuple[str, str]] = set()
+        self.supervised_gap = math.inf  # see _supervised
+        self.supervised_closest: dict[str, Any] | None = None
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
@@ -197,6 +202,7 @@ class Metrics:
             nearest = pair.min(axis=1)
             for i, name in enumerate(names):
                 self.separation[name] = min(self.separation[name], float(nearest[i]))
+            self._supervised(names, pair)
             for i, j in zip(*np.nonzero(np.triu(pair < 0, k=1))):
                 contacts.add(tuple(sorted((names[i], names[j]))))  # type: ignore[arg-type]
         for contact in contacts - self.in_contact:
@@ -207,6 +213,19 @@ class Metrics:
                 if name in self.collisions:
                     self.collisions[name] += 1
         self.in_contact = contacts
+
+    def _supervised(self, names: list[str], pair: np.ndarray) -> None:
+        """The smallest gap between two robots while both track a path the Supervisor authorised."""
+        on = np.array([self.modes.get(n) == "tracking" for n in names])
+        if on.sum() < 2:
+            return
+        index = np.flatnonzero(on)
+        sub = pair[np.ix_(index, index)]
+        k = int(np.argmin(sub))
+        i, j = divmod(k, len(index))
+        if sub[i, j] < self.supervised_gap:
+            self.supervised_gap = float(sub[i, j])
+            self.supervised_closest = {"t": round(self.t, 3), "between": sorted((names[index[i]], names[index[j]]))}
 
     def _describe(self, contact: tuple[str, str]) -> dict[str, Any]:
         """A contact as the report keeps it: when, who with what, where each robot was and in which mode."""
@@ -310,6 +329,8 @@ class Metrics:
         out: dict[str, Any] = {"min_separation_m": _finite(min(self.separation.values(), default=math.inf)),
                                "collisions": self.contacts_begun,
                                "contacts": self.contact_log,
+                               "min_separation_supervised_m": _finite(self.supervised_gap),
+                               "closest_supervised": self.supervised_closest,
                                "injected": [a for a in self.seen_added if a["id"] not in self._scheduled]}
         if self.group_errors:
             out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}

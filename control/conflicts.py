@@ -68,6 +68,7 @@ __all__ = [
     "SAFETY_RADIUS",
     "authorise",
     "parked_on",
+    "progress_time",
     "Conflict",
     "Grant",
     "Resolution",
@@ -390,6 +391,24 @@ def authorise(
         min_speed
     )
     return grant
+
+
+def progress_time(trajectory: Trajectory, xy: ArrayLike, t: float, slack: float = 0.05) -> float:
+    """Where along ``trajectory`` a robot that is at ``xy`` at time ``t`` is, as the trajectory's time ``tau``.
+
+    ``tau`` is the latest sample time ``<= t`` whose position is within ``slack`` of the nearest one
+    (a robot waiting for a delayed start is nearest to every sample before it: it is on time).
+    ``t - tau > 0`` is how late it is: a robot braked or held back by its reference (which waits for
+    it) follows the same path later than granted, and a supervisor that assumed the schedule would
+    authorise others against where it is not. Before the trajectory starts, ``t``.
+    """
+    past = trajectory.t <= t
+    if not past.any():
+        return float(t)
+    x, y = (float(c) for c in np.asarray(xy, dtype=float)[:2])
+    d = np.hypot(trajectory.x[past] - x, trajectory.y[past] - y)
+    k = int(np.flatnonzero(d <= d.min() + slack)[-1])
+    return float(trajectory.t[past][k])
 
 
 def parked_on(

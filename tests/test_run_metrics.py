@@ -219,3 +219,16 @@ def test_people_count_in_clearance_and_collisions_where_the_poses_say_they_are()
     m.on_message(wkeys.poses("r"), json.dumps(message).encode())
     assert m.clearance["robot-1"] == pytest.approx(0.4 - person.radius - 0.25)
     assert m.run_wide()["contacts"][0]["between"] == ["robot-1", "obstacle 'person-1'"]
+
+
+def test_supervised_separation_counts_only_robots_both_tracking_authorised_paths():
+    m = Metrics(load("distributed").scenario, "r")
+    for robot, mode in (("robot-1", "tracking"), ("robot-2", "tracking"), ("robot-3", "avoidance")):
+        m.on_message(wkeys.mode("r", robot), json.dumps({"mode": mode}).encode())
+    m.on_message(wkeys.poses("r"), poses(3.0, **{"robot-1": (0, 0), "robot-2": (2, 0), "robot-3": (2.5, 0)}))
+    run = m.run_wide()
+    radius = m.radius["robot-1"]
+    assert run["min_separation_supervised_m"] == pytest.approx(2.0 - 2 * radius)  # not robot-3's 0.5 m
+    assert run["closest_supervised"] == {"t": 3.0, "between": ["robot-1", "robot-2"]}
+    assert run["min_separation_m"] == pytest.approx(0.5 - 2 * radius)
+    assert Metrics(load("distributed").scenario, "r").run_wide()["min_separation_supervised_m"] is None

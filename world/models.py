@@ -85,6 +85,7 @@ class SeenRobot(BaseModel):
     y: float
     radius: float
     distance: float  # centre of the perceiving robot to the nearest point of this one
+    v: float = 0.0  # its forward speed now (0: it stands)
 
 
 class SeenObstacle(BaseModel):

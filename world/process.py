@@ -78,8 +78,9 @@ def perception_json(world: World, i: int) -> bytes:
     s = world.sensing if world.sensing is not None else world.sense()
     ids, rows = world.disc_arrays()
     names, pose, radius = world.names, world.pose, world.radius
+    speed = world.v
     robots = [{"name": names[j], "x": float(pose[j, 0]), "y": float(pose[j, 1]), "radius": float(radius[j]),
-               "distance": float(d)}
+               "distance": float(d), "v": float(speed[j])}
               for j, d in zip(s.robot_other[s.robot_offsets[i]:s.robot_offsets[i + 1]].tolist(),
                               s.robot_distance[s.robot_offsets[i]:s.robot_offsets[i + 1]].tolist())]
     obstacles = []
