@@ -393,14 +393,17 @@ def authorise(
     return grant
 
 
-def progress_time(trajectory: Trajectory, xy: ArrayLike, t: float, slack: float = 0.05) -> float:
+def progress_time(trajectory: Trajectory, xy: ArrayLike, t: float, slack: float = 0.05,
+                  off_path: float = 0.5) -> float:
     """Where along ``trajectory`` a robot that is at ``xy`` at time ``t`` is, as the trajectory's time ``tau``.
 
     ``tau`` is the latest sample time ``<= t`` whose position is within ``slack`` of the nearest one
     (a robot waiting for a delayed start is nearest to every sample before it: it is on time).
     ``t - tau > 0`` is how late it is: a robot braked or held back by its reference (which waits for
     it) follows the same path later than granted, and a supervisor that assumed the schedule would
-    authorise others against where it is not. Before the trajectory starts, ``t``.
+    authorise others against where it is not. ``t`` (on time) before the trajectory starts, at its
+    end (arrived), and for a robot farther than ``off_path`` from it (avoiding something: not
+    following it at all, so not late on it either).
     """
     past = trajectory.t <= t
     if not past.any():
@@ -408,6 +411,8 @@ def progress_time(trajectory: Trajectory, xy: ArrayLike, t: float, slack: float 
     x, y = (float(c) for c in np.asarray(xy, dtype=float)[:2])
     d = np.hypot(trajectory.x[past] - x, trajectory.y[past] - y)
     k = int(np.flatnonzero(d <= d.min() + slack)[-1])
+    if d.min() > off_path or (past.all() and k == len(d) - 1):
+        return float(t)
     return float(trajectory.t[past][k])
 
 

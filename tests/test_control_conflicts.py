@@ -252,3 +252,5 @@ def test_progress_time_says_how_late_a_robot_is_on_its_trajectory():
     assert progress_time(tr, (0.0, 0.0), 1.0) == 1.0  # before its start: on time by definition
     assert progress_time(tr, (0.0, 0.0), 2.0) == pytest.approx(2.0)  # waiting at the start, as granted
     assert progress_time(tr, (0.0, 0.1), 4.0) == pytest.approx(2.0, abs=0.12)  # at the start at 4: 2 s late (to the slack)
+    assert progress_time(tr, (10.0, 0.0), 30.0) == 30.0  # arrived: done, not late
+    assert progress_time(tr, (3.0, 2.0), 7.0) == 7.0  # 2 m off its path (avoiding): not following it
