@@ -187,3 +187,17 @@ def test_robots_seen_standing_are_planned_round_for_that_plan_only():
     assert driver.map.discs == {}  # not remembered: it moves on
     straight = driver.plan((0.0, 0.0, 0.0))
     assert np.abs(straight[:, 1]).max() < 0.1
+
+
+def test_a_delayed_start_comes_even_with_a_robot_close_ahead():
+    """Before its start the reference stands still: the clock must run all the same (braked, it did not,
+    and the robot waited for ever); from the start on, the robot close ahead brakes it (then stuck_for)."""
+    driver = TrackingDriver((10.0, 0.0), Map.from_config({"bounds": [-2, -5, 12, 5]}), radius=0.25)
+    driver.authorised(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0, start=2.0)
+    world = World(sensor_range=2.0)
+    world.add_robot("r", 0.0, 0.0, 0.0, 0.25)
+    world.add_robot("ahead", 0.55, 0.0, 0.0, 0.25)  # 0.05 m gap, straight ahead
+    world.sense()
+    for k in range(60):
+        driver.command(Perception.model_validate_json(perception_json(world, 0)).model_copy(update={"t": k * DT}))
+    assert driver.tau >= 2.0 and driver.controller != "waiting" and driver.stuck_for > 0.5

@@ -207,7 +207,9 @@ class TrackingDriver:
             pose_r = self.trajectory.at(tau)[0]
             lag = float(np.hypot(pose_r[0] - p.x, pose_r[1] - p.y))
             rate = brake * (1.0 - float(np.clip((lag - self.lag) / self.lag, 0.0, 1.0)))
-            tau += rate * max(p.t - self._last_t, 0.0)
+            # Waiting for a delayed start, the clock runs whatever is near: the reference stands still
+            # anyway, and a robot braked then would wait for ever (its start never comes).
+            tau += (1.0 if tau < self.trajectory.t[0] else rate) * max(p.t - self._last_t, 0.0)
         else:
             rate = brake
         dt = 0.0 if self._last_t is None else max(p.t - self._last_t, 0.0)
