@@ -60,9 +60,11 @@ from control.planning import path_length, time_parameterise
 from control.tracking import Trajectory
 
 SAFETY_RADIUS = 0.7
+"""Thesis safety radius around each robot [m]; discs conflict below ``2 * SAFETY_RADIUS``."""
 SLOWEST = 0.25
 """Below this fraction of ``v_max`` a slowed start is weighed against delayed ones (earliest arrival wins)."""
-"""Thesis safety radius around each robot [m]; discs conflict below ``2 * SAFETY_RADIUS``."""
+LEAVING_SLACK = 0.15
+"""How much closer than it starts a robot already too close to a parked one may come on its way out [m]."""
 
 __all__ = [
     "SAFETY_RADIUS",
@@ -365,7 +367,8 @@ def authorise(
     **Moving away is always allowed.** A robot that already stands within ``2r`` of one that has
     arrived (``t[-1] <= 0``: parked for good; it got there unsupervised, avoiding something) could
     otherwise never be authorised again: every path starts in conflict. Against such a parked robot
-    the requirement is to get no closer than it starts (to the sampling margin) instead of ``2r``.
+    the requirement is to get no closer than it starts (less :data:`LEAVING_SLACK`: a grid planner's
+    path out wiggles by a fraction of its cell) instead of ``2r``.
     """
     pts = np.asarray(path, dtype=float)[:, :2]
     V = max([float(v_max)] + [float(np.max(tr.v)) for tr in granted])
@@ -385,7 +388,7 @@ def authorise(
         if float(tr.t[-1]) <= 0.0:
             start_distance = float(np.hypot(pts[0, 0] - tr.x[-1], pts[0, 1] - tr.y[-1]))
             if start_distance < limit + margin:
-                floors[g] = start_distance - 1e-9
+                floors[g] = start_distance - LEAVING_SLACK
     grant, _ = _grant(
         len(granted), pts, float(v_max), near, step, limit, margin, levels, speed_tolerance, delay_step, floors,
         min_speed
@@ -462,7 +465,7 @@ def parked_on(
     extra = 0.05 * safety_radius if margin is None else margin
     limit = 2.0 * safety_radius + extra
     start = np.linalg.norm(ends - pts[0], axis=1)
-    leaving = (start < limit) & (d >= start - 1e-9)
+    leaving = (start < limit) & (d >= start - LEAVING_SLACK)
     return [int(k) for k in np.flatnonzero((d < limit) & ~leaving)]
 
 

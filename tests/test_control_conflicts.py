@@ -263,3 +263,12 @@ def test_progress_time_between_the_vertices_of_a_trajectory_sampled_at_its_verti
     tr = time_parameterise(np.array([[0.0, 0.0], [20.0, 0.0]]), 1.0, ds=20.0)
     assert len(tr.t) == 2
     assert progress_time(tr, (13.0, 0.1), 17.0) == pytest.approx(13.0)  # 4 s late, mid-segment
+
+
+def test_a_robot_leaving_a_parked_one_may_wiggle_a_little_closer_first():
+    from control.conflicts import LEAVING_SLACK
+
+    parked = _shifted(time_parameterise(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0), -100.0)  # at (10, 0)
+    wiggle = np.array([[11.0, 0.0], [10.95, -0.2], [11.0, -3.0]])  # 0.98 m at its nearest, then away
+    assert 1.0 - LEAVING_SLACK < 0.98
+    assert authorise(wiggle, 1.0, [parked]).status == "granted" and parked_on(wiggle, [parked]) == []
