@@ -70,7 +70,6 @@ __all__ = [
     "SAFETY_RADIUS",
     "authorise",
     "parked_on",
-    "progress_time",
     "Conflict",
     "Grant",
     "Resolution",
@@ -394,40 +393,6 @@ def authorise(
         min_speed
     )
     return grant
-
-
-def progress_time(trajectory: Trajectory, xy: ArrayLike, t: float, slack: float = 0.05,
-                  off_path: float = 0.5) -> float:
-    """Where along ``trajectory`` a robot that is at ``xy`` at time ``t`` is, as the trajectory's time ``tau``.
-
-    ``tau`` is the latest time ``<= t`` at which the trajectory passes within ``slack`` of its nearest point
-    (a robot waiting for a delayed start is nearest to every sample before it: it is on time).
-    ``t - tau > 0`` is how late it is: a robot braked or held back by its reference (which waits for
-    it) follows the same path later than granted, and a supervisor that assumed the schedule would
-    authorise others against where it is not. ``t`` (on time) before the trajectory starts, at its
-    end (arrived), and for a robot farther than ``off_path`` from it (avoiding something: not
-    following it at all, so not late on it either).
-    """
-    T, X, Y = trajectory.t, trajectory.x, trajectory.y
-    if t < T[0]:
-        return float(t)
-    q = np.asarray(xy, dtype=float)[:2]
-    # The nearest point of every segment between samples (a granted trajectory may be sampled at its
-    # vertices only), and the time the trajectory passes there; the ones not yet due are left out.
-    a = np.column_stack([X, Y])
-    b = np.vstack([a[1:], a[-1:]])
-    ab = b - a
-    u = np.clip(((q - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0.0, 1.0)
-    d = np.hypot(*(a + u[:, None] * ab - q).T)
-    when = T + u * (np.append(T[1:], T[-1]) - T)
-    due = when <= t
-    d, when = d[due], when[due]
-    if d.min() > off_path:
-        return float(t)
-    k = int(np.flatnonzero(d <= d.min() + slack)[-1])
-    if when[k] >= T[-1]:  # at the end: arrived
-        return float(t)
-    return float(when[k])
 
 
 def parked_on(

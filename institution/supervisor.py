@@ -22,8 +22,6 @@ where it is (the Supervisor follows ``world/poses``): e.g. one still waiting at 
 robots that stand in each other's way (A refused for B, B for A; or round a longer cycle) would
 wait for ever: a robot standing there because it waits for the requester is not in its way, so
 the first of them to ask again goes (the wait-for graph of the refusals is broken there).
-Authorised paths are checked against where their robots are: a robot behind its schedule (braked,
-waiting for a robot ahead) has its path re-timed, later by as much (:func:`control.conflicts.progress_time`).
 Every answer is in the report's ``authorisations``; the conflicts found (the thesis' yellow zones)
 are published on ``world/conflicts`` for the recording and the picture.
 
@@ -46,7 +44,7 @@ import numpy as np
 from agents import Agent, Message, OneShotBehaviour, TickerBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, Refuse, request, subscribe
-from control.conflicts import Grant, authorise, parked_on, progress_time
+from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
@@ -120,7 +118,6 @@ class Supervisor(Agent):
         robot, t = message.sender, content.t
         if self.distribution is None or robot not in {p.agent for p in self.distribution.assignment}:
             raise Refuse(f"{robot} plays no role in the organisation: the Supervisor authorises its members' paths")
-        self._retime(t)
         others = [(name, _shifted(tr, -t)) for name, tr in self.paths.items() if name != robot]
         points = np.array(content.points)
         # Where robots will stand for good (authorised ones at their goals), and where robots with no
@@ -160,17 +157,6 @@ class Supervisor(Agent):
         # hundreds of kB and path requests come several a second (it is in every later report).
         return PathGrant(status=grant.status, speed=grant.speed, delay=grant.delay, conflicts=zones,
                          blocked_by=blocked)
-
-    def _retime(self, t: float, late_after: float = 0.25) -> None:
-        """Put every authorised path on its robot's actual schedule (``world/poses``): one that is more than
-        ``late_after`` s behind its grant (braked, held by its reference) now follows it that much later."""
-        for name, tr in self.paths.items():
-            where = self.standing.get(name)
-            if where is None:
-                continue
-            late = t - progress_time(tr, where, t)
-            if late > late_after:
-                self.paths[name] = _shifted(tr, late)
 
     def _waits_for(self, robot: str, other: str) -> bool:
         """Whether ``robot`` was refused last because of robots standing in its way, ``other`` among them

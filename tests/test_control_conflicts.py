@@ -243,28 +243,6 @@ def test_the_on_line_supervisor_never_grants_a_crawl():
     assert _largest_free_speed(OnlyACrawlIsFree(), 1.0, [0.0, 13.5, 27.0], 20, 1e-3, 1.4, min_speed=0.25) is None
 
 
-def test_progress_time_says_how_late_a_robot_is_on_its_trajectory():
-    from control.conflicts import progress_time
-
-    tr = time_parameterise(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0, t0=2.0)  # starts at t = 2, 1 m/s
-    assert progress_time(tr, (5.0, 0.0), 7.0) == pytest.approx(7.0, abs=0.05)  # on time
-    assert progress_time(tr, (3.0, 0.0), 7.0) == pytest.approx(5.0, abs=0.05)  # 2 s late
-    assert progress_time(tr, (0.0, 0.0), 1.0) == 1.0  # before its start: on time by definition
-    assert progress_time(tr, (0.0, 0.0), 2.0) == pytest.approx(2.0)  # waiting at the start, as granted
-    assert progress_time(tr, (0.0, 0.1), 4.0) == pytest.approx(2.0, abs=0.12)  # at the start at 4: 2 s late (to the slack)
-    assert progress_time(tr, (10.0, 0.0), 30.0) == 30.0  # arrived: done, not late
-    assert progress_time(tr, (3.0, 2.0), 7.0) == 7.0  # 2 m off its path (avoiding): not following it
-
-
-def test_progress_time_between_the_vertices_of_a_trajectory_sampled_at_its_vertices_only():
-    from control.conflicts import progress_time
-
-    # What the Supervisor keeps: constant speed, samples at the vertices (here 0 and 20 m, t = 0 and 20).
-    tr = time_parameterise(np.array([[0.0, 0.0], [20.0, 0.0]]), 1.0, ds=20.0)
-    assert len(tr.t) == 2
-    assert progress_time(tr, (13.0, 0.1), 17.0) == pytest.approx(13.0)  # 4 s late, mid-segment
-
-
 def test_a_robot_leaving_a_parked_one_may_wiggle_a_little_closer_first():
     from control.conflicts import LEAVING_SLACK
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 from contextlib import AsyncExitStack
 
-import numpy as np
 import pytest
 
 from agents import Agent, Performative
@@ -153,16 +152,3 @@ def test_the_supervisor_breaks_cycles_of_robots_standing_in_each_others_way():
     assert s._waits_for("B", "A") and s._waits_for("C", "A")  # B waits for C, who waits for A
     assert not s._waits_for("E", "D")  # E waits for nobody: D must go round it
     assert not s._waits_for("D", "A")
-
-
-def test_the_supervisor_puts_authorised_paths_on_their_robots_actual_schedule():
-    from control.planning import time_parameterise
-    from institution.supervisor import Supervisor
-
-    s = Supervisor("supervisor", "r")
-    granted = time_parameterise(np.array([[0.0, 0.0], [10.0, 0.0]]), 1.0, t0=0.0)
-    s.paths = {"late": granted, "on-time": granted}
-    s.standing = {"late": (2.0, 0.0), "on-time": (6.0, 0.0)}  # at t = 6: 4 s behind, and on time
-    s._retime(6.0)
-    assert s.paths["late"].t[0] == pytest.approx(4.0, abs=0.06)  # it follows the same path 4 s later
-    assert s.paths["on-time"] is granted

@@ -179,16 +179,6 @@ def test_a_robot_closer_to_a_learnt_obstacle_than_its_margin_still_plans_away_fr
     assert np.allclose(path[-1], [10, 0]) and np.hypot(dense[:, 0] - 3.0, dense[:, 1]).min() >= 0.82 - 0.02
 
 
-def test_robots_seen_standing_are_planned_round_for_that_plan_only():
-    driver = TrackingDriver((10.0, 0.0), Map.from_config({"bounds": [-2, -5, 12, 5]}), radius=0.25, clearance=0.3)
-    path = driver.plan((0.0, 0.0, 0.0), standing=[(5.0, 0.0, 0.25)])
-    dense = np.concatenate([np.linspace(a, b, 20) for a, b in zip(path[:-1], path[1:])])
-    assert np.hypot(dense[:, 0] - 5.0, dense[:, 1]).min() >= 0.25 + 0.25 + 0.1 + 0.3 - 0.05
-    assert driver.map.discs == {}  # not remembered: it moves on
-    straight = driver.plan((0.0, 0.0, 0.0))
-    assert np.abs(straight[:, 1]).max() < 0.1
-
-
 def test_a_delayed_start_comes_even_with_a_robot_close_ahead():
     """Before its start the reference stands still: the clock must run all the same (braked, it did not,
     and the robot waited for ever); from the start on, the robot close ahead brakes it (then stuck_for)."""

@@ -263,8 +263,7 @@ class RobotAgent(OrgMember):
     async def _plan_from(self, p: WorldPerception) -> bool:
         """t1-t2 in a thread (the drive loop goes on); no path: said on the errors key, retried later."""
         try:
-            standing = [(r.x, r.y, r.radius) for r in p.robots if abs(r.v) < 0.05]
-            self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta), standing)
+            self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
         except NoPath as exc:
             self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
             self.retry_at = p.t + RETRY_S

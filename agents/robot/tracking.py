@@ -29,12 +29,8 @@ from control.planning import NoPath, plan_navigation_function, time_parameterise
 from control.potential import pursuit_command
 from control.selection import ActionSelector, Perception, Selection, SelectionParams
 from control.tracking import KanayamaGains, Trajectory, kanayama
-from control.unicycle import UnicycleLimits, heading_control
+from control.unicycle import UnicycleLimits
 from world.models import Perception as WorldPerception
-
-
-#: What a robot seen standing is grown by for planning round it [m] (beyond both radii and the clearance).
-STANDING_MARGIN = 0.1
 
 
 @dataclass
@@ -54,13 +50,12 @@ class Map:
                    {w["id"]: (float(w["x0"]), float(w["y0"]), float(w["x1"]), float(w["y1"]))
                     for w in config.get("walls", [])})
 
-    def obstacles(self, around: tuple[float, float] | None = None, keep_out: float = 0.0,
-                  extra: list[tuple[float, float, float]] = ()) -> list[Obstacle]:
-        """The map's obstacles and ``extra`` discs; a disc within ``keep_out`` of the point ``around`` (the
-        robot, its radius plus the planner's clearance) is shrunk to leave it just outside: a robot that
-        avoided a pallet stands closer to it than the margin it was learnt with, and could not plan out."""
+    def obstacles(self, around: tuple[float, float] | None = None, keep_out: float = 0.0) -> list[Obstacle]:
+        """The map's obstacles; a disc within ``keep_out`` of the point ``around`` (the robot, its radius
+        plus the planner's clearance) is shrunk to leave it just outside: a robot that avoided a pallet
+        stands closer to it than the margin it was learnt with, and could not plan out of it."""
         discs = []
-        for x, y, r in [*self.discs.values(), *extra]:
+        for x, y, r in self.discs.values():
             if around is not None:
                 r = min(r, max(math.hypot(around[0] - x, around[1] - y) - keep_out - 0.01, 0.01))
             discs.append(Disc(x, y, r))
@@ -99,13 +94,11 @@ class TrackingDriver:
 
     # -- t1, t2: planning ------------------------------------------------------------------------
 
-    def plan(self, pose: tuple[float, float, float], standing: list[tuple[float, float, float]] = ()) -> np.ndarray:
+    def plan(self, pose: tuple[float, float, float]) -> np.ndarray:
         """A collision-free polyline ``(N, 2)`` from ``pose`` to the goal on the map; :class:`NoPath` if none.
 
         Clearance ``c`` is tried as configured, then smaller (a robot that just avoided an obstacle
-        may be closer to it than ``R + c``). ``standing``: robots ``(x, y, radius)`` it sees standing,
-        planned around for this plan only (they move on; a path through one cannot be followed now)."""
-        around = [(x, y, r + STANDING_MARGIN) for x, y, r in standing]
+        may be closer to it than ``R + c``)."""
         if self.goal is None:
             raise NoPath("the robot has no goal")
         start = np.array([pose[0], pose[1], pose[2]])
@@ -115,7 +108,7 @@ class TrackingDriver:
             try:
                 # obstacle_weight > 0 keeps paths mid-aisle, but then they pass by the docks where robots
                 # wait, and the Supervisor refuses them (measured in the warehouse): off by default.
-                obstacles = self.map.obstacles(around=(pose[0], pose[1]), keep_out=self.radius + c, extra=around)
+                obstacles = self.map.obstacles(around=(pose[0], pose[1]), keep_out=self.radius + c)
                 result = plan_navigation_function(start, goal, obstacles, self.radius, c,
                                                   resolution=self.resolution, bounds=self.map.bounds,
                                                   obstacle_weight=self.obstacle_weight, influence=1.0)
@@ -223,16 +216,10 @@ class TrackingDriver:
             if tau < self.trajectory.t[0]:
                 self.controller = "waiting"  # a delayed start: hold the start pose
                 v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
-            elif rate < 0.5:
-                # Held by a robot close ahead, or far behind a reference that waits for it: with v_r ~ 0
-                # Kanayama's omega is ~ 0 (and a reference abeam gives e_x ~ 0 too), so it would stand
-                # for ever. Head for the reference point instead (its heading when that is where the
-                # robot is): turning on the spot is free, and facing away from the robot ahead frees it.
-                dx, dy = pose_r[0] - p.x, pose_r[1] - p.y
-                far = math.hypot(dx, dy) > 0.1
-                heading = math.atan2(dy, dx) if far else float(pose_r[2])
-                speed = min(math.hypot(dx, dy), self.limits.v_max) if far else 0.0
-                v, w = heading_control(pose, heading, speed, self.limits)
+            elif rate < 0.5 and brake > 0.5:
+                # Far behind a reference that waits for it: with v_r ~ 0 Kanayama's omega is ~ 0, and a
+                # reference abeam gives e_x ~ 0 too, so it would stand for ever; go to the point instead.
+                v, w = pursuit_command(pose, pose_r[:2], np.zeros(2), self.limits)
             else:
                 v, w = kanayama(pose, pose_r, v_r * rate, omega_r * rate, self.gains, self.limits)
         return float(v) * brake, float(w)
@@ -249,12 +236,10 @@ def _bearing(p: WorldPerception, x: float, y: float) -> float:
 
 
 def _brake(p: WorldPerception, radius: float, distance: float = 0.5) -> float:
-    """Speed factor in ``[0, 1]``: 0 when another robot ahead (within 60 degrees of the heading) is within
-    0.1 m (gap), 1 beyond ``distance``. One further to the side is passed, not followed: driving on brings
-    it closer at under half the speed, and the collision guard keeps the discs apart anyway."""
+    """Speed factor in ``[0, 1]``: 0 when another robot ahead is within 0.1 m (gap), 1 beyond ``distance``."""
     factor = 1.0
     for r in p.robots:
-        if abs(_bearing(p, r.x, r.y)) < math.pi / 3:
+        if abs(_bearing(p, r.x, r.y)) < math.pi / 2:
             gap = r.distance - radius
             factor = min(factor, float(np.clip((gap - 0.1) / (distance - 0.1), 0.0, 1.0)))
     return factor
