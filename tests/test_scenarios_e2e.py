@@ -54,6 +54,7 @@ def test_scenario_runs_end_to_end(name, tmp_path, run_id):
         assert any(a["status"] in {"slowed", "delayed"} and a["conflicts"] for a in authorisations), authorisations
         centre_gap = min(r["min_separation_m"] for r in robots.values()) + 2 * max(r.radius for r in s.robots)
         assert centre_gap >= SAFETY_RADIUS
+        assert report["min_separation_supervised_m"] + 2 * max(r.radius for r in s.robots) >= SAFETY_RADIUS
     if name in FORMATIONS:
         followers = [r.name for r in s.robots if r.group is not None and not r.leader]
         for f in followers:  # near their slots on average; the run ends when the leader arrives (the spec)
@@ -79,10 +80,11 @@ def test_warehouse_runs_end_to_end(tmp_path, run_id):
     assert len(report["robots"]) == len(s.robots) >= 20
     assert all(r["reached_goal"] for r in report["robots"].values())
     assert report["collisions"] == 0, report["contacts"]
-    # Between robots both tracking authorised paths the report measures the separation too, but here it
-    # is not asserted: a robot slowed after its grant (braked behind another, by a person who waits)
-    # falls behind the schedule the later grants assumed, until it asks again (the note).
-    assert report["min_separation_supervised_m"] is not None
+    # Where the Supervisor granted the paths (both robots tracking them) the centres stay the safety
+    # radius apart, even when one fell behind the schedule the later grants assumed (braked behind
+    # another, by a person who waits): the robot on time waits for it (agents.robot.guard).
+    radius = max(r.radius for r in s.robots)
+    assert report["min_separation_supervised_m"] + 2 * radius >= SAFETY_RADIUS, report["closest_supervised"]
     authorisations = report["institution"]["authorisations"]
     assert sum(a["status"] in {"slowed", "delayed"} for a in authorisations) >= 3
     assert any(a["blocked_by"] for a in authorisations)  # planned round robots standing in the way

@@ -39,11 +39,13 @@ it with Kanayama's law. After ``oAN`` / ``replanned`` it plans again from where 
 on its map, and asks again (t7; ``replan: true``).
 
 **Collision guard.** Whatever controller drives, the speed it commands last passes
-:func:`control.safety.admissible_speed` against what the robot perceives: it is lowered (never
-steered) so that the robot ends no closer than a few centimetres to a wall, an obstacle or a
-person (their velocity extrapolated), 0.12 m to another robot, unless it moves away. The
-organisation's plans and the reactive controllers keep far wider margins; the guard is for what
-they cannot see coming (a limit cycle round a person, with a rack behind).
+:mod:`agents.robot.guard` against what the robot perceives: it is lowered (never steered) so
+that the robot ends no closer than a few centimetres to a wall, an obstacle or a person (their
+velocity extrapolated), 0.12 m to another robot, unless it moves away; on a path the Supervisor
+authorised, the safety radius between its centre and any other robot's (one that fell behind its
+schedule is waited for). The organisation's plans and the reactive controllers keep far wider
+margins; the guard is for what they cannot see coming (a limit cycle round a person, with a rack
+behind).
 
 **Lock-step.** The world publishes ``world/perception/<robot>`` after every step; the robot answers
 each with exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>``. While it deliberates
@@ -70,11 +72,12 @@ from agents.behaviours import CyclicBehaviour, OneShotBehaviour
 from agents.protocols import ProtocolError, request
 from agents.robot.follower import FollowerDriver
 from agents.robot.formation import FormationMember
+from agents.robot.guard import guarded_speed
 from agents.robot.reactive import ReactiveDriver
 from agents.robot.tracking import Map, TrackingDriver
 from agents.robot.transitions import Transitions, mode_of
+from control.conflicts import SAFETY_RADIUS
 from control.planning import NoPath
-from control.safety import admissible_speed
 from institution.member import OrgMember
 from institution.ontology import (
     ObligationOrder,
@@ -88,11 +91,6 @@ from world.models import Perception as WorldPerception
 
 #: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
 RETRY_S = 2.0
-#: The collision guard (:meth:`RobotAgent._guard`): the gap kept to obstacles and walls, the gap kept to
-#: other robots (> 2 v_max dt: both may move a step, 0.1 m at 1 m/s and 20 Hz) and its look-ahead [s].
-GUARD_GAP = 0.05
-GUARD_ROBOT_GAP = 0.12
-GUARD_HORIZON_S = 0.1
 
 
 class RobotAgent(OrgMember):
@@ -113,6 +111,7 @@ class RobotAgent(OrgMember):
         self.reactive_since: float | None = None
         self.mode_timeout = float(c.get("mode_timeout", 15.0))  # wall s for the missions a transition brings
         self.v_max = float(c.get("v_max", 1.0))
+        self.safety_radius = float(c.get("safety_radius", SAFETY_RADIUS))
         radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
         tolerance = float(c.get("goal_tolerance", 0.3))
         avoid = {k: float(c[k]) for k in ("danger_distance", "clear_distance") if k in c}
@@ -319,17 +318,15 @@ class RobotAgent(OrgMember):
         return v, omega
 
     def _guard(self, p: WorldPerception, v: float) -> float:
-        """The last word on the speed, whatever controller drives (:func:`control.safety.admissible_speed`):
-        never closer than ``GUARD_GAP`` to what it sees, unless it moves away; robots, whose motion is not
-        perceived, get ``GUARD_ROBOT_GAP`` (more than both moving one step)."""
-        if v == 0.0 or not (p.obstacles or p.robots or p.walls):
-            return v
-        discs = [(o.x, o.y, o.radius) for o in p.obstacles] + [(r.x, r.y, r.radius) for r in p.robots]
-        velocities = [(o.vx, o.vy) for o in p.obstacles] + [(0.0, 0.0)] * len(p.robots)
-        gaps = [GUARD_GAP] * len(p.obstacles) + [GUARD_ROBOT_GAP] * len(p.robots)
-        return admissible_speed((p.x, p.y, p.theta), v, radius=self.tracking.radius, horizon=GUARD_HORIZON_S,
-                                min_gap=GUARD_GAP, discs=discs, disc_velocities=velocities, disc_gaps=gaps,
-                                walls=[(w.x, w.y) for w in p.walls])
+        """The collision guard's speed (:mod:`agents.robot.guard`): on an authorised path, the safety radius
+        to other robots; else the guard's small gaps."""
+        return guarded_speed(p, v, radius=self.tracking.radius, supervised=self.supervised,
+                             safety_radius=self.safety_radius)
+
+    @property
+    def supervised(self) -> bool:
+        """Driving a path the Supervisor authorised (tracking mode, a granted trajectory)."""
+        return self.mode == "tracking" and self.tracking.trajectory is not None
 
     def _held(self, p: WorldPerception, v: float, safe: float) -> None:
         """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
