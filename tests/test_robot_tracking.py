@@ -94,6 +94,9 @@ def test_robots_that_will_stand_on_the_path_are_planned_around():
     driver = _driver(clearance=0.3)
     assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == ["robot-9"]
     assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == []  # already on the map
+    # Somewhere else now (it stood in the way, now it stands at its goal): new to the plan again.
+    assert driver.avoid_parked([("robot-9", 7.0, 0.5, False)]) == ["robot-9"]
+    assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == ["robot-9"]
     path = driver.plan((0.0, 0.0, 0.0))
     assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
     driver.forget_parked()

@@ -131,8 +131,10 @@ class TrackingDriver:
                      safety_radius: float = 0.7, contact_radius: float = 0.45) -> list[str]:
         """Put robots that stand in the way (the Supervisor's ``blocked_by``) on the map, as discs that keep
         the centres ``2 r`` apart (``2 contact_radius`` from one only standing for now, e.g. at its start)
-        once the planner adds ``R + c``; returns the robots new to it. A disc the robot is already in is
-        left out (it could not plan out of it; the Supervisor still checks the timing)."""
+        once the planner adds ``R + c``; returns the robots new to it or somewhere new (the one that stood
+        in the way on its way now stands at its goal: the old plan goes round where it was, not where it
+        is). A disc the robot is already in is left out (it could not plan out of it; the Supervisor
+        still checks the timing)."""
         new = []
         for robot, x, y, standing in parked:
             key = f"parked:{robot}"
@@ -140,7 +142,7 @@ class TrackingDriver:
             radius = max(0.05, 2 * (contact_radius if standing else safety_radius) + 0.1 - self.radius - self.clearance)
             if pose is not None and math.hypot(pose[0] - x, pose[1] - y) < radius + self.radius + self.clearance:
                 continue
-            if key not in self.map.discs:
+            if self.map.discs.get(key) != (x, y, radius):
                 new.append(robot)
             self.map.discs[key] = (x, y, radius)
         return new
