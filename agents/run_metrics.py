@@ -26,8 +26,11 @@ Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the r
 ``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
 ``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode),
 ``min_separation_supervised_m`` (the smallest gap between two robots while both were ``tracking``
-a path the Supervisor authorised; ``null`` if that never happened) with ``closest_supervised``
-(``{"t", "between"}``, when and who), ``injected`` (every ``obstacles/add`` seen from
+a path the Supervisor authorised, counted from when their centres were the safety radius apart: a
+pair already closer when the second path was granted, e.g. one granted a path out of where it
+avoided the other, is counted once apart; ``null`` if that never happened) with ``closest_supervised``
+(``{"t", "between"}``, when and who) and ``supervised_started_close`` (how many times such a pair
+began closer), ``injected`` (every ``obstacles/add`` seen from
 another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]``, ``t`` the simulated
 time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
 ``{"mean", "max"}`` over every sample of the group.
@@ -46,6 +49,7 @@ import numpy as np
 from pydantic import BaseModel, ValidationError, model_validator
 
 from agents.keys import run_prefix
+from control.conflicts import SAFETY_RADIUS
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
 from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
@@ -95,6 +99,10 @@ class Metrics:
         self.contacts_begun = 0
         self.in_contact: set[tuple[str, str]] = set()
         self.supervised_gap = math.inf  # see _supervised
+        self.index = {n: i for i, n in enumerate(names)}
+        self.both_tracking = np.zeros((len(names), len(names)), dtype=bool)  # pairs, at the last poses
+        self.counted = np.zeros((len(names), len(names)), dtype=bool)  # pairs whose gap counts (_supervised)
+        self.started_close = 0
         self.supervised_closest: dict[str, Any] | None = None
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
@@ -202,7 +210,7 @@ class Metrics:
             nearest = pair.min(axis=1)
             for i, name in enumerate(names):
                 self.separation[name] = min(self.separation[name], float(nearest[i]))
-            self._supervised(names, pair)
+            self._supervised(names, pair, radii)
             for i, j in zip(*np.nonzero(np.triu(pair < 0, k=1))):
                 contacts.add(tuple(sorted((names[i], names[j]))))  # type: ignore[arg-type]
         for contact in contacts - self.in_contact:
@@ -214,18 +222,24 @@ class Metrics:
                     self.collisions[name] += 1
         self.in_contact = contacts
 
-    def _supervised(self, names: list[str], pair: np.ndarray) -> None:
-        """The smallest gap between two robots while both track a path the Supervisor authorised."""
+    def _supervised(self, names: list[str], pair: np.ndarray, radii: np.ndarray) -> None:
+        """The smallest gap between two robots while both track a path the Supervisor authorised, once
+        their centres have been ``SAFETY_RADIUS`` apart (what the Supervisor's schedule can keep)."""
+        at = np.ix_([self.index[n] for n in names], [self.index[n] for n in names])
         on = np.array([self.modes.get(n) == "tracking" for n in names])
-        if on.sum() < 2:
+        both = on[:, None] & on[None, :]
+        np.fill_diagonal(both, False)
+        apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS
+        self.started_close += int(np.triu(both & ~self.both_tracking[at] & ~apart, k=1).sum())
+        counted = both & (self.counted[at] | apart)
+        self.both_tracking[at], self.counted[at] = both, counted
+        if not counted.any():
             return
-        index = np.flatnonzero(on)
-        sub = pair[np.ix_(index, index)]
-        k = int(np.argmin(sub))
-        i, j = divmod(k, len(index))
-        if sub[i, j] < self.supervised_gap:
-            self.supervised_gap = float(sub[i, j])
-            self.supervised_closest = {"t": round(self.t, 3), "between": sorted((names[index[i]], names[index[j]]))}
+        gaps = np.where(counted, pair, np.inf)
+        i, j = divmod(int(np.argmin(gaps)), len(names))
+        if gaps[i, j] < self.supervised_gap:
+            self.supervised_gap = float(gaps[i, j])
+            self.supervised_closest = {"t": round(self.t, 3), "between": sorted((names[i], names[j]))}
 
     def _describe(self, contact: tuple[str, str]) -> dict[str, Any]:
         """A contact as the report keeps it: when, who with what, where each robot was and in which mode."""
@@ -331,6 +345,7 @@ class Metrics:
                                "contacts": self.contact_log,
                                "min_separation_supervised_m": _finite(self.supervised_gap),
                                "closest_supervised": self.supervised_closest,
+                               "supervised_started_close": self.started_close,
                                "injected": [a for a in self.seen_added if a["id"] not in self._scheduled]}
         if self.group_errors:
             out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}

@@ -232,3 +232,29 @@ def test_supervised_separation_counts_only_robots_both_tracking_authorised_paths
     assert run["closest_supervised"] == {"t": 3.0, "between": ["robot-1", "robot-2"]}
     assert run["min_separation_m"] == pytest.approx(0.5 - 2 * radius)
     assert Metrics(load("distributed").scenario, "r").run_wide()["min_separation_supervised_m"] is None
+
+
+def test_a_supervised_pair_that_starts_close_counts_once_apart():
+    """Robot-2 granted a path out of where it avoided robot-1 (0.3 m apart): the Supervisor could not keep
+    the safety radius there; from when they are apart, it could, and the gap counts."""
+    m = Metrics(load("distributed").scenario, "r")
+    for robot in ("robot-1", "robot-2"):
+        m.on_message(wkeys.mode("r", robot), json.dumps({"mode": "tracking"}).encode())
+    radius = m.radius["robot-1"]
+    close = 2 * radius + 0.1  # centres: less than the safety radius
+    m.on_message(wkeys.poses("r"), poses(1.0, **{"robot-1": (0, 0), "robot-2": (close, 0)}))
+    m.on_message(wkeys.poses("r"), poses(1.1, **{"robot-1": (0, 0), "robot-2": (close - 0.05, 0)}))
+    assert m.run_wide()["min_separation_supervised_m"] is None
+    assert m.run_wide()["supervised_started_close"] == 1
+    m.on_message(wkeys.poses("r"), poses(2.0, **{"robot-1": (0, 0), "robot-2": (2.0, 0)}))  # apart now
+    m.on_message(wkeys.poses("r"), poses(3.0, **{"robot-1": (0, 0), "robot-2": (1.0, 0)}))  # and back closer
+    run = m.run_wide()
+    assert run["min_separation_supervised_m"] == pytest.approx(1.0 - 2 * radius)
+    assert run["closest_supervised"] == {"t": 3.0, "between": ["robot-1", "robot-2"]}
+    # out of tracking and back in while close: it starts close again, and is not counted until apart
+    m.on_message(wkeys.mode("r", "robot-2"), json.dumps({"mode": "avoidance"}).encode())
+    m.on_message(wkeys.poses("r"), poses(4.0, **{"robot-1": (0, 0), "robot-2": (close, 0)}))
+    m.on_message(wkeys.mode("r", "robot-2"), json.dumps({"mode": "tracking"}).encode())
+    m.on_message(wkeys.poses("r"), poses(5.0, **{"robot-1": (0, 0), "robot-2": (close - 0.1, 0)}))
+    assert m.run_wide()["min_separation_supervised_m"] == pytest.approx(1.0 - 2 * radius)
+    assert m.run_wide()["supervised_started_close"] == 2

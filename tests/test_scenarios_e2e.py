@@ -54,7 +54,9 @@ def test_scenario_runs_end_to_end(name, tmp_path, run_id):
         assert any(a["status"] in {"slowed", "delayed"} and a["conflicts"] for a in authorisations), authorisations
         centre_gap = min(r["min_separation_m"] for r in robots.values()) + 2 * max(r.radius for r in s.robots)
         assert centre_gap >= SAFETY_RADIUS
-        assert report["min_separation_supervised_m"] + 2 * max(r.radius for r in s.robots) >= SAFETY_RADIUS
+    if report["min_separation_supervised_m"] is not None:  # two robots tracking authorised paths at once
+        supervised_gap = report["min_separation_supervised_m"] + 2 * max(r.radius for r in s.robots)
+        assert supervised_gap >= SAFETY_RADIUS, report["closest_supervised"]
     if name in FORMATIONS:
         followers = [r.name for r in s.robots if r.group is not None and not r.leader]
         for f in followers:  # near their slots on average; the run ends when the leader arrives (the spec)
