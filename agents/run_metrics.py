@@ -30,9 +30,11 @@ a path the Supervisor authorised, counted from when their centres were the safet
 pair already closer when the second path was granted, e.g. one granted a path out of where it
 avoided the other, is counted once apart; ``null`` if that never happened) with ``closest_supervised``
 (``{"t", "between"}``, when and who) and ``supervised_started_close`` (how many times such a pair
-began closer), ``injected`` (every ``obstacles/add`` seen from
-another program than the runner: ``[{"id", "t", "x", "y", "radius", "vx", "vy"}]``, ``t`` the simulated
-time it was seen at) and, when a formation published slots, ``formation_error_m`` per group
+began closer), ``injected`` (every ``obstacles/add`` of an obstacle that is not one of the
+scenario's unexpected ones, i.e. put down by another program: ``[{"id", "t", "x", "y", "radius", "vx",
+"vy"}]``, ``t`` the simulated time it was seen at), ``unexpected`` (the scenario's unexpected
+obstacles as the world announced them on ``world/unexpected``: ``[{"id", "t", "cause", "x", "y",
+"radius"}]``, in the order they appeared) and, when a formation published slots, ``formation_error_m`` per group
 ``{"mean", "max"}`` over every sample of the group.
 
 The scenario's moving obstacles (``moving``: people walking their loops) count in clearances and
@@ -52,7 +54,15 @@ from agents.keys import run_prefix
 from control.conflicts import SAFETY_RADIUS
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
-from world.models import Conflicts, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Poses
+from world.models import (
+    Appeared,
+    Conflicts,
+    Mode,
+    ObstacleAdd,
+    ObstacleRemove,
+    PlannedPath,
+    Poses,
+)
 
 #: How many unparsable messages the report keeps (the count is kept for all).
 IGNORED_KEPT = 10
@@ -121,7 +131,8 @@ class Metrics:
         self.messages = 0
         self.ignored_count = 0
         self.ignored: list[dict[str, str]] = []
-        self._scheduled = {u.id for u in scenario.unexpected}  # the runner publishes these itself
+        self._scheduled = {u.id for u in scenario.unexpected}  # the world puts these down itself
+        self.appeared: list[dict[str, Any]] = []  # world/unexpected: when and why each of them appeared
         walls = scenario.all_walls()
         self._walls = np.array([(w.x0, w.y0, w.x1, w.y1) for w in walls], float).reshape(-1, 4)
         self._wall_names = [f"wall {w.id!r}" for w in walls]
@@ -134,13 +145,14 @@ class Metrics:
         self._conflicts = wkeys.conflicts(run_id)
         self._add = wkeys.obstacles_add(run_id)
         self._remove = wkeys.obstacles_remove(run_id)
+        self._unexpected = wkeys.unexpected(run_id)
         self._formation = f"{prefix}/formation/"
 
     def keys(self) -> list[str]:
         """The key expressions to subscribe to for :meth:`on_message`."""
         r = self.run_id
         return [wkeys.poses(r), wkeys.mode(r, None), wkeys.paths(r, None), wkeys.conflicts(r),
-                wkeys.obstacles_add(r), wkeys.obstacles_remove(r), wkeys.formation_slots(r, None)]
+                wkeys.obstacles_add(r), wkeys.obstacles_remove(r), wkeys.unexpected(r), wkeys.formation_slots(r, None)]
 
     # -- input --------------------------------------------------------------------------------------
 
@@ -160,6 +172,8 @@ class Metrics:
                 self.obstacle_added(obstacle)
                 self.seen_added.append({"id": obstacle.id, "t": round(self.t, 6), "x": obstacle.x, "y": obstacle.y,
                                         "radius": obstacle.radius, "vx": obstacle.vx, "vy": obstacle.vy})
+            elif key == self._unexpected:
+                self.appeared.append(Appeared.model_validate_json(payload).model_dump())
             elif key == self._remove:
                 self.added.pop(ObstacleRemove.model_validate_json(payload).id, None)
             elif key.startswith(self._formation) and key.endswith("/slots"):
@@ -346,7 +360,8 @@ class Metrics:
                                "min_separation_supervised_m": _finite(self.supervised_gap),
                                "closest_supervised": self.supervised_closest,
                                "supervised_started_close": self.started_close,
-                               "injected": [a for a in self.seen_added if a["id"] not in self._scheduled]}
+                               "injected": [a for a in self.seen_added if a["id"] not in self._scheduled],
+                               "unexpected": sorted(self.appeared, key=lambda a: a["t"])}
         if self.group_errors:
             out["formation_error_m"] = {g: {"mean": round(sum(e) / len(e), 4), "max": round(max(e), 4)}
                                         for g, e in self.group_errors.items()}

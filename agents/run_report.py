@@ -1,6 +1,6 @@
 """What a run measured, as the report's fields (:func:`measured`): the metrics of the world's keys
 (:class:`agents.run_metrics.Metrics`: ``pose_messages``, ``robots``, ``makespan_s``, the run-wide fields,
-``ignored_messages`` when some did not parse), the unexpected obstacles published, the ACL counts and
+``ignored_messages`` when some did not parse; ``unexpected``, the obstacles the world put down), the ACL counts and
 the institution's part, from the Supervisor's :class:`~institution.ontology.InstitutionReport`.
 
 Institution, top level (:func:`institution_fields`): ``institution`` (the Supervisor's report as it is, or
@@ -17,11 +17,10 @@ from typing import Any
 
 from agents.run_metrics import Metrics
 from agents.run_observer import AclCounter
-from agents.run_unexpected import UnexpectedSchedule
 from institution.ontology import InstitutionReport
 
 
-def measured(metrics: Metrics, schedule: UnexpectedSchedule, acl: AclCounter,
+def measured(metrics: Metrics, acl: AclCounter,
              institution: InstitutionReport | None) -> dict[str, Any]:
     robots = metrics.robots()
     for name, robot in robots.items():
@@ -29,7 +28,7 @@ def measured(metrics: Metrics, schedule: UnexpectedSchedule, acl: AclCounter,
     times = [r["time_to_goal_s"] for r in robots.values() if r["time_to_goal_s"] is not None]
     out: dict[str, Any] = {"pose_messages": metrics.messages, "robots": robots,
                            "makespan_s": max(times) if times and metrics.all_arrived else None,
-                           **metrics.run_wide(), "unexpected": schedule.appeared(), "acl_messages": acl.as_dict(),
+                           **metrics.run_wide(), "acl_messages": acl.as_dict(),
                            **institution_fields(institution)}
     if metrics.ignored_count:
         out["ignored_messages"] = {"count": metrics.ignored_count, "first": metrics.ignored}

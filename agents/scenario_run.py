@@ -9,10 +9,10 @@ Zenoh program), the world (lock-step by default, or real time at a factor; loadi
 :class:`agents.robot.RobotAgent` process per robot. ``out_dir/processes.json`` (``{name: pid}``;
 each pid leads its process group) is written as soon as they are spawned.
 
-The runner itself is on the bus: it watches the world's keys (:class:`agents.run_metrics.Metrics`),
-publishes the scenario's unexpected obstacles when they are due (:mod:`agents.run_unexpected`),
-counts the run's ACL messages and follows the Supervisor's report with an in-process agent,
-``run-observer`` (:mod:`agents.run_observer`).
+The runner itself is on the bus: it watches the world's keys (:class:`agents.run_metrics.Metrics`;
+the world puts the scenario's unexpected obstacles down itself, :mod:`world.unexpected`), counts the
+run's ACL messages and follows the Supervisor's report with an in-process agent, ``run-observer``
+(:mod:`agents.run_observer`).
 
 **Completion**: every robot that must arrive is within the goal tolerance *and* the Supervisor's
 report says ``finished`` (every scene final). The run ends, not completed, with a reason, when: the
@@ -56,12 +56,10 @@ from agents.robot.config import robot_configs
 from agents.run_metrics import Metrics
 from agents.run_observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
 from agents.run_report import measured
-from agents.run_unexpected import UnexpectedSchedule
 from agents.transport import Bus, ZenohOptions
 from institution.ontology import InstitutionReport
 from scenarios import Entry, load
 from scenarios.model import ScenarioError
-from world import keys as wkeys
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -118,7 +116,7 @@ def _finish_report(run: _Run, started: float) -> None:
     report, metrics = run.report, run.metrics
     report["sim_time_s"] = metrics.t
     report["wall_time_s"] = round(time.monotonic() - started, 3)
-    report.update(measured(metrics, run.schedule, run.acl, run.watch_report))
+    report.update(measured(metrics, run.acl, run.watch_report))
     if run.institution_error:
         report["institution_error"] = run.institution_error
     report["recording"] = None if (run.viewer or run.rerun_url) else str(run.out / "run.rrd")
@@ -175,7 +173,6 @@ class _Run:
         self.report, self.on_progress, self.on_listening = report, on_progress, on_listening
         self.group: ProcessGroup = None  # type: ignore[assignment]  # set by run_scenario
         self.metrics = Metrics(entry.scenario, run_id)
-        self.schedule = UnexpectedSchedule(entry.scenario.unexpected, {r.name: r.radius for r in entry.scenario.robots})
         self.acl = AclCounter(run_id)
         self.watch: InstitutionWatch | None = None
         self.institution_error: str | None = None
@@ -329,11 +326,6 @@ class _Run:
         if not key:
             return  # the institution's report changed: the loop looks at it
         self.metrics.on_message(key, payload)
-        if key == self.metrics.poses_key and self.bus is not None:
-            for unexpected, _cause in self.schedule.due(self.metrics.t, self.metrics.last):
-                obstacle = unexpected.add()
-                self.bus.put(wkeys.obstacles_add(self.run_id), obstacle.model_dump_json().encode())
-                self.metrics.obstacle_added(obstacle)
 
     async def _wait_for(self, predicate: Callable[[], bool], timeout: float) -> bool:
         """Take events (bounded by ``timeout``) until ``predicate()``; returns whether it holds."""

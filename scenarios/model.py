@@ -2,9 +2,9 @@
 
 :class:`ScenarioFile` composes the world's own models (:mod:`world.models`): known and moving
 obstacles are :class:`~world.models.Disc`, walls :class:`~world.models.Wall`, unexpected obstacles
-extend :class:`~world.models.ObstacleAdd` (what the runner publishes on ``world/obstacles/add`` when
-they appear). It adds what the world does not need but a run does: goals, the organisation, the
-mode, formations, triggers, expected outcomes and timeouts. :meth:`ScenarioFile.to_world` gives the
+:class:`~world.models.Unexpected` (the world puts each down when due or triggered, and publishes its
+``world/obstacles/add``). It adds what the world does not need but a run does: goals, the
+organisation, the mode, formations, expected outcomes and timeouts. :meth:`ScenarioFile.to_world` gives the
 :class:`~world.models.Scenario` the world process loads.
 
 Checks happen in three layers, each naming the file and the field at fault:
@@ -27,7 +27,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from world.models import Disc, Join, Name, ObstacleAdd, Scenario, Wall
+from world.models import Disc, Join, Name, Scenario, Trigger, Unexpected, Wall  # noqa: F401 (Trigger: re-exported)
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -116,31 +116,6 @@ class Polygon(BaseModel):
         return inside
 
 
-class Trigger(BaseModel):
-    """Appear once ``robot`` comes ``within`` metres (centre to obstacle centre) of the obstacle."""
-
-    model_config = _STRICT
-    robot: Name
-    within: float = Field(gt=0)
-
-
-class Unexpected(ObstacleAdd):
-    """An obstacle not on the map: it appears at sim time ``appear_at`` or on ``trigger`` (exactly one)."""
-
-    appear_at: float | None = Field(default=None, ge=0)
-    trigger: Trigger | None = None
-
-    @model_validator(mode="after")
-    def _one_cause(self) -> Unexpected:
-        if (self.appear_at is None) == (self.trigger is None):
-            raise ValueError("give exactly one of appear_at (sim seconds) or trigger ({robot, within})")
-        return self
-
-    def add(self) -> ObstacleAdd:
-        """The ``world/obstacles/add`` message that makes it appear."""
-        return ObstacleAdd.model_validate(self.model_dump(include=set(ObstacleAdd.model_fields)))
-
-
 class Formation(BaseModel):
     """The shape a group keeps; ``side`` is the triangle's edge (thesis fig. 3.12: equilateral)."""
 
@@ -199,9 +174,8 @@ class ScenarioFile(BaseModel):
         return walls
 
     def to_world(self) -> Scenario:
-        """What the world process loads: robots at their starts, known and moving obstacles, every wall.
-
-        Unexpected obstacles are left out: the runner adds them when they appear (:meth:`Unexpected.add`).
+        """What the world process loads: robots at their starts, known and moving obstacles, every wall,
+        and the unexpected obstacles, which the world puts down itself when due (:mod:`world.unexpected`).
         The world bounds speeds for all robots at once, so it gets the largest robot limit.
         """
         def largest(own: list[float | None], default: float | None) -> float | None:
@@ -213,7 +187,7 @@ class ScenarioFile(BaseModel):
                         omega_max=largest([r.omega_max for r in self.robots], self.omega_max),
                         robots=[r.join() for r in self.robots],
                         obstacles=list(self.obstacles) + list(self.moving),
-                        walls=self.all_walls())
+                        walls=self.all_walls(), unexpected=list(self.unexpected))
 
     def robot(self, name: str) -> Robot:
         return next(r for r in self.robots if r.name == name)

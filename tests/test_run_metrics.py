@@ -1,5 +1,5 @@
-"""The runner's own computations: unexpected obstacles published when due, formation error from the
-slots a leader publishes, obstacles added at run time in clearance and collisions.
+"""The runner's own computations: formation error from the slots a leader publishes, obstacles added
+at run time in clearance and collisions, the unexpected obstacles the world announced.
 
 The pure parts are fed messages directly; one run (the distributed scenario with a parked robot and
 two unexpected obstacles) checks them end to end, with formation slots the test itself publishes on
@@ -16,10 +16,9 @@ import pytest
 
 from agents.processes import ROOT, free_port
 from agents.run_metrics import Metrics
-from agents.run_unexpected import UnexpectedSchedule
 from agents.transport import Bus, ZenohOptions
 from scenarios import load
-from scenarios.model import Unexpected, clearance
+from scenarios.model import clearance
 from tests.test_run_support import RunInThread, left_alive
 from world import keys as wkeys
 
@@ -34,29 +33,6 @@ def slots_key(run_id: str, group: str) -> str:
 
 
 # -- pure --------------------------------------------------------------------------------------------------
-
-
-def test_unexpected_obstacles_are_due_once_each_at_their_time_or_on_their_trigger():
-    timed = Unexpected(id="a", x=5, y=5, radius=0.3, appear_at=2.0)
-    triggered = Unexpected(id="b", x=10, y=0, radius=0.3, trigger={"robot": "r1", "within": 3.0})
-    schedule = UnexpectedSchedule([timed, triggered])
-    assert schedule.due(1.95, {"r1": (0, 0)}) == []
-    assert schedule.due(2.0, {"r1": (6.0, 0)}) == [(timed, "appear_at")]
-    assert schedule.due(2.05, {"r2": (10, 0)}) == []  # another robot does not trigger it
-    assert schedule.due(2.1, {"r1": (7.0, 0)}) == [(triggered, "trigger")]  # within 3 m of its centre
-    assert schedule.due(3.0, {"r1": (10, 0)}) == []  # never twice
-    assert schedule.appeared() == [
-        {"id": "a", "t": 2.0, "cause": "appear_at", "x": 5.0, "y": 5.0, "radius": 0.3},
-        {"id": "b", "t": 2.1, "cause": "trigger", "x": 10.0, "y": 0.0, "radius": 0.3}]
-    assert timed.add().model_dump() == {"id": "a", "x": 5.0, "y": 5.0, "radius": 0.3, "vx": 0.0, "vy": 0.0}
-
-
-def test_an_obstacle_due_on_a_robot_waits_until_the_place_is_free():
-    pallet = Unexpected(id="p", x=5, y=5, radius=0.5, appear_at=2.0)
-    schedule = UnexpectedSchedule([pallet], radii={"r1": 0.25})
-    assert schedule.due(2.0, {"r1": (5.7, 5)}) == []  # 0.7 m: the discs would be 0.05 m apart
-    assert schedule.due(2.5, {"r1": (5.9, 5)}) == [(pallet, "appear_at")]  # 0.15 m apart: free
-    assert schedule.appeared()[0]["t"] == 2.5
 
 
 def test_formation_error_is_each_robots_distance_to_its_slot_at_every_slots_message():

@@ -30,7 +30,7 @@ def test_every_world_key_is_in_the_table():
     run, robot = "<run>", "<robot>"
     built = [wkeys.command("R", "B"), wkeys.join("R"), wkeys.poses("R"), wkeys.perception("R", "B"),
              wkeys.obstacles_add("R"), wkeys.obstacles_remove("R"), wkeys.paths("R", "B"), wkeys.mode("R", "B"),
-             wkeys.conflicts("R"), "robotopia/R/presence/world"]
+             wkeys.conflicts("R"), wkeys.unexpected("R"), "robotopia/R/presence/world"]
     for key in built:
         documented = key.replace("robotopia/R/", f"robotopia/{run}/").replace("/B", f"/{robot}")
         assert f"`{documented}`" in section, documented

@@ -47,9 +47,10 @@ class Inbox:
             self.queue.get_nowait()
 
 
-def start_world(processes: ProcessGroup, router: str, run_id: str, tmp_path: Path, *extra: str) -> Path:
+def start_world(processes: ProcessGroup, router: str, run_id: str, tmp_path: Path, *extra: str,
+                scene_data: dict = SCENE) -> Path:
     scene = tmp_path / "scene.json"
-    scene.write_text(json.dumps(SCENE))
+    scene.write_text(json.dumps(scene_data))
     rrd = tmp_path / "world.rrd"
     processes.spawn("world", ["python", "-m", "world", "--run-id", run_id, "--connect", router,
                               "--scenario", str(scene), "--rerun-rrd", str(rrd), *extra])
@@ -170,3 +171,44 @@ async def test_lockstep_one_step_per_round_and_a_departed_robot_is_not_waited_fo
     assert len(rows) == 5  # step 0 and four steps
     assert np.allclose(rows[-1][1], [[0.4, 0.0], [0.3, 10.0]])
     assert rows[-1][0].total_seconds() == 0.4
+
+
+async def test_the_world_puts_unexpected_obstacles_down_on_its_own_clock(processes, router, router_bus, run_id, tmp_path):
+    """A timed obstacle at its time, a triggered one at the very step its robot comes within (not some
+    steps later, whatever the load), one due on a robot not at all while the robot is there; each
+    announced on world/unexpected and world/obstacles/add, and in the perception of that same step."""
+    scene = SCENE | {"unexpected": [
+        {"id": "timed", "x": -1.0, "y": 2.0, "radius": 0.3, "appear_at": 0.2},
+        {"id": "crate", "x": 2.0, "y": 0.0, "radius": 0.3, "trigger": {"robot": "r1", "within": 1.0}},
+        {"id": "on-r2", "x": 0.0, "y": 10.0, "radius": 0.3, "appear_at": 0.0},
+    ]}
+    appeared = Inbox(router_bus, wkeys.unexpected(run_id))
+    added = Inbox(router_bus, wkeys.obstacles_add(run_id))
+    seen = Inbox(router_bus, wkeys.perception(run_id, "r1"))
+    start_world(processes, router, run_id, tmp_path, "--lockstep", "--dt", "0.1", "--deadline", "60",
+                scene_data=scene)
+    await Presence(router_bus, run_id).wait_for("world", timeout=15)
+    await seen.next()  # step 0
+    tokens = [router_bus.token(keys.presence(run_id, r)) for r in ("r1", "r2")]
+    await Presence(router_bus, run_id).wait_for("r1", "r2", timeout=5)
+    first_seen: dict[str, float] = {}
+    for k in range(12):
+        for robot, v in (("r1", 1.0), ("r2", 0.0)):
+            router_bus.put(wkeys.command(run_id, robot), json.dumps({"v": v, "omega": 0.0, "step": k}).encode())
+        p = Perception.model_validate(await seen.next())
+        for o in p.obstacles:
+            first_seen.setdefault(o.id, round(p.t, 6))
+    for token in tokens:
+        token.undeclare()
+    events = [await appeared.next(), await appeared.next()]
+    assert events == [{"id": "timed", "t": 0.2, "cause": "appear_at", "x": -1.0, "y": 2.0, "radius": 0.3},
+                      {"id": "crate", "t": 1.0, "cause": "trigger", "x": 2.0, "y": 0.0, "radius": 0.3}]
+    # r1 at x = 1.0 after step 10 (t = 1.0): within 1 m of the crate, seen in that step's perception
+    assert first_seen.get("crate") == 1.0 and first_seen.get("timed") == 0.2, first_seen
+    assert {(await added.next())["id"] for _ in range(2)} == {"timed", "crate"}
+    assert "on-r2" not in first_seen  # r2 stands where it is due: it waits
+    try:
+        extra = await appeared.next(timeout=0.5)
+    except TimeoutError:
+        extra = None
+    assert extra is None, extra

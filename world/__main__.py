@@ -28,8 +28,9 @@ async def serve(run_id: str, options: ZenohOptions, settings: Settings, scenario
     with on_signals(stop.set):
         bus = Bus.open(options)
         try:
-            await WorldProcess(bus, run_id, world_from_scenario(load_scenario(scenario)), settings,
-                               recorder).run(stop)
+            loaded = load_scenario(scenario)
+            await WorldProcess(bus, run_id, world_from_scenario(loaded), settings, recorder,
+                               unexpected=loaded.unexpected).run(stop)
         finally:
             bus.close()
 

@@ -36,6 +36,10 @@ def obstacles_add(run_id: str) -> str:
     return f"{_world(run_id)}/obstacles/add"
 
 
+def unexpected(run_id: str) -> str:
+    return f"{_world(run_id)}/unexpected"
+
+
 def obstacles_remove(run_id: str) -> str:
     return f"{_world(run_id)}/obstacles/remove"
 

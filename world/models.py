@@ -6,9 +6,9 @@ must be reported, never half-applied to the simulation.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from agents.keys import NAME_PATTERN
 
@@ -27,6 +27,46 @@ class ObstacleAdd(BaseModel):
     radius: float = Field(gt=0)
     vx: float = 0.0
     vy: float = 0.0
+
+
+class Trigger(BaseModel):
+    """Appear once ``robot`` comes ``within`` metres (centre to obstacle centre) of the obstacle."""
+
+    model_config = _STRICT
+    robot: Name
+    within: float = Field(gt=0)
+
+
+class Unexpected(ObstacleAdd):
+    """An obstacle not on the map: it appears at sim time ``appear_at`` or on ``trigger`` (exactly one).
+    The world puts it down itself, on its own clock (:mod:`world.unexpected`)."""
+
+    appear_at: float | None = Field(default=None, ge=0)
+    trigger: Trigger | None = None
+
+    @model_validator(mode="after")
+    def _one_cause(self) -> Unexpected:
+        if (self.appear_at is None) == (self.trigger is None):
+            raise ValueError("give exactly one of appear_at (sim seconds) or trigger ({robot, within})")
+        return self
+
+    def add(self) -> ObstacleAdd:
+        """The ``world/obstacles/add`` message that makes it appear."""
+        return ObstacleAdd.model_validate(self.model_dump(include=set(ObstacleAdd.model_fields)))
+
+
+class Appeared(BaseModel):
+    """``world/unexpected``: one of the scenario's unexpected obstacles appeared, at simulated time ``t``,
+    because it was due (``appear_at``) or its robot came near (``trigger``). The world also publishes
+    its ``world/obstacles/add``, as any program could."""
+
+    model_config = _STRICT
+    id: Name
+    t: float
+    cause: Literal["appear_at", "trigger"]
+    x: float
+    y: float
+    radius: float = Field(gt=0)
 
 
 class ObstacleRemove(BaseModel):
@@ -184,6 +224,7 @@ class Scenario(BaseModel):
     robots: list[Join] = Field(default_factory=list)
     obstacles: list[Disc] = Field(default_factory=list)
     walls: list[Wall] = Field(default_factory=list)
+    unexpected: list[Unexpected] = Field(default_factory=list)
 
 
 #: The models whose JSON schema ``docs/wire.md`` (section World) shows, by heading.
@@ -194,6 +235,7 @@ DOCUMENTED: dict[str, type[BaseModel]] = {
     "Perception (robotopia/<run>/world/perception/<robot>)": Perception,
     "Obstacle add (robotopia/<run>/world/obstacles/add)": ObstacleAdd,
     "Obstacle remove (robotopia/<run>/world/obstacles/remove)": ObstacleRemove,
+    "Unexpected obstacle appeared (robotopia/<run>/world/unexpected)": Appeared,
     "Planned path (robotopia/<run>/world/paths/<robot>)": PlannedPath,
     "Mode (robotopia/<run>/world/mode/<robot>)": Mode,
     "Conflicts (robotopia/<run>/world/conflicts)": Conflicts,

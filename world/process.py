@@ -20,6 +20,11 @@ Clocks:
 
 A robot whose presence token disappears is no longer waited for and its
 command drops to zero (its body stays where it stopped).
+
+The scenario's unexpected obstacles are put down by the world itself, after the
+step they are due at (:mod:`world.unexpected`), so that the perceptions of that
+step already show them; each is announced on ``world/obstacles/add`` (as any
+program could put one down) and ``world/unexpected`` (when and why).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import asyncio
 import json
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -41,8 +46,19 @@ from agents.acl import BusError, FieldProblem
 from agents.transport import Bus
 from world import keys as wkeys
 from world.core import Disc, Wall, World
-from world.models import (Command, Conflicts, Join, Mode, ObstacleAdd, ObstacleRemove, PlannedPath, Scenario)
+from world.models import (
+    Command,
+    Conflicts,
+    Join,
+    Mode,
+    ObstacleAdd,
+    ObstacleRemove,
+    PlannedPath,
+    Scenario,
+    Unexpected,
+)
 from world.recording import Recorder
+from world.unexpected import UnexpectedSchedule
 
 log = logging.getLogger("robotopia.world")
 
@@ -127,8 +143,11 @@ class WorldProcess:
 
     NAME = "world"
 
-    def __init__(self, bus: Bus, run_id: str, world: World, settings: Settings, recorder: Recorder | None = None):
+    def __init__(self, bus: Bus, run_id: str, world: World, settings: Settings, recorder: Recorder | None = None,
+                 unexpected: Iterable[Unexpected] = ()):
         self.bus, self.run_id, self.world, self.settings, self.recorder = bus, run_id, world, settings, recorder
+        self.schedule = UnexpectedSchedule(unexpected)
+        self._put_down: dict[str, ObstacleAdd] = {}  # the adds the world published itself (see _add)
         self.live: set[str] = set()  # robots whose presence token is alive
         self.commanded: dict[str, int] = {}  # robot -> the step its latest command is for
         self.commands: dict[str, tuple[float, float]] = {}
@@ -176,6 +195,8 @@ class WorldProcess:
 
     def _add(self, _key: str, message: BaseModel) -> None:
         assert isinstance(message, ObstacleAdd)
+        if self._put_down.pop(message.id, None) == message:
+            return  # our own announcement coming back: the disc is down already (and may have moved)
         self.world.put_disc(Disc(message.id, message.x, message.y, message.radius, message.vx, message.vy,
                                  known=False))
 
@@ -219,6 +240,23 @@ class WorldProcess:
             i = world._index[name]
             v[i], omega[i] = vi, wi
         world.step(self.settings.dt, v, omega)
+        self._unexpected()
+
+    def _unexpected(self) -> None:
+        """Put down the scenario's unexpected obstacles that are due now, and say so."""
+        if not self.schedule.pending:
+            return
+        world = self.world
+        positions = {name: (float(world.pose[i, 0]), float(world.pose[i, 1])) for i, name in enumerate(world.names)}
+        self.schedule.radii = dict(zip(world.names, map(float, world.radius)))  # robots may have joined since
+        for u, record in self.schedule.due(world.t, positions):
+            add = u.add()
+            world.put_disc(Disc(add.id, add.x, add.y, add.radius, add.vx, add.vy, known=False))
+            world.sensing = None  # what the robots perceive changed
+            self._put_down[add.id] = add
+            self.bus.put(wkeys.obstacles_add(self.run_id), add.model_dump_json().encode())
+            self.bus.put(wkeys.unexpected(self.run_id), record.model_dump_json().encode())
+            log.info("unexpected obstacle %s appeared at t=%.2f (%s)", u.id, record.t, record.cause)
 
     def publish(self) -> None:
         world = self.world
@@ -243,6 +281,7 @@ class WorldProcess:
         self._handles.append(self.bus.watch_liveliness(keys.presence(r), self._on_presence, history=True))
         # Every subscription is in place: only now may others see the world (presence is the handshake).
         self._handles.append(self.bus.token(keys.presence(r, self.NAME)))
+        self._unexpected()  # due at 0
         self.publish()  # the initial state, step 0
         print(f"world ready: run {r}, {len(self.world.names)} robots, clock {self.settings.clock}", flush=True)
         loop = self._lockstep if self.settings.clock == "lockstep" else self._realtime

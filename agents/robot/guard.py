@@ -24,7 +24,7 @@ from __future__ import annotations
 from control.safety import admissible_speed
 from world.models import Perception
 
-__all__ = ["GUARD_GAP", "GUARD_ROBOT_GAP", "GUARD_HORIZON_S", "GUARD_SUPERVISED_MARGIN", "guarded_speed"]
+__all__ = ["GUARD_GAP", "GUARD_HORIZON_S", "GUARD_ROBOT_GAP", "GUARD_SUPERVISED_MARGIN", "guarded_speed"]
 
 GUARD_GAP = 0.05
 GUARD_ROBOT_GAP = 0.12
