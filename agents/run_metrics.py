@@ -26,10 +26,10 @@ Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the r
 ``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
 ``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode),
 ``min_separation_supervised_m`` (the smallest gap between two robots while both were ``tracking``
-a path the Supervisor authorised, counted from when their centres were the safety radius apart: a
-pair already closer when the second path was granted, e.g. one granted a path out of where it
-avoided the other, is counted once apart; ``null`` if that never happened) with ``closest_supervised``
-(``{"t", "between"}``, when and who) and ``supervised_started_close`` (how many times such a pair
+a path the Supervisor authorised, counted from when their centres were the safety radius apart, and
+``APART_SLACK``: a pair already closer when the second path was granted, e.g. one granted a path out
+of where it avoided the other, is counted once apart; ``null`` if that never happened) with
+``closest_supervised`` (``{"t", "between"}``, when and who) and ``supervised_started_close`` (how many times such a pair
 began closer), ``injected`` (every ``obstacles/add`` of an obstacle that is not one of the
 scenario's unexpected ones, i.e. put down by another program: ``[{"id", "t", "x", "y", "radius", "vx",
 "vy"}]``, ``t`` the simulated time it was seen at), ``unexpected`` (the scenario's unexpected
@@ -68,6 +68,10 @@ from world.models import (
 IGNORED_KEPT = 10
 #: How many contacts the report describes (the count is kept for all).
 CONTACTS_KEPT = 50
+#: A pair of supervised robots counts once their centres are this much more than the safety radius apart:
+#: one granted a path at the boundary is held where it is (no closer), less the millimetres the other
+#: slides meanwhile; counted from exactly the radius, a pair granted at 0.701 m would "break" it.
+APART_SLACK = 0.05
 
 
 class FormationSlots(BaseModel):
@@ -238,12 +242,13 @@ class Metrics:
 
     def _supervised(self, names: list[str], pair: np.ndarray, radii: np.ndarray) -> None:
         """The smallest gap between two robots while both track a path the Supervisor authorised, once
-        their centres have been ``SAFETY_RADIUS`` apart (what the Supervisor's schedule can keep)."""
+        their centres have been ``SAFETY_RADIUS + APART_SLACK`` apart (what the Supervisor's schedule
+        and the robots' guard can keep)."""
         at = np.ix_([self.index[n] for n in names], [self.index[n] for n in names])
         on = np.array([self.modes.get(n) == "tracking" for n in names])
         both = on[:, None] & on[None, :]
         np.fill_diagonal(both, False)
-        apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS
+        apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS + APART_SLACK
         self.started_close += int(np.triu(both & ~self.both_tracking[at] & ~apart, k=1).sum())
         counted = both & (self.counted[at] | apart)
         self.both_tracking[at], self.counted[at] = both, counted

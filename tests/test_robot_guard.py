@@ -33,7 +33,7 @@ def drive_at_standing(supervised: bool) -> float:
 
 
 def test_on_an_authorised_path_it_waits_a_safety_radius_from_a_robot_in_its_way():
-    assert SAFETY_RADIUS <= drive_at_standing(supervised=True) < SAFETY_RADIUS + 0.1
+    assert SAFETY_RADIUS <= drive_at_standing(supervised=True) < SAFETY_RADIUS + 0.15
     # off an authorised path (avoiding, following) only the small gap: it passes close by
     assert drive_at_standing(supervised=False) < 2 * R + GUARD_ROBOT_GAP + 0.01 < SAFETY_RADIUS
 

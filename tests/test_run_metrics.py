@@ -16,6 +16,7 @@ import pytest
 
 from agents.processes import ROOT, free_port
 from agents.run_metrics import Metrics
+from control.conflicts import SAFETY_RADIUS
 from agents.transport import Bus, ZenohOptions
 from scenarios import load
 from scenarios.model import clearance
@@ -220,7 +221,8 @@ def test_a_supervised_pair_that_starts_close_counts_once_apart():
     close = 2 * radius + 0.1  # centres: less than the safety radius
     m.on_message(wkeys.poses("r"), poses(1.0, **{"robot-1": (0, 0), "robot-2": (close, 0)}))
     m.on_message(wkeys.poses("r"), poses(1.1, **{"robot-1": (0, 0), "robot-2": (close - 0.05, 0)}))
-    assert m.run_wide()["min_separation_supervised_m"] is None
+    m.on_message(wkeys.poses("r"), poses(1.5, **{"robot-1": (0, 0), "robot-2": (SAFETY_RADIUS + 0.01, 0)}))
+    assert m.run_wide()["min_separation_supervised_m"] is None  # at the radius, held there: not yet apart
     assert m.run_wide()["supervised_started_close"] == 1
     m.on_message(wkeys.poses("r"), poses(2.0, **{"robot-1": (0, 0), "robot-2": (2.0, 0)}))  # apart now
     m.on_message(wkeys.poses("r"), poses(3.0, **{"robot-1": (0, 0), "robot-2": (1.0, 0)}))  # and back closer

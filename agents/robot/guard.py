@@ -8,7 +8,9 @@ which gap it keeps to what:
   than both moving one step (``2 v_max dt``, 0.1 m at 1 m/s and 20 Hz), so two guarded robots never
   touch;
 * other robots while it drives a path the Supervisor authorised (``supervised``): the safety radius
-  ``r_s`` between centres plus ``GUARD_SUPERVISED_MARGIN`` (> ``v_max dt``, the other's step)::
+  ``r_s`` between centres plus ``GUARD_SUPERVISED_MARGIN`` (``2 v_max dt``: the other's step, and the
+  creep of sliding along the boundary on arcs the straight look-ahead does not see; 0.06 m measured
+  down to 0.004 m left in a warehouse run)::
 
       gap_j = max(GUARD_ROBOT_GAP, r_s - R - R_j + margin)
 
@@ -29,7 +31,7 @@ __all__ = ["GUARD_GAP", "GUARD_HORIZON_S", "GUARD_ROBOT_GAP", "GUARD_SUPERVISED_
 GUARD_GAP = 0.05
 GUARD_ROBOT_GAP = 0.12
 GUARD_HORIZON_S = 0.1
-GUARD_SUPERVISED_MARGIN = 0.06
+GUARD_SUPERVISED_MARGIN = 0.1
 
 
 def guarded_speed(p: Perception, v: float, *, radius: float, supervised: bool = False,
