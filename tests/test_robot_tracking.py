@@ -100,13 +100,27 @@ def test_robots_that_will_stand_on_the_path_are_planned_around():
     path = driver.plan((0.0, 0.0, 0.0))
     assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
     driver.forget_parked()
-    assert not driver.map.knows("parked:robot-9")
+    assert driver.parked == {}
     # One only standing for now (waiting at its start) is given room for contact, not the 1.4 m...
     driver.avoid_parked([("robot-8", 8.0, 0.0, True)])
     assert 0.9 <= path_clearance(driver.plan((0.0, 0.0, 0.0)), [GeoDisc(8.0, 0.0, 0.0)]) < 1.4
-    # ... and a disc the robot is already in is left out: it could not plan out of it.
+    # ... and one the robot already stands too close to (it got there avoiding something): the plan
+    # leads away from it, never closer than it is (the Supervisor's rule), not through it.
     driver.forget_parked()
-    assert driver.avoid_parked([("robot-7", 0.5, 0.0, False)], pose=(0.0, 0.0)) == []
+    assert driver.avoid_parked([("robot-7", 0.6, 0.0, False)]) == ["robot-7"]
+    path = driver.plan((0.0, 0.0, 0.0))
+    assert path_clearance(path, [GeoDisc(0.6, 0.0, 0.0)]) >= 0.6 - 0.02
+
+
+def test_robots_in_the_way_keep_their_distance_whatever_clearance_the_planner_falls_back_to():
+    """A robot 0.4 m from a wall cannot plan with its 0.3 m clearance and falls back to less; the parked
+    robot's 1.4 m between centres must not shrink with it (it did: refused by the Supervisor to the end)."""
+    world_map = Map.from_config({"bounds": [-2, -2, 12, 5], "discs": [],
+                                 "walls": [{"id": "w", "x0": -2, "y0": -0.4, "x1": 12, "y1": -0.4}]})
+    driver = TrackingDriver((10.0, 0.0), world_map, radius=0.2, clearance=0.3)
+    driver.avoid_parked([("robot-9", 5.0, 1.2, False)])
+    path = driver.plan((0.0, 0.0, 0.0))
+    assert path_clearance(path, [GeoDisc(5.0, 1.2, 0.0)]) >= 2 * 0.7 - 1e-6
 
 
 def test_a_person_coming_from_behind_at_a_waiting_robot_raises_aON():

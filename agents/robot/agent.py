@@ -245,7 +245,7 @@ class RobotAgent(OrgMember):
             self.requests += 1
         grant: PathGrant = answer.content
         if grant.status == "refused":
-            new = self.tracking.avoid_parked([(z.robot, z.x, z.y, z.standing) for z in grant.blocked_by], (p.x, p.y))
+            new = self.tracking.avoid_parked([(z.robot, z.x, z.y, z.standing) for z in grant.blocked_by])
             if new:  # robots will stand on this path for good: plan around them at once
                 self.log.info("path refused at t=%.2f: %s will stand on it; planning around", p.t, new)
                 self.plan = None

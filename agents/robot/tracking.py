@@ -20,6 +20,7 @@ on the map is *unexpected* to it (including moving people: the planner cannot ac
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,12 +51,14 @@ class Map:
                    {w["id"]: (float(w["x0"]), float(w["y0"]), float(w["x1"]), float(w["y1"]))
                     for w in config.get("walls", [])})
 
-    def obstacles(self, around: tuple[float, float] | None = None, keep_out: float = 0.0) -> list[Obstacle]:
-        """The map's obstacles; a disc within ``keep_out`` of the point ``around`` (the robot, its radius
-        plus the planner's clearance) is shrunk to leave it just outside: a robot that avoided a pallet
-        stands closer to it than the margin it was learnt with, and could not plan out of it."""
+    def obstacles(self, around: tuple[float, float] | None = None, keep_out: float = 0.0,
+                  extra: Iterable[tuple[float, float, float]] = ()) -> list[Obstacle]:
+        """The map's obstacles and the ``extra`` discs; a disc within ``keep_out`` of the point ``around``
+        (the robot, its radius plus the planner's clearance) is shrunk to leave it just outside: a robot
+        that avoided a pallet stands closer to it than the margin it was learnt with, and could not plan
+        out of it (the plan then leads away from it, never closer)."""
         discs = []
-        for x, y, r in self.discs.values():
+        for x, y, r in [*self.discs.values(), *extra]:
             if around is not None:
                 r = min(r, max(math.hypot(around[0] - x, around[1] - y) - keep_out - 0.01, 0.01))
             discs.append(Disc(x, y, r))
@@ -90,6 +93,7 @@ class TrackingDriver:
         self.obstacle_weight = obstacle_weight
         self.learn_margin = learn_margin
         self.stuck_for = 0.0  # [s] of simulated time braked to a standstill by robots in the way
+        self.parked: dict[str, tuple[float, float, float]] = {}  # robot -> x, y, centres kept apart (avoid_parked)
         self.controller = "stop"
 
     # -- t1, t2: planning ------------------------------------------------------------------------
@@ -108,7 +112,9 @@ class TrackingDriver:
             try:
                 # obstacle_weight > 0 keeps paths mid-aisle, but then they pass by the docks where robots
                 # wait, and the Supervisor refuses them (measured in the warehouse): off by default.
-                obstacles = self.map.obstacles(around=(pose[0], pose[1]), keep_out=self.radius + c)
+                # Robots standing in the way keep their centre distance whatever the clearance tried.
+                parked = [(x, y, max(0.05, keep - self.radius - c)) for x, y, keep in self.parked.values()]
+                obstacles = self.map.obstacles(around=(pose[0], pose[1]), keep_out=self.radius + c, extra=parked)
                 result = plan_navigation_function(start, goal, obstacles, self.radius, c,
                                                   resolution=self.resolution, bounds=self.map.bounds,
                                                   obstacle_weight=self.obstacle_weight, influence=1.0)
@@ -127,30 +133,26 @@ class TrackingDriver:
             self.map.discs[o.id] = (o.x, o.y, o.radius + self.learn_margin)
         return [o.id for o in new]
 
-    def avoid_parked(self, parked: list[tuple[str, float, float, bool]], pose: tuple[float, float] | None = None,
-                     safety_radius: float = 0.7, contact_radius: float = 0.45) -> list[str]:
-        """Put robots that stand in the way (the Supervisor's ``blocked_by``) on the map, as discs that keep
-        the centres ``2 r`` apart (``2 contact_radius`` from one only standing for now, e.g. at its start)
-        once the planner adds ``R + c``; returns the robots new to it or somewhere new (the one that stood
-        in the way on its way now stands at its goal: the old plan goes round where it was, not where it
-        is). A disc the robot is already in is left out (it could not plan out of it; the Supervisor
-        still checks the timing)."""
+    def avoid_parked(self, parked: list[tuple[str, float, float, bool]], safety_radius: float = 0.7,
+                     contact_radius: float = 0.45) -> list[str]:
+        """Plan round robots that stand in the way (the Supervisor's ``blocked_by``): every plan keeps its
+        centre ``2 r`` from theirs (``2 contact_radius`` from one only standing for now, e.g. at its
+        start), whatever clearance the planner falls back to; returns the robots new to it or somewhere
+        new (the one that stood in the way on its way now stands at its goal: the old plan goes round
+        where it was). One the robot already stands too close to is shrunk for the plan to leave it just
+        outside (:meth:`Map.obstacles`): the plan leads away from it, as the Supervisor asks."""
         new = []
         for robot, x, y, standing in parked:
-            key = f"parked:{robot}"
             # more than the Supervisor's certification margin (0.05 r) beyond 2 r
-            radius = max(0.05, 2 * (contact_radius if standing else safety_radius) + 0.1 - self.radius - self.clearance)
-            if pose is not None and math.hypot(pose[0] - x, pose[1] - y) < radius + self.radius + self.clearance:
-                continue
-            if self.map.discs.get(key) != (x, y, radius):
+            keep = 2 * (contact_radius if standing else safety_radius) + 0.1
+            if self.parked.get(robot) != (x, y, keep):
                 new.append(robot)
-            self.map.discs[key] = (x, y, radius)
+            self.parked[robot] = (x, y, keep)
         return new
 
     def forget_parked(self) -> None:
         """Forget where robots stood: they matter for one plan (they move on; the Supervisor says again)."""
-        for key in [k for k in self.map.discs if k.startswith("parked:")]:
-            del self.map.discs[key]
+        self.parked.clear()
 
     # -- t4, t5: the authorised trajectory ------------------------------------------------------------
 
