@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -77,6 +78,10 @@ def _run_received(tmp_path: Path, port: int, run_id: str, **sink: object) -> tup
         processes.spawn("rerun", [str(RERUN), "--port", str(port), "--save", str(saved)])
         wait_listening(port, 60)
         report = run_scenario("distributed", out_dir=out, run_id=f"{run_id}-rerun", timeout_s=60, **sink)
+        # Ctrl-C, as its banner says, and wait: it writes what it has received before it exits (killed
+        # with the group's SIGTERM, the file's last seconds could be missing).
+        processes.kill("rerun", signal.SIGINT)
+        processes.processes["rerun"].wait(timeout=30)
     assert report["completed"], report["reason"]
     assert report["recording"] is None and not (out / "run.rrd").exists()
     rows = []
