@@ -78,8 +78,7 @@ def _run_received(tmp_path: Path, port: int, run_id: str, **sink: object) -> tup
         processes.spawn("rerun", [str(RERUN), "--port", str(port), "--save", str(saved)])
         wait_listening(port, 60)
         report = run_scenario("distributed", out_dir=out, run_id=f"{run_id}-rerun", timeout_s=60, **sink)
-        # Ctrl-C, as its banner says, and wait: it writes what it has received before it exits (killed
-        # with the group's SIGTERM, the file's last seconds could be missing).
+        # Ctrl-C, as its banner says, and wait: it has written all it received when it exits.
         processes.kill("rerun", signal.SIGINT)
         processes.processes["rerun"].wait(timeout=30)
     assert report["completed"], report["reason"]
@@ -99,4 +98,6 @@ def _check_received(report: dict, rows: list) -> None:
     goals = [r.goal for r in load("distributed").scenario.robots]
     assert len(last) == len(goals)
     assert all(min(math.hypot(x - g.x, y - g.y) for x, y in last) <= 0.3 + 1e-6 for g in goals), last
-    assert abs(rows[-1][0].total_seconds() - report["sim_time_s"]) < 1.0  # streamed to the end
+    # Streamed to the end: the report's time is when the runner saw the run end; the world may step on a
+    # little while it is being stopped (lock-step robots go on answering), and that is streamed too.
+    assert rows[-1][0].total_seconds() >= report["sim_time_s"] - 0.1, (rows[-1][0], report["sim_time_s"])
