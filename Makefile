@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 PEERS  := .venv-peers
 PEERS_STAMP := $(PEERS)/.installed
 
-.PHONY: install demo test bench bench-quick clean
+.PHONY: install demo test test-fast lint bench bench-quick clean
 
 # The environment is (re)built when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -25,6 +25,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The quick loop while editing: the tests that start no process.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m 'not slow and not process'
 
 # The peers of the bus benchmark (mango-agents, SPADE) live in their own environment,
 # installed only for `make bench`, so that they never leak into the project's.

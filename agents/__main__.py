@@ -8,46 +8,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from pathlib import Path
 
+from agents.cli import add_zenoh_arguments, json_object, zenoh_options
 from agents.runner import AgentSpec, load_class, run, run_agents, run_router
-from agents.transport import DEFAULT_ROUTER, ZenohOptions
-
-
-def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("zenoh")
-    group.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                       help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    group.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
-                       help="endpoint to listen on (repeatable; default loopback only)")
-    group.add_argument("--mode", choices=("peer", "client", "router"), default=None,
-                       help="zenoh mode (default peer)")
-    group.add_argument("--zenoh-config", type=Path, default=None, metavar="FILE",
-                       help="a zenoh JSON5 config file; the flags above override it")
-
-
-def zenoh_options(args: argparse.Namespace) -> ZenohOptions:
-    if args.zenoh_config is not None and not args.zenoh_config.is_file():
-        raise ValueError(f"--zenoh-config {args.zenoh_config}: no such file")
-    return ZenohOptions(
-        mode=args.mode,
-        connect=tuple(args.connect),
-        listen=None if args.listen is None else tuple(args.listen),
-        config_file=args.zenoh_config,
-    )
-
-
-def _json_object(text: str, what: str) -> dict:
-    try:
-        value = json.loads(text)
-    except ValueError as exc:
-        raise ValueError(f"{what} is not valid JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise ValueError(f"{what} must be a JSON object, got {type(value).__name__}")
-    return value
+from agents.transport import DEFAULT_ROUTER
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,14 +56,14 @@ def main(argv: list[str] | None = None) -> int:
             run(run_router(options, lambda: print(f"router listening on {endpoints}", flush=True)))
             return 0
         if args.command == "run":
-            specs = [AgentSpec(args.name, args.agent_class, _json_object(args.config, "--config"))]
+            specs = [AgentSpec(args.name, args.agent_class, json_object(args.config, "--config"))]
         else:
             configs = {}
             for item in args.config:
                 name, sep, text = item.partition("=")
                 if not sep:
                     raise ValueError(f"--config {item!r} must be NAME=JSON")
-                configs[name] = _json_object(text, f"--config for {name}")
+                configs[name] = json_object(text, f"--config for {name}")
             specs = []
             for item in args.agent:
                 name, sep, cls = item.partition("=")

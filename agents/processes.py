@@ -20,7 +20,13 @@ from typing import IO
 
 from agents.transport import ZenohOptions
 
-ROOT = Path(__file__).resolve().parent.parent
+#: Where the platform's package is imported from: children find it there whatever their working directory.
+IMPORT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def runs_dir(run_id: str) -> Path:
+    """Where a run's outputs go by default: ``./runs/<run-id>/`` in the current directory."""
+    return Path.cwd() / "runs" / run_id
 
 
 def free_port() -> int:
@@ -53,6 +59,8 @@ class ProcessGroup:
         self.log_dir = log_dir
         self.new_groups = new_groups
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
+        python_path = [str(IMPORT_ROOT), *filter(None, self.env.get("PYTHONPATH", "").split(os.pathsep))]
+        self.env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(python_path))
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[IO[bytes]] = []
         self._partial: dict[str, bytearray] = {}
@@ -78,7 +86,7 @@ class ProcessGroup:
             stderr = log
             if not stdout_pipe:
                 stdout = log
-        process = subprocess.Popen(argv, cwd=ROOT, env=self.env, stdin=subprocess.DEVNULL, stdout=stdout,
+        process = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=stdout,
                                    stderr=stderr, start_new_session=self.new_groups)
         self.processes[name] = process
         return process

@@ -12,13 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import specs
 from institution.roles import Assignment, Infeasible, solve
 from institution.spec.model import GroupSpec, OrganisationSpec, RoleDef
 from institution.spec.validate import all_scenes, validate
 from scenarios.model import Problem, ScenarioError, ScenarioFile, check_world, parse
 
 #: Where the shipped scenarios live (``specs/scenarios`` at the repository root).
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "specs" / "scenarios"
+SCENARIO_DIR = specs.path("scenarios")
 #: The agent that plays the supervisor's role next to the robots.
 SUPERVISOR = "supervisor"
 #: The roles the navigation specifications (specs/nav-*.xml) give the supervisor and formation leaders.

@@ -12,6 +12,14 @@ import pytest
 from agents import Agent, Bus, ZenohOptions, new_id
 from agents.processes import ProcessGroup, free_port
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test that uses the ``processes`` fixture starts processes: mark it (``make test-fast`` skips those).
+    Modules that start processes otherwise say so with ``pytestmark = pytest.mark.process``."""
+    for item in items:
+        if "processes" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.process)
+
+
 #: A session that neither listens nor connects: agents on it talk only to each other, in-process.
 ISOLATED = ZenohOptions(mode="peer", listen=(), extra={"scouting/gossip/enabled": "false"})
 

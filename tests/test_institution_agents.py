@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import asyncio
 from contextlib import AsyncExitStack
 
 import pytest
 
 from agents import Agent, Performative
-from agents.processes import ROOT
 from agents.protocols import Refused, request, subscribe
 from institution.context_manager import ContextManager
 from institution.goal_manager import GoalManager
@@ -21,6 +22,8 @@ from institution.role_manager import RoleManager
 from institution.spec.model import FunctionalSpec, Goal, Plan, Scheme
 from institution.supervisor import Supervisor
 from tests.agents_for_tests import Rebel
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 SPEC = ROOT / "specs" / "chapter6-planning.xml"
 

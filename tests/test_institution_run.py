@@ -8,13 +8,14 @@ scene is final, and checks what the Supervisor enforced.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import json
 from collections import deque
 
 import pytest
 
 from agents import Agent, Performative
-from agents.processes import ROOT
 from agents.protocols import Refused, request, subscribe
 from institution.ontology import (
     Distribution, DistributionQuery, InstitutionReport, ObligationOrder, TransitionRequest, institution,
@@ -22,6 +23,8 @@ from institution.ontology import (
 from institution.spec.loader import load_spec
 from institution.spec.model import Scene
 from tests.conftest import agent_options, config
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 SPEC = ROOT / "specs" / "chapter6-planning.xml"
 

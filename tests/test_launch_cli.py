@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import json
 import subprocess
 import sys
 
 import pytest
 
-from agents.processes import ROOT
+pytestmark = pytest.mark.process  # every test here starts processes
 
-MOISE = ROOT.parent / "shared" / "moise"
+ROOT = Path(__file__).resolve().parent.parent  # the repository
+
+
+MOISE = ROOT / "specs" / "examples" / "moise"
 
 
 def launch(*argv: str) -> subprocess.CompletedProcess[str]:

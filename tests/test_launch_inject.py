@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import pytest
+
+from pathlib import Path
+
 import asyncio
 import json
 import subprocess
 import sys
 
 from agents.presence import Presence
-from agents.processes import ROOT
 from tests.test_world_process import Inbox, start_world
 from world import keys as wkeys
+
+pytestmark = pytest.mark.process  # every test here starts processes
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 
 def inject(router: str, run_id: str, *argv: str) -> subprocess.CompletedProcess[str]:

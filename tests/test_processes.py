@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import asyncio
 import json
 import subprocess
@@ -11,9 +13,13 @@ import time
 import pytest
 
 from agents import BusError, Performative, Template, ZenohOptions, keys
-from agents.processes import ROOT, zenoh_flags
+from agents.processes import zenoh_flags
 from agents.protocols import contract_net, request, subscribe
 from tests.conftest import agent_options, config
+
+pytestmark = pytest.mark.process  # every test here starts processes
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 
 async def test_request_reply_between_two_processes(processes, router, me, run_id):

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from agents import Agent
-from agents.robot.follower import FollowerDriver
-from agents.robot.formation import (FormationMember, FormationSlots, Rounds, SlotDistances, allocate_stable,
+from robot.follower import FollowerDriver
+from robot.formation import (FormationMember, FormationSlots, Rounds, SlotDistances, allocate_stable,
                                     formation_config)
-from agents.robot.reactive import ReactiveDriver
+from robot.reactive import ReactiveDriver
 from control.formation import slots as make_slots
 from scenarios import load
 from tests.conftest import wait_until

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.robot.guard import GUARD_ROBOT_GAP, guarded_speed
+from robot.guard import GUARD_ROBOT_GAP, guarded_speed
 from control.conflicts import SAFETY_RADIUS
 from control.unicycle import step
 from world.models import Perception, SeenObstacle, SeenRobot, SeenWall

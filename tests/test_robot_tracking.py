@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.robot.tracking import Map, TrackingDriver
+from robot.tracking import Map, TrackingDriver
 from control.geometry import Disc as GeoDisc
 from control.geometry import path_clearance
 from control.planning import NoPath

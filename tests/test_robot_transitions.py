@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from agents.robot.transitions import Transitions, mode_of
+from robot.transitions import Transitions, mode_of
 from institution.spec.loader import load_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"

@@ -12,7 +12,7 @@ from institution.roles.examples import group, house_group, house_optimum, houses
 from institution.roles.verify import violations
 
 READINGS = ["group", "global"]
-HOUSE_XML = Path("/work/shared/moise/jacamo_house-building_house-os.xml")
+HOUSE_XML = Path(__file__).resolve().parent.parent / "specs" / "examples" / "moise" / "jacamo_house-building_house-os.xml"
 
 
 def check(ss, a, reading):

@@ -3,6 +3,8 @@ point that cannot be listened on ends the run with a reason naming it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import json
 import socket
 import subprocess
@@ -10,7 +12,10 @@ import sys
 
 import pytest
 
-from agents.processes import ROOT
+pytestmark = pytest.mark.process  # every test here starts processes
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
+
 
 
 def launch_run(*argv: str) -> subprocess.CompletedProcess[str]:

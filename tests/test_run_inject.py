@@ -4,6 +4,8 @@ robot switches to avoidance there, still reaches its goal, and nothing collides.
 
 from __future__ import annotations
 
+import pytest
+
 import json
 import math
 import queue
@@ -12,6 +14,8 @@ import zenoh
 
 from agents.processes import free_port
 from tests.test_run_support import RunInThread, left_alive
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 ROBOT, START, GOAL = "robot-1", (2.0, 2.0), (18.0, 18.0)  # the distributed scenario's robot-1
 AHEAD, RADIUS = 3.0, 0.3  # how far ahead of the robot, on its way to the goal (lock-step runs fast: a margin)

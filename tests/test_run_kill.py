@@ -3,6 +3,8 @@ the robot; the institution notices the departure (presence); nothing of the run 
 
 from __future__ import annotations
 
+import pytest
+
 import asyncio
 import json
 import math
@@ -13,6 +15,8 @@ from agents.processes import free_port
 from agents.transport import Bus, ZenohOptions
 from tests.test_run_support import RunInThread, left_alive
 from world import keys as wkeys
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 START_2 = (2.0, 18.0)  # robot-2's start in the distributed scenario
 

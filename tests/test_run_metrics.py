@@ -7,6 +7,8 @@ the run's bus."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import asyncio
 import json
 import math
@@ -14,14 +16,18 @@ import math
 import numpy as np
 import pytest
 
-from agents.processes import ROOT, free_port
-from agents.run_metrics import Metrics
+from agents.processes import free_port
+from scenarios.metrics import Metrics
 from control.conflicts import SAFETY_RADIUS
 from agents.transport import Bus, ZenohOptions
 from scenarios import load
 from scenarios.model import clearance
 from tests.test_run_support import RunInThread, left_alive
 from world import keys as wkeys
+
+pytestmark = pytest.mark.process  # every test here starts processes
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 
 def poses(t: float, **robots: tuple[float, float]) -> bytes:

@@ -23,8 +23,10 @@ import numpy as np
 import pytest
 
 from agents.processes import ProcessGroup, free_port
-from agents.scenario_run import run_scenario
+from scenarios.run import run_scenario
 from scenarios.catalogue import load
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 RERUN = Path(sys.executable).with_name("rerun")
 

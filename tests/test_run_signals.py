@@ -15,6 +15,8 @@ from agents.processes import ProcessGroup, free_port
 from agents.transport import Bus, ZenohOptions
 from tests.test_run_support import kill_groups, left_alive, live_in_group
 
+pytestmark = pytest.mark.process  # every test here starts processes
+
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 async def test_a_signal_to_launch_run_stops_every_process_of_the_run(processes: ProcessGroup, tmp_path, run_id, sig):

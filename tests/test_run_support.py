@@ -10,7 +10,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from agents.scenario_run import run_scenario
+from scenarios.run import run_scenario
 
 
 def live_in_group(pgid: int) -> list[int]:

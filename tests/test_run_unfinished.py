@@ -3,11 +3,19 @@ by arriving): the run ends, not completed, once the grace has passed, naming the
 
 from __future__ import annotations
 
+import pytest
+
+from pathlib import Path
+
 import json
 
-from agents.processes import ROOT, free_port
-from agents.scenario_run import run_scenario
+from agents.processes import free_port
+from scenarios.run import run_scenario
 from tests.test_run_support import left_alive
+
+pytestmark = pytest.mark.process  # every test here starts processes
+
+ROOT = Path(__file__).resolve().parent.parent  # the repository
 
 ROBOT_3_SCENE = '''<r:scene id="sRobot-3">
                     <r:context id="ReactiveMode" initial="true"/>

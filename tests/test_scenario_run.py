@@ -3,11 +3,15 @@ managers, three robot agents, every one its own process; the report is checked."
 
 from __future__ import annotations
 
+import pytest
+
 import json
 
-from agents.robot import ReactiveDriver
-from agents.scenario_run import run_scenario
+from robot import ReactiveDriver
+from scenarios.run import run_scenario
 from world.models import Perception
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 
 def test_distributed_scenario_every_robot_arrives_without_collision(tmp_path):

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import pytest
 
-from agents.scenario_run import run_scenario
+from scenarios.run import run_scenario
 from control.conflicts import SAFETY_RADIUS
 from scenarios import load
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 SUPERVISED = {"centralised", "prp"}  # every robot on an authorised path (but while avoiding, in prp)
 FORMATIONS = {"formation", "formation-unexpected", "heterogeneous"}
@@ -84,7 +86,7 @@ def test_warehouse_runs_end_to_end(tmp_path, run_id):
     assert report["collisions"] == 0, report["contacts"]
     # Where the Supervisor granted the paths (both robots tracking them) the centres stay the safety
     # radius apart, even when one fell behind the schedule the later grants assumed (braked behind
-    # another, by a person who waits): the robot on time waits for it (agents.robot.guard).
+    # another, by a person who waits): the robot on time waits for it (robot.guard).
     radius = max(r.radius for r in s.robots)
     assert report["min_separation_supervised_m"] + 2 * radius >= SAFETY_RADIUS, report["closest_supervised"]
     authorisations = report["institution"]["authorisations"]

@@ -50,6 +50,7 @@ def test_an_invalid_file_exits_2_with_every_problem(tmp_path, capsys):
     (lambda tmp: CHAPTER6, EXIT_VALID),
     (lambda tmp: write(tmp, "<organisational-specification"), EXIT_INVALID),
 ], ids=["valid", "malformed"])
+@pytest.mark.process
 def test_the_module_runs_as_a_program(tmp_path, make, code):
     done = subprocess.run([sys.executable, "-m", "institution.spec.cli", "validate", str(make(tmp_path))],
                           cwd=PROJECT, capture_output=True, text=True, timeout=60)

@@ -18,7 +18,7 @@ from institution.spec.model import ContextualSpec, FunctionalSpec, NormativeSpec
 from institution.spec.validate import all_scenes, validate
 
 PROJECT = Path(__file__).resolve().parents[1]
-MOISE = PROJECT.parent / "shared" / "moise"
+MOISE = PROJECT / "specs" / "examples" / "moise"
 SPECS = PROJECT / "specs"
 
 # file: (roles, groups, schemes, goals, missions, norms)

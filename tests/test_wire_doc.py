@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from agents.acl import Performative
-from agents.schema import DOC, documented_block, generated_block
+from robotopia.wire_doc import DOC, documented_block, generated_block
 
 
 def test_the_documented_schemas_are_the_generated_ones():
     assert documented_block(DOC.read_text()) == generated_block(), (
-        "docs/wire.md is out of date: run `python -m agents.schema --write`")
+        "docs/wire.md is out of date: run `python -m robotopia.wire_doc --write`")
 
 
 def test_the_document_names_every_key_and_performative():

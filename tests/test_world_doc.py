@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import re
 
-from agents.schema import DOC
+from robotopia.wire_doc import DOC
 from world import keys as wkeys
 from world.models import DOCUMENTED
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 import asyncio
 import json
 import math
@@ -16,6 +18,8 @@ from agents.processes import ProcessGroup
 from agents.transport import Bus
 from world import keys as wkeys
 from world.models import Perception, Poses
+
+pytestmark = pytest.mark.process  # every test here starts processes
 
 SCENE = {
     "sensor_range": 3.0,

@@ -3,7 +3,7 @@
     python -m world --run-id demo --connect tcp/127.0.0.1:7447 --scenario specs/scene.json --lockstep
     python -m world --run-id demo --connect tcp/127.0.0.1:7447 --realtime 4 --rate 10 --viewer
 
-The recording goes to ``runs/<run>/world.rrd`` unless ``--rerun-rrd``, ``--viewer`` or ``--rerun URL`` says otherwise.
+The recording goes to ``./runs/<run>/world.rrd`` unless ``--rerun-rrd``, ``--viewer`` or ``--rerun URL`` says otherwise.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import logging
 import sys
 from pathlib import Path
 
-from agents.__main__ import add_zenoh_arguments, zenoh_options
-from agents.processes import ROOT
+from agents.cli import add_zenoh_arguments, zenoh_options
+from agents.processes import runs_dir
 from agents.runner import on_signals, run
 from agents.transport import Bus, ZenohOptions
 from world.process import Settings, WorldProcess, load_scenario, world_from_scenario
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     recorder = None
     if not args.no_rerun:
-        rrd = args.rerun_rrd or ROOT / "runs" / args.run_id / "world.rrd"
+        rrd = args.rerun_rrd or runs_dir(args.run_id) / "world.rrd"
         recorder = Recorder(args.run_id, rrd=None if (args.viewer or args.rerun) else rrd,
                             viewer=args.viewer, url=args.rerun)
     run(serve(args.run_id, options, settings, args.scenario, recorder))

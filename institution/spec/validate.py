@@ -31,6 +31,7 @@ from pathlib import Path
 
 from lxml import etree
 
+import specs
 from institution.spec.loader import (
     MOISE_NS,
     ROBOTOPIA_NS,
@@ -57,7 +58,7 @@ from institution.spec.model import (
 
 __all__ = ["Problem", "validate", "check_semantics", "all_scenes", "SCHEMA_DIR"]
 
-SCHEMA_DIR = Path(__file__).resolve().parents[2] / "specs" / "schema"
+SCHEMA_DIR = specs.path("schema")
 MOISE_SCHEMA = "os.xsd"
 ROBOTOPIA_SCHEMA = "robotopia-os.xsd"
 

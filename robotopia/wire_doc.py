@@ -1,7 +1,7 @@
 """The JSON schemas of the wire, generated from the models, and kept in ``docs/wire.md``.
 
-    python -m agents.schema          # print the schemas
-    python -m agents.schema --write  # refresh the generated block of docs/wire.md
+    python -m robotopia.wire_doc          # print the schemas
+    python -m robotopia.wire_doc --write  # refresh the generated block of docs/wire.md
 
 A test fails when the document and the models disagree.
 """
@@ -15,11 +15,11 @@ from pathlib import Path
 
 from agents.acl import BusError, Message, NotUnderstoodContent
 from agents.directory import ServiceDescription
-from agents.robot.formation import FormationSlots, SlotDistances
+from robot.formation import FormationSlots, SlotDistances
 from institution.ontology import PathGrant, PathRequest
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "wire.md"
-BEGIN = "<!-- BEGIN GENERATED SCHEMAS: python -m agents.schema --write -->"
+BEGIN = "<!-- BEGIN GENERATED SCHEMAS: python -m robotopia.wire_doc --write -->"
 END = "<!-- END GENERATED SCHEMAS -->"
 MODELS = {
     "ACL message (robotopia/<run>/acl/<agent>)": Message,
@@ -50,7 +50,7 @@ def documented_block(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.schema", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m robotopia.wire_doc", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--write", action="store_true", help=f"refresh the generated block in {DOC}")
     args = parser.parse_args(argv)

@@ -1,11 +1,11 @@
-"""world.picture: a run's picture is a PNG of the map's aspect, with the robots' paths drawn on it."""
+"""scenarios.picture: a run's picture is a PNG of the map's aspect, with the robots' paths drawn on it."""
 
 from __future__ import annotations
 
 import numpy as np
 from matplotlib.image import imread
 
-from world.picture import Obstacle, render, scenario_layers
+from scenarios.picture import Obstacle, render, scenario_layers
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

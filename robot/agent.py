@@ -1,12 +1,12 @@
 """The robot agent: an :class:`~institution.member.OrgMember` that drives one robot of the world.
 
-Run it like any agent (``python -m agents run agents.robot:RobotAgent --name robot-1 ...``); its
-config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario):
+Run it like any agent (``python -m agents run robot:RobotAgent --name robot-1 ...``); its
+config (JSON; :func:`robot.config.robot_configs` makes it from a scenario):
 
 * ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the world places the robot from its scenario);
   ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);
 * ``spec``: the organisational specification (XML) the run follows: the robot reads from it which
-  transition to ask for (:mod:`agents.robot.transitions`);
+  transition to ask for (:mod:`robot.transitions`);
 * ``map``: what its planner knows, ``{"bounds": [x_min, y_min, x_max, y_max], "discs": [{"id", "x",
   "y", "radius"}], "walls": [{"id", "x0", "y0", "x1", "y1"}]}``;
 * ``wants``: the roles it offers to play; ``role_manager``, ``context_manager``, ``supervisor``,
@@ -16,8 +16,8 @@ config (JSON; :func:`agents.robot.config.robot_configs` makes it from a scenario
 * ``lockstep`` (true): hold the world's clock while deliberating (see below); ``hold`` [s] (1.5),
   ``startup_hold`` [s] (30): how long it holds the clock, at most, waiting for its first mission;
 * ``formation``: ``{"group", "members", "rank", "leader", "shape", "side"}`` or null
-  (:class:`~agents.robot.formation.FormationMember`: the leader publishes the slots, the followers
-  agree on who takes which over ACL and chase theirs with :class:`~agents.robot.follower.FollowerDriver`);
+  (:class:`~robot.formation.FormationMember`: the leader publishes the slots, the followers
+  agree on who takes which over ACL and chase theirs with :class:`~robot.follower.FollowerDriver`);
 * ``danger_distance`` / ``clear_distance`` [m]: the avoidance hysteresis of :mod:`control.selection`;
   ``clearance`` [m]: the planner's margin ``c`` beyond the radius; ``planner_resolution`` [m] (0.1).
 
@@ -33,13 +33,13 @@ transition the spec has for it out of the robot's current context (``aON2``, ``o
 ``oAN2``, ``replanned2``, ``arrived2``, ``leaderArrived`` ...). Change the spec and the same robot
 behaves differently.
 
-**Supervised planning** (thesis §7.1): t1-t2 plan on its map (:class:`~agents.robot.tracking.TrackingDriver`),
+**Supervised planning** (thesis §7.1): t1-t2 plan on its map (:class:`~robot.tracking.TrackingDriver`),
 t3 send the path to the Supervisor (``path-request``), t4 the speed granted (``path-grant``), t5 track
 it with Kanayama's law. After ``oAN`` / ``replanned`` it plans again from where it is, the obstacle now
 on its map, and asks again (t7; ``replan: true``).
 
 **Collision guard.** Whatever controller drives, the speed it commands last passes
-:mod:`agents.robot.guard` against what the robot perceives: it is lowered (never steered) so
+:mod:`robot.guard` against what the robot perceives: it is lowered (never steered) so
 that the robot ends no closer than a few centimetres to a wall, an obstacle or a person (their
 velocity extrapolated), 0.12 m to another robot, unless it moves away; on a path the Supervisor
 authorised, the safety radius between its centre and any other robot's (one that fell behind its
@@ -70,12 +70,12 @@ import numpy as np
 
 from agents.behaviours import CyclicBehaviour, OneShotBehaviour
 from agents.protocols import ProtocolError, request
-from agents.robot.follower import FollowerDriver
-from agents.robot.formation import FormationMember
-from agents.robot.guard import guarded_speed
-from agents.robot.reactive import ReactiveDriver
-from agents.robot.tracking import Map, TrackingDriver
-from agents.robot.transitions import Transitions, mode_of
+from robot.follower import FollowerDriver
+from robot.formation import FormationMember
+from robot.guard import guarded_speed
+from robot.reactive import ReactiveDriver
+from robot.tracking import Map, TrackingDriver
+from robot.transitions import Transitions, mode_of
 from control.conflicts import SAFETY_RADIUS
 from control.planning import NoPath
 from institution.member import OrgMember
@@ -318,7 +318,7 @@ class RobotAgent(OrgMember):
         return v, omega
 
     def _guard(self, p: WorldPerception, v: float) -> float:
-        """The collision guard's speed (:mod:`agents.robot.guard`): on an authorised path, the safety radius
+        """The collision guard's speed (:mod:`robot.guard`): on an authorised path, the safety radius
         to other robots; else the guard's small gaps."""
         return guarded_speed(p, v, radius=self.tracking.radius, supervised=self.supervised,
                              safety_radius=self.safety_radius)

@@ -1,5 +1,5 @@
 """What a run measured, as the report's fields (:func:`measured`): the metrics of the world's keys
-(:class:`agents.run_metrics.Metrics`: ``pose_messages``, ``robots``, ``makespan_s``, the run-wide fields,
+(:class:`scenarios.metrics.Metrics`: ``pose_messages``, ``robots``, ``makespan_s``, the run-wide fields,
 ``ignored_messages`` when some did not parse; ``unexpected``, the obstacles the world put down), the ACL counts and
 the institution's part, from the Supervisor's :class:`~institution.ontology.InstitutionReport`.
 
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from agents.run_metrics import Metrics
-from agents.run_observer import AclCounter
+from scenarios.metrics import Metrics
+from scenarios.observer import AclCounter
 from institution.ontology import InstitutionReport
 
 

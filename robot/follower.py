@@ -2,7 +2,7 @@
 
 No I/O: a :class:`world.models.Perception`, the follower's slot ``p_T`` and the slot's velocity ``v_T``
 in, ``(v, omega)`` out. Followers "navigate in reactive mode towards their moving targets" (§5.4), so
-this is the reactive driver (:class:`~agents.robot.reactive.ReactiveDriver`) with a moving goal:
+this is the reactive driver (:class:`~robot.reactive.ReactiveDriver`) with a moving goal:
 
 * **formation** (nominal): attraction with velocity feed-forward (:func:`control.potential.pursuit_command`)::
 
@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from agents.robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
+from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from control.limit_cycle import cycle_radius, hindering, limit_cycle_field, obstacle_frame
 from control.potential import pursuit_command
 from control.selection import Perception

@@ -6,13 +6,13 @@ point (``listen``, default a free loopback port; every participant connects ther
 Zenoh program), the world (lock-step by default, or real time at a factor; loading the scenario's
 :meth:`~scenarios.model.ScenarioFile.to_world` written to ``out_dir/world.json``), the Supervisor
 (which spawns the three managers itself, in its own process group) and one
-:class:`agents.robot.RobotAgent` process per robot. ``out_dir/processes.json`` (``{name: pid}``;
+:class:`robot.RobotAgent` process per robot. ``out_dir/processes.json`` (``{name: pid}``;
 each pid leads its process group) is written as soon as they are spawned.
 
-The runner itself is on the bus: it watches the world's keys (:class:`agents.run_metrics.Metrics`;
+The runner itself is on the bus: it watches the world's keys (:class:`scenarios.metrics.Metrics`;
 the world puts the scenario's unexpected obstacles down itself, :mod:`world.unexpected`), counts the
 run's ACL messages and follows the Supervisor's report with an in-process agent, ``run-observer``
-(:mod:`agents.run_observer`).
+(:mod:`scenarios.observer`).
 
 **Completion**: every robot that must arrive is within the goal tolerance *and* the Supervisor's
 report says ``finished`` (every scene final). The run ends, not completed, with a reason, when: the
@@ -24,7 +24,7 @@ the end the latest Supervisor report is asked for (briefly; if the Supervisor is
 says so and keeps the last one it streamed).
 
 ``out_dir`` receives ``report.json`` (fields: README, section "Running a scenario"),
-``trajectories.png`` (:mod:`world.picture`), ``run.rrd`` (the Rerun recording; with a viewer or a
+``trajectories.png`` (:mod:`scenarios.picture`), ``run.rrd`` (the Rerun recording; with a viewer or a
 URL the world streams there instead, since it records to one sink), ``organisation.xml`` (the
 spec, unchanged, as handed to the Supervisor), ``world.json``, ``processes.json`` and ``logs/``.
 
@@ -50,12 +50,12 @@ from typing import Any
 
 from agents import new_id
 from agents.commands import standalone
-from agents.processes import ROOT, ProcessGroup, free_port
+from agents.processes import ProcessGroup, free_port, runs_dir
 from agents.protocols import ProtocolError
-from agents.robot.config import robot_configs
-from agents.run_metrics import Metrics
-from agents.run_observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
-from agents.run_report import measured
+from robot.config import robot_configs
+from scenarios.metrics import Metrics
+from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
+from scenarios.report import measured
 from agents.transport import Bus, ZenohOptions
 from institution.ontology import InstitutionReport
 from scenarios import Entry, load
@@ -89,7 +89,7 @@ def run_scenario(name_or_path: str | Path | Entry, *, out_dir: str | Path, run_i
     if realtime is not None and not realtime > 0:
         raise ValueError(f"realtime: the factor must be positive, got {realtime}")
     entry = name_or_path if isinstance(name_or_path, Entry) else load(name_or_path)
-    out = Path(out_dir)
+    out = Path(out_dir).resolve()  # children get absolute paths: they do not depend on our directory
     out.mkdir(parents=True, exist_ok=True)
     run_id = run_id or f"{entry.name}-{new_id()[:8]}"
     timeout_s = timeout_s or entry.scenario.timeouts.wall or DEFAULT_TIMEOUT_S
@@ -245,7 +245,7 @@ class _Run:
                 self._write_pids()
                 await me.presence.wait_for("world", timeout=min(30, self._remaining()))
                 for name, config in configs.items():
-                    group.spawn_agent(name, "agents.robot:RobotAgent", run_id, options, json.dumps(config))
+                    group.spawn_agent(name, "robot:RobotAgent", run_id, options, json.dumps(config))
                 self._write_pids()
                 await me.presence.wait_for(SUPERVISOR, *MANAGERS, *configs, timeout=min(60, self._remaining()))
                 self.report["ready_wall_s"] = round(self.timeout_s - (self.deadline - time.monotonic()), 3)
@@ -459,7 +459,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         say(f"error: {exc}")
         return 2
     run_id = args.run_id or f"{entry.name}-{new_id()[:8]}"
-    out = Path(args.out) if args.out else ROOT / "runs" / run_id
+    out = Path(args.out) if args.out else runs_dir(run_id)
     say(f"run {run_id}: outputs in {out}")
 
     def listening(endpoint: str) -> None:
@@ -482,7 +482,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return standalone("python -m agents.scenario_run", add_run_command, argv=argv)
+    return standalone("python -m scenarios.run", add_run_command, argv=argv)
 
 
 if __name__ == "__main__":

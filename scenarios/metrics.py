@@ -373,7 +373,7 @@ class Metrics:
         return out
 
     def picture(self, path: Path, title: str = "") -> Path:
-        from world.picture import Obstacle, render, scenario_layers
+        from scenarios.picture import Obstacle, render, scenario_layers
         layers = scenario_layers(self.s)
         drawn = {o.id for o in layers["obstacles"]}
         layers["obstacles"] += [Obstacle(o.id, o.x, o.y, o.radius, False) for o in self.ever_added.values()

@@ -1,4 +1,4 @@
-"""A robot agent's config from a scenario: what :func:`agents.scenario_run.run_scenario` hands each robot."""
+"""A robot agent's config from a scenario: what :func:`scenarios.run.run_scenario` hands each robot."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from agents.robot.formation import formation_config
+from robot.formation import formation_config
 from scenarios import Entry
 from scenarios.model import ScenarioFile
 
@@ -29,10 +29,10 @@ def planner_resolution(s: ScenarioFile, cells: float = 30_000) -> float:
 
 def robot_configs(entry: Entry, spec_text: str, run_id: str, *, spec_path: str | Path | None = None,
                   lockstep: bool = True) -> dict[str, dict[str, Any]]:
-    """The config of each robot agent (see :mod:`agents.robot.agent`): limits, goal, map, the spec it
+    """The config of each robot agent (see :mod:`robot.agent`): limits, goal, map, the spec it
     reads its transitions from (``spec_path``, default the scenario's organisation file), the role it
     offers (the scenario's ``role``, else ``rRobot-<i>`` when the spec has it), its formation
-    (:func:`agents.robot.formation.formation_config`: group, members, rank, leader, shape, side)."""
+    (:func:`robot.formation.formation_config`: group, members, rank, leader, shape, side)."""
     s = entry.scenario
     spec = str(spec_path or s.organisation_path(entry.path))
     world_map = robot_map(s)
