@@ -89,11 +89,15 @@ class Message(BaseModel):
         own: a content model sets it when sent, plain JSON content has none.
         ``fields`` override.
         """
-        if self.sender is None and not self.reply_to:
+        if self.reply_to:
+            receivers = list(self.reply_to)
+        elif self.sender is not None:
+            receivers = [self.sender]
+        else:
             raise ValueError("cannot reply to a message that has neither sender nor reply_to")
         reply = Message(
             performative=performative,
-            receivers=list(self.reply_to) if self.reply_to else [self.sender],
+            receivers=receivers,
             content=content,
             language=self.language,
             protocol=self.protocol,

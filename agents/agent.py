@@ -17,7 +17,7 @@ import asyncio
 import logging
 from collections.abc import AsyncIterator, Iterable
 from contextlib import asynccontextmanager
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 from pydantic import BaseModel
 
@@ -31,6 +31,8 @@ from agents.presence import Presence
 from agents.template import Template
 from agents.transport import Bus
 from agents.wire import Rejected, decode, encode
+
+B = TypeVar("B", bound=Behaviour)
 
 
 class AgentNotRunning(RuntimeError):
@@ -96,7 +98,7 @@ class Agent:
     def is_running(self) -> bool:
         return self._bus is not None
 
-    def add_behaviour(self, behaviour: Behaviour, template: Template | None = None) -> Behaviour:
+    def add_behaviour(self, behaviour: B, template: Template | None = None) -> B:
         """Own ``behaviour`` and start it (at once if running, else when the agent starts)."""
         if template is not None:
             behaviour.template = template
@@ -247,15 +249,15 @@ class Agent:
                 if isinstance(item, Rejected):
                     self.report_error("invalid-message", item.reason, key=key, fields=item.fields,
                                       payload_excerpt=item.excerpt)
-                elif item.ontology is not None and self._decode_content(item) is None:
+                elif item.ontology is not None and self._decode_content(item, item.ontology) is None:
                     continue
                 else:
                     self.mailbox.put(item)
 
-    def _decode_content(self, message: Message) -> Message | None:
-        """Replace wire content by its ontology model; answer not-understood if impossible."""
+    def _decode_content(self, message: Message, ontology: str) -> Message | None:
+        """Replace wire content by its ``ontology``'s model; answer not-understood if impossible."""
         try:
-            message.content = self.registry.decode(message.ontology, message.content_type, message.content)
+            message.content = self.registry.decode(ontology, message.content_type, message.content)
             return message
         except ContentError as exc:
             if message.performative is not Performative.NOT_UNDERSTOOD:

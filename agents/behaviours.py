@@ -112,7 +112,8 @@ class Behaviour:
 
     async def _execute(self) -> None:
         """Run the whole life of the behaviour in the current task. Raises what the body raised."""
-        self._task = asyncio.current_task()
+        self._task = task = asyncio.current_task()
+        assert task is not None, "a behaviour runs in a task"
         try:
             try:
                 if not self._killed:
@@ -122,7 +123,7 @@ class Behaviour:
             except asyncio.CancelledError as exc:
                 if not (self._killed and exc.args == (_KILL,)):
                     raise
-                self._task.uncancel()
+                task.uncancel()
             await self.on_end()
         except BaseException as exc:
             self.exception = exc
@@ -252,8 +253,8 @@ class ParallelBehaviour(_Composite):
                         child.kill()  # the losers end properly, running their on_end
             await asyncio.wait(tasks)
             for task in tasks:
-                if not task.cancelled() and task.exception() is not None:
-                    raise task.exception()  # the first child failure is the parallel's failure
+                if not task.cancelled() and (failure := task.exception()) is not None:
+                    raise failure  # the first child failure is the parallel's failure
             if self.first_done is not None:
                 self.exit_code = self.first_done.exit_code
         finally:

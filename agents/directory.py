@@ -122,7 +122,11 @@ class Directory:
 
         subscriber = self._bus.watch_liveliness(keys.service(self._run_id, type, None, None), on_batch)
         stream._closers.append(subscriber.undeclare)
-        stream._closers.append(lambda: [t.cancel() for t in list(pending)])
+        def cancel_pending() -> None:
+            for task in list(pending):
+                task.cancel()
+
+        stream._closers.append(cancel_pending)
         return stream
 
 

@@ -44,8 +44,10 @@ class Bidder(Agent):
 
     async def setup(self) -> None:
         bid = self.add_behaviour(_Bid(self.config))
-        reach = {} if math.isinf(bid.max_range) else {"max_range": bid.max_range}
-        self.directory.register("bidder", x=bid.x, y=bid.y, **reach)
+        if math.isinf(bid.max_range):  # infinity is not JSON: no range means any
+            self.directory.register("bidder", x=bid.x, y=bid.y)
+        else:
+            self.directory.register("bidder", x=bid.x, y=bid.y, max_range=bid.max_range)
 
 
 class _Bid(ContractNetResponder):

@@ -51,7 +51,7 @@ class Template:
         """A template from any predicate on the message."""
         t = cls.__new__(cls)
         t._predicate = predicate
-        t._description = description or getattr(predicate, "__name__", "predicate")
+        t._description = description or str(getattr(predicate, "__name__", "predicate"))
         return t
 
     def match(self, message: Message) -> bool:

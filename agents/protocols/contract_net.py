@@ -45,7 +45,7 @@ class ContractNetResult:
 
     @property
     def winners(self) -> list[str]:
-        return [p.sender for p in self.accepted]
+        return [p.sender for p in self.accepted if p.sender is not None]
 
 
 def cheapest(proposals: Sequence[Message]) -> list[Message]:
@@ -106,7 +106,7 @@ async def contract_net(
         await agent.send(award)
         if accepted:
             result.accepted.append(proposal)
-    awarded = {p.sender for p in result.accepted}
+    awarded = {p.sender for p in result.accepted if p.sender is not None}
     deadline = Deadline(result_timeout)
     outcomes = Template(conversation_id=conversation, performative={Performative.INFORM, Performative.FAILURE})
     while awarded:

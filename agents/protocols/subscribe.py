@@ -175,8 +175,12 @@ class SubscribeResponder(CyclicBehaviour):
         message = await self.receive()
         if message is None:
             return
+        conversation = message.conversation_id
+        if conversation is None:  # nothing could name this subscription to cancel it
+            await self.send(message.create_reply(Performative.REFUSE, "a subscription needs a conversation_id"))
+            return
         if message.performative is Performative.CANCEL:
-            self.subscriptions.pop(message.conversation_id, None)
+            self.subscriptions.pop(conversation, None)
             await self.send(message.create_reply(Performative.INFORM, "cancelled"))
             return
         try:
@@ -187,7 +191,7 @@ class SubscribeResponder(CyclicBehaviour):
         except Exception as exc:
             await self.send(message.create_reply(Performative.FAILURE, failure_reason(exc)))
             return
-        self.subscriptions[message.conversation_id] = message
+        self.subscriptions[conversation] = message
         await self.send(message.create_reply(Performative.AGREE))
         if first is not None:
             await self.send(message.create_reply(Performative.INFORM, first, in_reply_to=None))
