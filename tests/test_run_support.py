@@ -16,7 +16,7 @@ from scenarios.run import run_scenario
 def live_in_group(pgid: int) -> list[int]:
     """Pids of the processes of group ``pgid`` that are still alive (zombies waiting to be reaped don't count)."""
     alive = []
-    for entry in Path("/proc").iterdir():
+    for entry in (Path(os.sep) / "proc").iterdir():
         if not entry.name.isdigit():
             continue
         try:
