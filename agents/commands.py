@@ -1,7 +1,7 @@
-"""Sub-commands that live with their feature and plug into ``launch.py``, or run alone.
+"""Sub-commands that live with their feature and plug into the ``robotopia`` command, or run alone.
 
 A feature module defines ``add_X_command(subparsers)`` (registering a parser whose
-``func(args)`` returns the exit status); ``launch.py`` adds them all, and the module's
+``func(args)`` returns the exit status); ``robotopia.cli`` adds them all, and the module's
 own ``main()`` is ``standalone("python -m module", add_X_command)``.
 """
 

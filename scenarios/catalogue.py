@@ -67,7 +67,7 @@ def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec 
     if spec_problems or spec is None:
         first = "; ".join(str(p) for p in spec_problems[:3])
         return None, [Problem(where, f"{s.organisation!r} is not a valid specification ({len(spec_problems)} "
-                                     f"problem(s), e.g. {first}); run: python launch.py validate {spec_path}")], []
+                                     f"problem(s), e.g. {first}); run: robotopia validate {spec_path}")], []
     problems: list[Problem] = []
     warnings: list[str] = []
     robots = [r.name for r in s.robots]
