@@ -44,6 +44,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/world.py --suite
 	$(BIN)/python bench/planner.py
 	$(BIN)/python bench/supervision.py
+	$(BIN)/python bench/wire.py
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python

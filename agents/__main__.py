@@ -1,6 +1,7 @@
 """``python -m agents``: run agents, containers of agents, or a router, each in this process.
 
     python -m agents run agents.examples:PingAgent --name ping --run-id demo --connect tcp/127.0.0.1:7447
+    python -m agents run pkg.mod:Worker --name w1 --run-id demo --config @w1.json   # the config from a file
     python -m agents container --run-id demo --agent w1=pkg.mod:Worker --agent w2=pkg.mod:Worker
     python -m agents router --listen tcp/127.0.0.1:7447
 """
@@ -17,6 +18,17 @@ from agents.runner import AgentSpec, load_class, run, run_agents, run_router
 from agents.transport import DEFAULT_ROUTER
 
 
+def _config_text(text: str, what: str) -> str:
+    """``@FILE``: the JSON is in that file (a command-line argument is limited to 128 KiB on Linux)."""
+    if not text.startswith("@"):
+        return text
+    path = Path(text[1:])
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -27,15 +39,16 @@ def main(argv: list[str] | None = None) -> int:
     run_cmd.add_argument("agent_class", metavar="module:AgentClass")
     run_cmd.add_argument("--name", required=True)
     run_cmd.add_argument("--run-id", required=True)
-    run_cmd.add_argument("--config", default="{}", metavar="JSON", help="the agent's configuration (a JSON object)")
+    run_cmd.add_argument("--config", default="{}", metavar="JSON|@FILE",
+                         help="the agent's configuration (a JSON object, or @FILE: the file holding it)")
     add_zenoh_arguments(run_cmd)
 
     container = commands.add_parser("container", help="run several agents in this process, on one session")
     container.add_argument("--run-id", required=True)
     container.add_argument("--agent", action="append", required=True, metavar="NAME=module:Class",
                            help="an agent to host (repeatable)")
-    container.add_argument("--config", action="append", default=[], metavar="NAME=JSON",
-                           help="configuration of agent NAME (repeatable)")
+    container.add_argument("--config", action="append", default=[], metavar="NAME=JSON|NAME=@FILE",
+                           help="configuration of agent NAME (repeatable; @FILE: the file holding it)")
     add_zenoh_arguments(container)
 
     router = commands.add_parser("router", help="run a zenoh router (how the processes of a run meet)")
@@ -56,14 +69,15 @@ def main(argv: list[str] | None = None) -> int:
             run(run_router(options, lambda: print(f"router listening on {endpoints}", flush=True)))
             return 0
         if args.command == "run":
-            specs = [AgentSpec(args.name, args.agent_class, json_object(args.config, "--config"))]
+            config = json_object(_config_text(args.config, "--config"), "--config")
+            specs = [AgentSpec(args.name, args.agent_class, config)]
         else:
             configs = {}
             for item in args.config:
                 name, sep, text = item.partition("=")
                 if not sep:
                     raise ValueError(f"--config {item!r} must be NAME=JSON")
-                configs[name] = json_object(text, f"--config for {name}")
+                configs[name] = json_object(_config_text(text, f"--config for {name}"), f"--config for {name}")
             specs = []
             for item in args.agent:
                 name, sep, cls = item.partition("=")

@@ -56,6 +56,7 @@ from institution.ontology import (
 from institution.scenes import joins_due
 from institution.spec.validate import validate
 from world import keys as wkeys
+from world.models import Conflict, Conflicts
 
 MANAGERS = {
     "context-manager": "institution.context_manager:ContextManager",
@@ -175,9 +176,9 @@ class Supervisor(Agent):
 
     def _publish_conflicts(self, recent: int = 50) -> None:
         """The conflict zones of the last ``recent`` authorisations (the key replaces the set each time)."""
-        zones = [{"robots": sorted({a.agent, z.robot}), "x": z.x, "y": z.y, "radius": self.safety_radius}
+        zones = [Conflict(robots=sorted({a.agent, z.robot}), x=z.x, y=z.y, radius=self.safety_radius)
                  for a in self.report.authorisations[-recent:] for z in a.conflicts]
-        self.bus.put(wkeys.conflicts(self.run_id), json.dumps({"conflicts": zones}).encode())
+        self.bus.put(wkeys.conflicts(self.run_id), Conflicts(conflicts=zones).model_dump_json().encode())
 
     async def join(self, contexts: CurrentContexts) -> None:
         """Ask for every transition that only waited for nested scenes to be final."""

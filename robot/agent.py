@@ -1,14 +1,16 @@
 """The robot agent: an :class:`~institution.member.OrgMember` that drives one robot of the world.
 
 Run it like any agent (``python -m agents run robot:RobotAgent --name robot-1 ...``); its
-config (JSON; :func:`robot.config.robot_configs` makes it from a scenario):
+config (JSON, validated into :class:`robot.config.RobotConfig` at setup: an unknown field or a bad
+value stops it with an error naming the field; :func:`robot.config.robot_configs` makes it from a scenario):
 
 * ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the world places the robot from its scenario);
   ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);
 * ``spec``: the organisational specification (XML) the run follows: the robot reads from it which
   transition to ask for (:mod:`robot.transitions`);
 * ``map``: what its planner knows, ``{"bounds": [x_min, y_min, x_max, y_max], "discs": [{"id", "x",
-  "y", "radius"}], "walls": [{"id", "x0", "y0", "x1", "y1"}]}``;
+  "y", "radius"}], "walls": [{"id", "x0", "y0", "x1", "y1"}]}`` (:class:`~robot.config.RobotMap`), or
+  ``map_file``: a file holding it, read at setup (the runner's way: a large map would not fit on a command line);
 * ``wants``: the roles it offers to play; ``role_manager``, ``context_manager``, ``supervisor``,
   ``world`` (agent names; ``setup()`` waits for the world's presence, ``world_timeout`` s);
 * ``stuck_after`` [s] (3): braked to a standstill by robots in the way that long counts as blocked;
@@ -61,22 +63,21 @@ live is already answered.
 from __future__ import annotations
 
 import asyncio
-import json
 import math
 from collections.abc import Awaitable, Callable
-from pathlib import Path
 
 import numpy as np
 
 from agents.behaviours import CyclicBehaviour, OneShotBehaviour
 from agents.protocols import ProtocolError, request
+from robot.config import ConfigError, RobotConfig
+from world.models import Command, Mode, PlannedPath
 from robot.follower import FollowerDriver
 from robot.formation import FormationMember
 from robot.guard import guarded_speed
 from robot.reactive import ReactiveDriver
 from robot.tracking import Map, TrackingDriver
 from robot.transitions import Transitions, mode_of
-from control.conflicts import SAFETY_RADIUS
 from control.planning import NoPath
 from institution.member import OrgMember
 from institution.ontology import (
@@ -95,37 +96,43 @@ RETRY_S = 2.0
 
 class RobotAgent(OrgMember):
     async def setup(self) -> None:
+        # Validated before the robot subscribes or registers anything: a typo or a bad value stops it, naming the field.
+        try:
+            c = self.robot_config = RobotConfig.parse(self.config, self.name)
+            world_map = c.load_map()
+        except ConfigError as exc:
+            self.report_error("invalid-config", str(exc))
+            raise
         await super().setup()
-        c = self.config
-        goal = c.get("goal")
-        goal_xy = None if goal is None else (float(goal["x"]), float(goal["y"]))
-        self.context_manager = c.get("context_manager", "context-manager")
-        self.supervisor = c.get("supervisor", "supervisor")
-        self.world = c.get("world", "world")
-        formation = c.get("formation")
-        self.leader = bool(formation) and formation["leader"] == self.name
-        self.lockstep = bool(c.get("lockstep", True))
-        self.hold = float(c.get("hold", 1.5))
-        self.stuck_after = float(c.get("stuck_after", 3.0))
-        self.min_reactive = float(c.get("min_reactive", 1.0))  # [s] of avoidance at least before oAN
+        goal_xy = None if c.goal is None else (c.goal.x, c.goal.y)
+        self.context_manager = c.context_manager
+        self.supervisor = c.supervisor
+        self.world = c.world
+        formation = c.formation
+        self.leader = formation is not None and formation.leader == self.name
+        self.lockstep = c.lockstep
+        self.hold = c.hold
+        self.stuck_after = c.stuck_after
+        self.min_reactive = c.min_reactive  # [s] of avoidance at least before oAN
         self.reactive_since: float | None = None
-        self.mode_timeout = float(c.get("mode_timeout", 15.0))  # wall s for the missions a transition brings
-        self.v_max = float(c.get("v_max", 1.0))
-        self.safety_radius = float(c.get("safety_radius", SAFETY_RADIUS))
-        radius, omega_max = float(c.get("radius", 0.2)), float(c.get("omega_max", 2.0))
-        tolerance = float(c.get("goal_tolerance", 0.3))
-        avoid = {k: float(c[k]) for k in ("danger_distance", "clear_distance") if k in c}
+        self.mode_timeout = c.mode_timeout  # wall s for the missions a transition brings
+        self.v_max = c.v_max
+        self.safety_radius = c.safety_radius
+        radius, omega_max, tolerance = c.radius, c.omega_max, c.goal_tolerance
+        avoid = c.avoidance()
+        cycles = {k: v for k in ("margin", "xi", "robot_margin") if (v := getattr(c, k)) is not None}
         self.reactive = ReactiveDriver(goal_xy, radius=radius, v_max=self.v_max, omega_max=omega_max,
-                                       goal_tolerance=tolerance, **avoid,
-                                       **{k: float(c[k]) for k in ("margin", "xi", "robot_margin") if k in c})
-        self.tracking = TrackingDriver(goal_xy, Map.from_config(c.get("map")), radius=radius, v_max=self.v_max,
-                                       omega_max=omega_max, goal_tolerance=tolerance,
-                                       resolution=float(c.get("planner_resolution", 0.1)),
-                                       **{k: float(c[k]) for k in ("clearance",) if k in c}, **avoid)
-        self.formation = FormationMember(self, **formation) if formation else None
+                                       goal_tolerance=tolerance, **avoid, **cycles)
+        self.tracking = TrackingDriver(goal_xy, Map.from_config(world_map.model_dump()), radius=radius,
+                                       v_max=self.v_max, omega_max=omega_max, goal_tolerance=tolerance,
+                                       resolution=c.planner_resolution,
+                                       **({} if c.clearance is None else {"clearance": c.clearance}), **avoid)
+        self.log.info("map: %d walls, %d discs%s", len(world_map.walls), len(world_map.discs),
+                      f" from {c.map_file}" if c.map_file else "")
+        self.formation = FormationMember(self, **formation.model_dump()) if formation else None
         self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
             if formation and not self.leader else None
-        self.transitions = Transitions(load_spec(Path(c["spec"]))) if c.get("spec") else None
+        self.transitions = Transitions(load_spec(c.spec)) if c.spec else None
         self.mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
@@ -144,7 +151,7 @@ class RobotAgent(OrgMember):
         self.deliberation: OneShotBehaviour | None = None
         self._missions_changed = asyncio.Event()
         self._first_mission_seen = False
-        self._startup_deadline = asyncio.get_running_loop().time() + float(c.get("startup_hold", 30))
+        self._startup_deadline = asyncio.get_running_loop().time() + c.startup_hold
         self._published_mode: str | None = None
         self._perceptions: asyncio.Queue[bytes] = asyncio.Queue()
         self._cmd_key = wkeys.command(self.run_id, self.name)
@@ -154,14 +161,16 @@ class RobotAgent(OrgMember):
         self.add_behaviour(_Drive(self))
         # The world's presence means it is subscribed to the commands: only then can the step-less command
         # (the answer to the step the world waits for when this robot goes live) be heard.
-        await self.presence.wait_for(self.world, timeout=float(c.get("world_timeout", 30)))
+        await self.presence.wait_for(self.world, timeout=c.world_timeout)
         self._command(0.0, 0.0, None)
         self._publish_mode()
 
     async def takedown(self) -> None:
-        if self.formation is not None:
+        # Also after a setup() that failed part way (a bad config): its error, not an AttributeError, is raised.
+        if getattr(self, "formation", None) is not None:
             self.formation.close()
-        self._subscription.undeclare()
+        if getattr(self, "_subscription", None) is not None:
+            self._subscription.undeclare()
         await super().takedown()
 
     # -- the organisation ------------------------------------------------------------
@@ -231,8 +240,8 @@ class RobotAgent(OrgMember):
         if self.plan is None and not await self._plan_from(p):
             return
         points = self.plan
-        self.bus.put(wkeys.paths(self.run_id, self.name),
-                     json.dumps({"points": [[round(x, 4), round(y, 4)] for x, y in points]}).encode())
+        drawn = PlannedPath(points=[(round(x, 4), round(y, 4)) for x, y in points.tolist()])
+        self.bus.put(wkeys.paths(self.run_id, self.name), drawn.model_dump_json().encode())
         try:
             answer = await request(self, self.supervisor, PathRequest(
                 points=[(float(x), float(y)) for x, y in points], v_max=self.v_max, t=p.t,
@@ -287,13 +296,14 @@ class RobotAgent(OrgMember):
     # -- the control loop ------------------------------------------------------------
 
     def _command(self, v: float, omega: float, step: int | None) -> None:
-        self.bus.put(self._cmd_key, json.dumps({"v": v, "omega": omega, "step": step}).encode())
+        # From the model: as fast as json.dumps on a dict, within the noise (bench/wire.py, "command").
+        self.bus.put(self._cmd_key, Command(v=v, omega=omega, step=step).model_dump_json().encode())
 
     def _publish_mode(self) -> None:
         shown = "arrived" if self.arrived else (self.controller if self.mode != "stop" else "waiting")
         if shown != self._published_mode:
             self._published_mode = shown
-            self.bus.put(wkeys.mode(self.run_id, self.name), json.dumps({"mode": shown}).encode())
+            self.bus.put(wkeys.mode(self.run_id, self.name), Mode(mode=shown).model_dump_json().encode())
 
     def waiting_for_first_mission(self) -> bool:
         """True until the first mission, for at most ``startup_hold`` wall seconds after setup."""

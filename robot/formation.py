@@ -1,8 +1,9 @@
 """A robot's part in its formation: the leader publishes the slots, all allocate them over ACL.
 
 Thesis §3.3, §5.4 (DESIGN.md §4, *Formation*). One :class:`FormationMember` per robot agent of a group
-(config ``group``, ``members``, ``rank``, ``leader``, ``shape``, ``side``; :func:`formation_config`
-derives them from a scenario). Several groups share a world (Annex C): everything is per group.
+(config ``group``, ``members``, ``rank``, ``leader``, ``shape``, ``side``, a :class:`FormationConfig`;
+:func:`formation_of` derives them from a scenario). Several groups share a world (Annex C): everything
+is per group.
 
 **Slots.** The leader, at every perception but at most once every ``period`` s of sim time, computes
 the follower slots from its pose, ``s_k = p_L + R(θ_L) o_k`` (:func:`control.formation.slots`), and
@@ -40,7 +41,7 @@ from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from agents.acl import Message, Performative
 from agents.behaviours import CyclicBehaviour
@@ -55,8 +56,8 @@ if TYPE_CHECKING:
     from agents.agent import Agent
     from scenarios.model import ScenarioFile
 
-__all__ = ["FAR", "FormationMember", "FormationSlots", "Rounds", "SlotDistances", "allocate_stable",
-           "formation", "formation_config"]
+__all__ = ["FAR", "FormationConfig", "FormationMember", "FormationSlots", "Rounds", "SlotDistances",
+           "allocate_stable", "formation", "formation_config", "formation_of"]
 
 formation = Ontology("robotopia.formation")
 
@@ -332,9 +333,25 @@ class _HearDistances(CyclicBehaviour):
             self.member.rounds.report(d)
 
 
-def formation_config(scenario: ScenarioFile, robot: str) -> dict[str, Any] | None:
-    """The :class:`FormationMember` arguments of ``robot`` in ``scenario`` (None outside a formation):
-    ``{"group", "members", "rank", "leader", "shape", "side"}`` (``members``: the whole group, file order)."""
+class FormationConfig(BaseModel):
+    """A robot's formation in its config (:class:`~robot.config.RobotConfig` ``formation``): the
+    :class:`FormationMember` arguments, ``FormationMember(agent, **config.model_dump())``."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    group: Name
+    members: list[Name] = Field(min_length=1, description="the whole group, file order")
+    rank: int = Field(description="a contested slot goes to the larger rank")
+    leader: Name
+    shape: Shape = "triangle"
+    side: float = Field(default=1.5, gt=0, description="the shape's edge [m]")
+    period: float = Field(default=0.2, gt=0, description="the leader publishes slots at most this often [sim s]")
+    hysteresis: float | None = Field(default=None, ge=0, description="[m]; None: half the side")
+    stale_after: float = Field(default=1.0, gt=0, description="a round undecided this long is decided "
+                                                              "with what is known [sim s]")
+
+
+def formation_of(scenario: ScenarioFile, robot: str) -> FormationConfig | None:
+    """The formation of ``robot`` in ``scenario`` (None outside a formation)."""
     me = next((r for r in scenario.robots if r.name == robot), None)
     if me is None or me.group is None:
         return None
@@ -343,5 +360,12 @@ def formation_config(scenario: ScenarioFile, robot: str) -> dict[str, Any] | Non
     shape = scenario.formations.get(me.group)
     if leader is None or shape is None:
         return None
-    return {"group": me.group, "members": [r.name for r in group], "rank": me.rank or 0, "leader": leader,
-            "shape": shape.shape, "side": shape.side}
+    return FormationConfig(group=me.group, members=[r.name for r in group], rank=me.rank or 0, leader=leader,
+                           shape=shape.shape, side=shape.side)
+
+
+def formation_config(scenario: ScenarioFile, robot: str) -> dict[str, Any] | None:
+    """:func:`formation_of` as the :class:`FormationMember` arguments it sets (None outside a formation):
+    ``{"group", "members", "rank", "leader", "shape", "side"}`` (``members``: the whole group, file order)."""
+    config = formation_of(scenario, robot)
+    return None if config is None else config.model_dump(exclude_unset=True)

@@ -26,7 +26,8 @@ says so and keeps the last one it streamed).
 ``out_dir`` receives ``report.json`` (fields: README, section "Running a scenario"),
 ``trajectories.png`` (:mod:`scenarios.picture`), ``run.rrd`` (the Rerun recording; with a viewer or a
 URL the world streams there instead, since it records to one sink), ``organisation.xml`` (the
-spec, unchanged, as handed to the Supervisor), ``world.json``, ``processes.json`` and ``logs/``.
+spec, unchanged, as handed to the Supervisor), ``world.json``, ``map.json`` (the robots' map, read by each
+robot at setup), ``processes.json`` and ``logs/``.
 
 ``launch.py`` wires :func:`add_run_command`: ``run SCENARIO [--out DIR] [--run-id ID] [--realtime
 FACTOR | --lockstep] [--viewer | --rerun URL] [--timeout S] [--listen ENDPOINT]``; exit status 0 when
@@ -52,7 +53,7 @@ from agents import new_id
 from agents.commands import standalone
 from agents.processes import ProcessGroup, free_port, runs_dir
 from agents.protocols import ProtocolError
-from robot.config import robot_configs
+from robot.config import RobotConfig, robot_configs, robot_map
 from scenarios.metrics import Metrics
 from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
 from scenarios.report import measured
@@ -110,6 +111,15 @@ def run_scenario(name_or_path: str | Path | Entry, *, out_dir: str | Path, run_i
                 _stop(group)
     _finish_report(run, started)
     return report
+
+
+def write_robot_configs(entry: Entry, out: Path, run_id: str, spec_file: Path, *,
+                        lockstep: bool = True) -> dict[str, RobotConfig]:
+    """The robots' configs, their map written once to ``out/map.json`` (each config names it, absolute):
+    inline, a warehouse's walls on every robot's command line could pass Linux's 128 KiB per argument."""
+    map_file = (out / "map.json").resolve()
+    map_file.write_text(robot_map(entry.scenario).model_dump_json(), encoding="utf-8")
+    return robot_configs(entry, entry.spec, run_id, spec_path=spec_file, lockstep=lockstep, map_file=map_file)
 
 
 def _finish_report(run: _Run, started: float) -> None:
@@ -215,8 +225,7 @@ class _Run:
         spec_file = out / "organisation.xml"
         spec_file.write_text(self.entry.scenario.organisation_path(self.entry.path).read_text(encoding="utf-8"),
                              encoding="utf-8")
-        configs = robot_configs(self.entry, spec_file.read_text(encoding="utf-8"), run_id, spec_path=spec_file,
-                                lockstep=self.realtime is None)
+        configs = write_robot_configs(self.entry, out, run_id, spec_file, lockstep=self.realtime is None)
         self.robots = list(configs)
 
         group, router = self.group, self.listen
@@ -245,7 +254,7 @@ class _Run:
                 self._write_pids()
                 await me.presence.wait_for("world", timeout=min(30, self._remaining()))
                 for name, config in configs.items():
-                    group.spawn_agent(name, "robot:RobotAgent", run_id, options, json.dumps(config))
+                    group.spawn_agent(name, "robot:RobotAgent", run_id, options, config.model_dump_json())
                 self._write_pids()
                 await me.presence.wait_for(SUPERVISOR, *MANAGERS, *configs, timeout=min(60, self._remaining()))
                 self.report["ready_wall_s"] = round(self.timeout_s - (self.deadline - time.monotonic()), 3)

@@ -30,7 +30,6 @@ program could put one down) and ``world/unexpected`` (when and why).
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
 import time
 from collections.abc import Callable, Iterable
@@ -53,7 +52,9 @@ from world.models import (
     Mode,
     ObstacleAdd,
     ObstacleRemove,
+    Perception,
     PlannedPath,
+    Poses,
     Scenario,
     Unexpected,
 )
@@ -82,11 +83,11 @@ def poses_json(world: World) -> bytes:
     every robot, and the obstacles that move (the key is left out when none does)."""
     rows = zip(world.names, world.pose.tolist(), world.v.tolist(), world.omega.tolist())
     robots = {name: {"x": p[0], "y": p[1], "theta": p[2], "v": v, "omega": w} for name, p, v, w in rows}
-    message = {"t": world.t, "robots": robots}
     moving = {d.id: {"x": d.x, "y": d.y, "vx": d.vx, "vy": d.vy} for d in world.discs.values() if d.moving}
-    if moving:
-        message["obstacles"] = moving
-    return json.dumps(message).encode()
+    # Plain rows validated in one pydantic-core call, then dumped: 0.3-0.7x the time of json.dumps on
+    # the same rows (bench/wire.py, "poses").
+    poses = Poses.model_validate({"t": world.t, "robots": robots, "obstacles": moving})
+    return poses.model_dump_json(exclude=None if moving else {"obstacles"}).encode()
 
 
 def perception_json(world: World, i: int) -> bytes:
@@ -110,9 +111,11 @@ def perception_json(world: World, i: int) -> bytes:
                                 s.wall_distance[s.wall_offsets[i]:s.wall_offsets[i + 1]].tolist(),
                                 s.wall_point[s.wall_offsets[i]:s.wall_offsets[i + 1]].tolist())]
     x, y, theta = pose[i].tolist()
-    return json.dumps({"t": world.t, "step": world.steps, "robot": names[i], "x": x, "y": y, "theta": theta,
-                       "range": world.sensor_range, "robots": robots, "obstacles": obstacles,
-                       "walls": walls}).encode()
+    # As for the poses: one validation of the plain rows, then the dump, 0.4-0.7x json.dumps (bench/wire.py,
+    # "perception"); building every SeenRobot ... in Python is slower.
+    return Perception.model_validate({"t": world.t, "step": world.steps, "robot": names[i], "x": x, "y": y,
+                                      "theta": theta, "range": world.sensor_range, "robots": robots,
+                                      "obstacles": obstacles, "walls": walls}).model_dump_json().encode()
 
 
 def rejection(agent: str, key: str, payload: bytes, error: Exception) -> BusError:
