@@ -139,16 +139,23 @@ _CHUNK = 1 << 19  # points x edges per block: bounds the temporary arrays to a f
 # --------------------------------------------------------------------------- points
 
 
-def _point_segment_distance(p: Array, a: Array, b: Array) -> Array:
-    """Distance from points ``p (..., 1, 2)`` to segments ``[a, b] (E, 2)`` -> ``(..., E)``.
+def nearest_on_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> Array:
+    """The point of segment ``[a, b]`` nearest to ``p``; all ``(..., 2)``, broadcast against each other.
 
-    Projection parameter ``u = clip(((p - a)·(b - a)) / |b - a|², 0, 1)``.
+    ``a + u (b - a)`` with ``u = clip(((p - a)·(b - a)) / |b - a|², 0, 1)`` (``a`` for a zero-length segment).
     """
+    p, a, b = (np.asarray(x, dtype=float) for x in (p, a, b))
     ab = b - a
-    ap = p - a
     den = np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-300)
-    u = np.clip(np.einsum("...i,...i->...", ap, ab) / den, 0.0, 1.0)
-    return np.linalg.norm(ap - u[..., None] * ab, axis=-1)
+    u = np.clip(np.einsum("...i,...i->...", p - a, ab) / den, 0.0, 1.0)
+    return a + u[..., None] * ab
+
+
+def point_segment_distance(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> Array:
+    """Distance ``|p - nearest_on_segment(p, a, b)|`` from points to segments, broadcast: e.g. points
+    ``(P, 1, 2)`` and segments ``(E, 2)`` give ``(P, E)``; one point ``(2,)`` and one segment give a 0-d array."""
+    p = np.asarray(p, dtype=float)
+    return np.linalg.norm(p - nearest_on_segment(p, a, b), axis=-1)
 
 
 def _crossings(p: Array, a: Array, b: Array) -> NDArray[np.bool_]:
@@ -190,7 +197,7 @@ def signed_distance(points: ArrayLike, obstacles: Obstacles) -> Array:
         step = max(1, _CHUNK // len(s.a))
         for k in range(0, len(flat), step):
             q = flat[k : k + step, None, :]
-            d = _polygon_signed(_point_segment_distance(q, s.a, s.b), q, s).min(1)
+            d = _polygon_signed(point_segment_distance(q, s.a, s.b), q, s).min(1)
             out[k : k + step] = np.minimum(out[k : k + step], d)
     return out.reshape(p.shape[:-1])
 
@@ -215,7 +222,7 @@ def distance_gradient(
 
 def _endpoint_to_segments(q: Array, p0: Array, p1: Array) -> Array:
     """Distance from each point ``q (E, 2)`` to each segment ``[p0, p1] (S, 2)`` -> ``(S, E)``."""
-    return _point_segment_distance(
+    return point_segment_distance(
         q[None, :, None, :], p0[:, None, None, :], p1[:, None, None, :]
     )[..., 0]
 
@@ -228,8 +235,8 @@ def _segment_segment_distance(p0: Array, p1: Array, a: Array, b: Array) -> Array
     P0, P1 = p0[:, None, :], p1[:, None, :]
     d = np.minimum.reduce(
         [
-            _point_segment_distance(P0, a, b),
-            _point_segment_distance(P1, a, b),
+            point_segment_distance(P0, a, b),
+            point_segment_distance(P1, a, b),
             _endpoint_to_segments(a, p0, p1),
             _endpoint_to_segments(b, p0, p1),
         ]

@@ -52,6 +52,7 @@ from pydantic import BaseModel, ValidationError, model_validator
 
 from agents.keys import run_prefix
 from control.conflicts import SAFETY_RADIUS
+from control.geometry import point_segment_distance
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
 from world.models import (
@@ -308,7 +309,8 @@ class Metrics:
             candidates.append((np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
                                [d[3] for d in discs]))
         if len(self._walls):
-            candidates.append((_segment_distances(xy, self._walls), self._wall_names))
+            candidates.append((point_segment_distance(xy[:, None, :], self._walls[:, :2], self._walls[:, 2:]),
+                               self._wall_names))
         for gaps, names in candidates:
             k = gaps.argmin(axis=1)
             nearest = gaps[np.arange(n), k]
@@ -382,17 +384,6 @@ class Metrics:
                     if s["x"] is not None]
         return render(path, **layers, paths_actual=self.trail, paths_planned=self.planned,
                       mode_switches=switches, conflicts=sorted(self.conflicts), title=title)
-
-
-def _segment_distances(xy: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """Distance from each point (rows of ``xy``) to each segment (rows ``x0, y0, x1, y1`` of ``walls``)."""
-    a, d = walls[:, :2], walls[:, 2:] - walls[:, :2]
-    length2 = (d * d).sum(axis=1)
-    rel = xy[:, None, :] - a[None, :, :]
-    t = np.where(length2 > 0, (rel * d[None, :, :]).sum(axis=2) / np.where(length2 > 0, length2, 1.0), 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    closest = a[None, :, :] + t[:, :, None] * d[None, :, :]
-    return np.hypot(xy[:, None, 0] - closest[:, :, 0], xy[:, None, 1] - closest[:, :, 1])
 
 
 def _finite(value: float) -> float | None:

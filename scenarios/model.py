@@ -25,8 +25,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from control.geometry import point_segment_distance
 from world.models import Disc, Join, Name, Scenario, Trigger, Unexpected, Wall  # noqa: F401 (Trigger: re-exported)
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
@@ -251,13 +253,6 @@ def _readable(err: dict) -> str:
 # -- checks inside the file -----------------------------------------------------------------------------
 
 
-def _segment_distance(px: float, py: float, w: Wall) -> float:
-    dx, dy = w.x1 - w.x0, w.y1 - w.y0
-    length2 = dx * dx + dy * dy
-    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - w.x0) * dx + (py - w.y0) * dy) / length2))
-    return math.hypot(px - (w.x0 + t * dx), py - (w.y0 + t * dy))
-
-
 def clearance(s: ScenarioFile, x: float, y: float) -> tuple[float, str]:
     """Distance from ``(x, y)`` to the nearest known static obstacle or wall (negative inside), and its id."""
     best, which = math.inf, ""
@@ -265,10 +260,13 @@ def clearance(s: ScenarioFile, x: float, y: float) -> tuple[float, str]:
         gap = math.hypot(x - d.x, y - d.y) - d.radius
         if gap < best:
             best, which = gap, f"obstacle {d.id!r}"
-    for w in s.all_walls():
-        gap = _segment_distance(x, y, w)
-        if gap < best:
-            best, which = gap, f"wall {w.id!r}"
+    walls = s.all_walls()
+    if walls:
+        ends = np.array([(w.x0, w.y0, w.x1, w.y1) for w in walls], float)
+        gaps = point_segment_distance((x, y), ends[:, :2], ends[:, 2:])
+        k = int(np.argmin(gaps))
+        if gaps[k] < best:
+            best, which = float(gaps[k]), f"wall {walls[k].id!r}"
     for p in s.polygons:
         if p.contains(x, y):
             return -1.0, f"polygon {p.id!r}"

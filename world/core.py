@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from control.geometry import nearest_on_segment
 from control.unicycle import step as unicycle_step
 
 FloatArray = NDArray[np.float64]
@@ -235,15 +236,6 @@ def _fresh(keys: IntArray, previous: IntArray) -> IntArray:
 def _offsets(observer: IntArray, n: int) -> IntArray:
     """CSR offsets of a sorted ``observer`` array over ``n`` observers."""
     return np.searchsorted(observer, np.arange(n + 1)).astype(np.int64)
-
-
-def _segment_nearest(p: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Distance from points ``p`` to segments ``a-b`` (row-wise) and the nearest points."""
-    ab = b - a
-    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-    u = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
-    nearest = a + u[:, None] * ab
-    return np.linalg.norm(p - nearest, axis=1), nearest
 
 
 class _Grid:
@@ -529,7 +521,8 @@ class World:
         lo = np.floor((np.minimum(seg[:, :2], seg[:, 2:]) - h) / h).astype(np.int64)
         hi = np.floor((np.maximum(seg[:, :2], seg[:, 2:]) + h) / h).astype(np.int64)
         wall, robot = grid.query(lo, hi)
-        distance, nearest = _segment_nearest(xy[robot], seg[wall, :2], seg[wall, 2:])
+        nearest = nearest_on_segment(xy[robot], seg[wall, :2], seg[wall, 2:])
+        distance = np.linalg.norm(xy[robot] - nearest, axis=1)
         clearance = distance - self.radius[robot]
         np.minimum.at(self.metrics.min_clearance, robot, clearance)
         contacts = robot[clearance < 0] * len(self.walls) + wall[clearance < 0]
