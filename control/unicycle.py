@@ -28,7 +28,9 @@ an array ``[..., 3]`` holding ``(x, y, theta)``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -51,8 +53,18 @@ class UnicycleLimits:
         return clip_inputs(v, omega, self.v_max, self.omega_max)
 
 
-def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
-    """Wrap angles to ``(-pi, pi]``: ``pi - ((pi - a) mod 2 pi)``."""
+@overload
+def wrap_angle(angle: float) -> float: ...
+@overload
+def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]: ...
+def wrap_angle(angle: ArrayLike) -> float | NDArray[np.float64]:
+    """Wrap angles to ``(-pi, pi]``: ``pi - ((pi - a) mod 2 pi)``.
+
+    A float gives a float, by the same arithmetic in plain Python (Python's ``%`` is ``np.mod``):
+    the drivers wrap one bearing at a time, every control period, where numpy's overhead dominates.
+    """
+    if isinstance(angle, float | int):
+        return math.pi - (math.pi - angle) % (2.0 * math.pi)
     a = np.asarray(angle, dtype=float)
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 

@@ -41,7 +41,7 @@ from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from control.limit_cycle import cycle_radius, hindering, limit_cycle_field, obstacle_frame
 from control.potential import pursuit_command
 from control.selection import Perception
-from control.unicycle import heading_control
+from control.unicycle import heading_control, wrap_angle
 from world.models import Perception as WorldPerception
 
 __all__ = ["FollowerDriver"]
@@ -148,6 +148,5 @@ class FollowerDriver(ReactiveDriver):
 
 def _bearing(pose: np.ndarray, xy: tuple[float, float]) -> float:
     """Bearing of ``xy`` in the robot frame, in ``(-pi, pi]``."""
-    b = math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2]
-    return math.atan2(math.sin(b), math.cos(b))
+    return wrap_angle(math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - float(pose[2]))
 

@@ -19,7 +19,7 @@ from control.limit_cycle import (
 )
 from control.potential import pursuit_command
 from control.selection import ActionSelector, Perception, SelectionParams
-from control.unicycle import UnicycleLimits, heading_control
+from control.unicycle import UnicycleLimits, heading_control, wrap_angle
 from world.models import Perception as WorldPerception
 
 #: Walls are avoided as small discs at their nearest point.
@@ -67,8 +67,7 @@ class ReactiveDriver:
         nearest = [(g, c) for g, c in zip(gaps + robot_gaps, centres + [(r.x, r.y) for r in p.robots])]
         if nearest:
             gap, (cx, cy) = min(nearest)
-            bearing = math.atan2(cy - p.y, cx - p.x) - p.theta
-            bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+            bearing = wrap_angle(math.atan2(cy - p.y, cx - p.x) - p.theta)
             seen = Perception(obstacle_distance=gap, obstacle_bearing=bearing, goal_distance=goal_distance)
         else:
             seen = Perception(goal_distance=goal_distance)

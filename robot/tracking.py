@@ -30,7 +30,7 @@ from control.planning import NoPath, plan_navigation_function, time_parameterise
 from control.potential import pursuit_command
 from control.selection import ActionSelector, Perception, Selection, SelectionParams
 from control.tracking import KanayamaGains, Trajectory, kanayama
-from control.unicycle import UnicycleLimits
+from control.unicycle import UnicycleLimits, wrap_angle
 from world.models import Perception as WorldPerception
 
 
@@ -235,8 +235,7 @@ class TrackingDriver:
 
 
 def _bearing(p: WorldPerception, x: float, y: float) -> float:
-    b = math.atan2(y - p.y, x - p.x) - p.theta
-    return math.atan2(math.sin(b), math.cos(b))
+    return wrap_angle(math.atan2(y - p.y, x - p.x) - p.theta)
 
 
 def _brake(p: WorldPerception, radius: float, distance: float = 0.5) -> float:

@@ -61,3 +61,10 @@ def test_wrap_angle_range_and_broadcasting():
     assert wrap_angle(-np.pi) == np.pi
     out = step(np.zeros((2, 5, 3)), np.ones(5), 0.2, 0.1)
     assert out.shape == (2, 5, 3)
+
+
+def test_wrap_angle_of_a_float_is_a_float_equal_to_the_array_form():
+    a = np.concatenate((np.linspace(-20, 20, 1001), [-np.pi, np.pi, 0.0, 3 * np.pi, -3 * np.pi]))
+    scalar = [wrap_angle(float(x)) for x in a]
+    assert all(type(s) is float for s in scalar)
+    assert scalar == wrap_angle(a).tolist()
