@@ -6,7 +6,7 @@ derives them from a scenario). Several groups share a world (Annex C): everythin
 
 **Slots.** The leader, at every perception but at most once every ``period`` s of sim time, computes
 the follower slots from its pose, ``s_k = p_L + R(θ_L) o_k`` (:func:`control.formation.slots`), and
-puts on ``world.keys.formation_slots(run, group)`` (:class:`FormationSlots`)::
+puts on ``world.keys.formation_slots(run, group)`` (:class:`world.models.FormationSlots`)::
 
     {"t", "leader", "group", "slots": [[x, y], ...], "assignment": {robot: slot index},
      "velocity": [vx, vy], "slot_velocities": [[vx, vy], ...], "pose": [x, y, θ], "arrived"}
@@ -40,7 +40,7 @@ from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, ValidationError
 
 from agents.acl import Message, Performative
 from agents.behaviours import CyclicBehaviour
@@ -48,15 +48,14 @@ from agents.ontology import Ontology
 from agents.template import Template
 from control.formation import Shape, allocate, slots
 from world import keys as wkeys
-from world.models import Name
+from world.models import FormationSlots, Name
 from world.models import Perception as WorldPerception
 
 if TYPE_CHECKING:
     from agents.agent import Agent
     from scenarios.model import ScenarioFile
 
-__all__ = ["FAR", "FormationMember", "FormationSlots", "Rounds", "SlotDistances", "allocate_stable",
-           "formation", "formation_config"]
+__all__ = ["FAR", "FormationMember", "Rounds", "SlotDistances", "allocate_stable", "formation", "formation_config"]
 
 formation = Ontology("robotopia.formation")
 
@@ -73,20 +72,6 @@ class SlotDistances(BaseModel):
     rank: int
     t: float  # the slots message (the round) these distances answer
     distances: list[float]
-
-
-class FormationSlots(BaseModel):
-    """What a leader puts on ``world.keys.formation_slots(run, group)`` (module docstring)."""
-
-    t: float
-    leader: Name
-    group: Name | None = None
-    slots: list[tuple[float, float]]
-    assignment: dict[str, int] = Field(default_factory=dict)
-    velocity: tuple[float, float] = (0.0, 0.0)
-    slot_velocities: list[tuple[float, float]] | None = None
-    pose: tuple[float, float, float] | None = None
-    arrived: bool = False
 
 
 def allocate_stable(distances: np.ndarray, ranks: Iterable[float], current: Iterable[int],

@@ -15,8 +15,9 @@ from pathlib import Path
 
 from agents.acl import BusError, Message, NotUnderstoodContent
 from agents.directory import ServiceDescription
-from robot.formation import FormationSlots, SlotDistances
+from robot.formation import SlotDistances
 from institution.ontology import PathGrant, PathRequest
+from world.models import FormationSlots
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "wire.md"
 BEGIN = "<!-- BEGIN GENERATED SCHEMAS: python -m robotopia.wire_doc --write -->"

@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ValidationError, model_validator
+from pydantic import ValidationError
 
 from agents.keys import run_prefix
 from control.conflicts import SAFETY_RADIUS
@@ -58,6 +58,7 @@ from world import keys as wkeys
 from world.models import (
     Appeared,
     Conflicts,
+    FormationSlots,
     Mode,
     ObstacleAdd,
     ObstacleRemove,
@@ -73,22 +74,6 @@ CONTACTS_KEPT = 50
 #: one granted a path at the boundary is held where it is (no closer), less the millimetres the other
 #: slides meanwhile; counted from exactly the radius, a pair granted at 0.701 m would "break" it.
 APART_SLACK = 0.05
-
-
-class FormationSlots(BaseModel):
-    """``formation/<group>/slots``: the slots a formation's leader publishes as it moves."""
-
-    t: float
-    leader: str
-    slots: list[tuple[float, float]]
-    assignment: dict[str, int]  # robot -> index in slots
-
-    @model_validator(mode="after")
-    def _indices(self) -> FormationSlots:
-        bad = {r: i for r, i in self.assignment.items() if not 0 <= i < len(self.slots)}
-        if bad:
-            raise ValueError(f"assignment {bad} names slots that do not exist ({len(self.slots)} slots)")
-        return self
 
 
 class Metrics:

@@ -10,15 +10,14 @@ import pytest
 
 from agents import Agent
 from robot.follower import FollowerDriver
-from robot.formation import (FormationMember, FormationSlots, Rounds, SlotDistances, allocate_stable,
-                                    formation_config)
+from robot.formation import FormationMember, Rounds, SlotDistances, allocate_stable, formation_config
 from robot.reactive import ReactiveDriver
 from control.formation import slots as make_slots
 from scenarios import load
 from tests.conftest import wait_until
 from world import keys as wkeys
 from world.core import Disc, World
-from world.models import Perception
+from world.models import FormationSlots, Perception
 from world.process import perception_json
 
 DT = 0.05

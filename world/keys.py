@@ -58,6 +58,6 @@ def conflicts(run_id: str) -> str:
 
 def formation_slots(run_id: str, group: str | None) -> str:
     """A formation's slots, published by its leader as it moves (``group`` ``None``: every group);
-    the payload is :class:`robot.formation.FormationSlots` (``t``, ``leader``, ``group``, ``slots``,
+    the payload is :class:`world.models.FormationSlots` (``t``, ``leader``, ``group``, ``slots``,
     ``assignment`` ``{robot: slot index}``, velocities, ``pose``, ``arrived``; docs/wire.md)."""
     return f"{run_prefix(run_id)}/formation/{_robot(group)}/slots"

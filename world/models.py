@@ -1,5 +1,10 @@
 """The world's messages at the bus boundary (pydantic); ``docs/wire.md`` section *World* shows their schemas.
 
+Also the payload of the one key of :mod:`world.keys` that the world does not use,
+:class:`FormationSlots`: a leader robot publishes it, its followers and the runner's
+metrics read it, and here both reach it without the runner importing the robot (its
+schema is in ``docs/wire.md`` with the formation's messages, :mod:`robotopia.wire_doc`).
+
 Inbound models reject unknown fields and non-finite numbers: a typo or a NaN
 must be reported, never half-applied to the simulation.
 """
@@ -212,6 +217,30 @@ class Wall(BaseModel):
     y0: float
     x1: float
     y1: float
+
+
+class FormationSlots(BaseModel):
+    """``formation/<group>/slots``: the slots a formation's leader publishes as it moves
+    (:mod:`robot.formation`): slot ``k`` at ``slots[k]`` moving at ``slot_velocities[k]`` (``velocity``,
+    the leader's, when absent), ``assignment`` robot -> slot index, the leader's ``pose`` and whether
+    it has ``arrived``. An assignment naming a slot that does not exist is rejected."""
+
+    t: float
+    leader: Name
+    group: Name | None = None
+    slots: list[tuple[float, float]]
+    assignment: dict[str, int] = Field(default_factory=dict)
+    velocity: tuple[float, float] = (0.0, 0.0)
+    slot_velocities: list[tuple[float, float]] | None = None
+    pose: tuple[float, float, float] | None = None
+    arrived: bool = False
+
+    @model_validator(mode="after")
+    def _indices(self) -> FormationSlots:
+        bad = {r: i for r, i in self.assignment.items() if not 0 <= i < len(self.slots)}
+        if bad:
+            raise ValueError(f"assignment {bad} names slots that do not exist ({len(self.slots)} slots)")
+        return self
 
 
 class Scenario(BaseModel):
