@@ -186,8 +186,9 @@ class Metrics:
         xy = np.array([(message.robots[n].x, message.robots[n].y) for n in names], float)
         radii = np.array([self.radius[n] for n in names])
         contacts: set[tuple[str, str]] = set()
-        gaps, which = self._clearances(xy)
-        gaps = gaps - radii
+        gaps, things = self._gaps(xy)
+        clearance = self._nearest(gaps, things)[0] - radii
+        gaps -= radii[:, None]  # robot disc to obstacle
         for i, name in enumerate(names):
             x, y = float(xy[i, 0]), float(xy[i, 1])
             if name in self.last:
@@ -203,9 +204,9 @@ class Metrics:
             if goal is not None and self.reached_at[name] is None and \
                     math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
                 self.reached_at[name] = self.t
-            self.clearance[name] = min(self.clearance[name], float(gaps[i]))
-            if gaps[i] < 0:
-                contacts.add((name, which[i]))
+            self.clearance[name] = min(self.clearance[name], float(clearance[i]))
+        for i, k in zip(*np.nonzero(gaps < 0)):
+            contacts.add((names[i], things[k]))  # every obstacle it touches, not only the nearest
         if len(names) > 1:
             # Every pair at once: centre distance minus both radii.
             pair = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1]) \
@@ -277,36 +278,48 @@ class Metrics:
         self.switches[robot].append({"t": round(self.t, 6), "mode": mode, "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 
-    def _clearances(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        """For each centre: the gap to the nearest obstacle or wall (negative inside; a centre inside a polygon
-        is at -1), and what it is (the same as :func:`scenarios.model.clearance`, plus the obstacles added)."""
-        n = len(xy)
-        best, which = np.full(n, np.inf), [""] * n
+    def _gaps(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """The gap from each centre (rows) to each obstacle, wall and polygon (columns), and what each column is:
+        negative inside, a centre inside a polygon at -1 from it (as :func:`scenarios.model.clearance`, plus the
+        moving obstacles where they are and the obstacles added)."""
         discs = [(d.x, d.y, d.radius, f"obstacle {d.id!r}") for d in self.s.obstacles]
         discs += [(*self.moving_at[d.id], d.radius, f"obstacle {d.id!r}") for d in self.s.moving]
         for obstacle, t0 in self.added.values():
             age = self.t - t0
             discs.append((obstacle.x + obstacle.vx * age, obstacle.y + obstacle.vy * age, obstacle.radius,
                           f"obstacle {obstacle.id!r}"))
-        candidates = []
-        if discs:
-            c = np.array([d[:3] for d in discs], float)
-            candidates.append((np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
-                               [d[3] for d in discs]))
-        if len(self._walls):
-            candidates.append((point_segment_distance(xy[:, None, :], self._walls[:, :2], self._walls[:, 2:]),
-                               self._wall_names))
-        for gaps, names in candidates:
-            k = gaps.argmin(axis=1)
-            nearest = gaps[np.arange(n), k]
-            for i in np.nonzero(nearest < best)[0]:
-                best[i], which[i] = nearest[i], names[k[i]]
+        c = np.array([d[:3] for d in discs], float).reshape(-1, 3)
+        columns = [np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
+                   point_segment_distance(xy[:, None, :], self._walls[:, :2], self._walls[:, 2:])]
+        names = [d[3] for d in discs] + self._wall_names
         for polygon, (x0, y0, x1, y1) in self._polygons:
-            inside_box = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
-            for i in np.nonzero(inside_box)[0]:
+            inside = np.full(len(xy), np.inf)
+            in_box = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+            for i in np.nonzero(in_box)[0]:
                 if polygon.contains(float(xy[i, 0]), float(xy[i, 1])):
-                    best[i], which[i] = -1.0, f"polygon {polygon.id!r}"
+                    inside[i] = -1.0
+            columns.append(inside[:, None])
+            names.append(f"polygon {polygon.id!r}")
+        return np.concatenate(columns, axis=1), names
+
+    def _nearest(self, gaps: np.ndarray, things: list[str]) -> tuple[np.ndarray, list[str]]:
+        """For each row of :meth:`_gaps`: the nearest thing's gap and name, a polygon the centre is inside first."""
+        n = len(gaps)
+        if not gaps.shape[1]:
+            return np.full(n, np.inf), [""] * n
+        k = gaps.argmin(axis=1)
+        best = gaps[np.arange(n), k]
+        which = [things[j] if g < np.inf else "" for j, g in zip(k, best)]
+        if self._polygons:
+            inside = gaps[:, -len(self._polygons):] == -1.0
+            for i in np.nonzero(inside.any(axis=1))[0]:
+                best[i], which[i] = -1.0, things[len(things) - len(self._polygons) + int(inside[i].argmax())]
         return best, which
+
+    def _clearances(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """For each centre: the gap to the nearest obstacle or wall (negative inside; a centre inside a polygon
+        is at -1), and what it is (the same as :func:`scenarios.model.clearance`, plus the obstacles added)."""
+        return self._nearest(*self._gaps(xy))
 
     # -- output -------------------------------------------------------------------------------------
 

@@ -273,10 +273,6 @@ def clearance(s: ScenarioFile, x: float, y: float) -> tuple[float, str]:
     return best, which
 
 
-def _moves(d: Disc) -> bool:
-    return d.vx != 0 or d.vy != 0 or (d.waypoints is not None and d.speed > 0)
-
-
 def check_world(s: ScenarioFile) -> list[Problem]:
     """Names unique, poses inside the map and clear of known obstacles, references resolved, formations sound."""
     problems: list[Problem] = []
@@ -318,10 +314,10 @@ def check_world(s: ScenarioFile) -> list[Problem]:
             add(f"walls[{i}].id", f"wall id {w.id!r} is used twice (polygon edges are <polygon>-<k>, borders "
                                   "border-<k>)")
     for i, d in enumerate(s.obstacles):
-        if _moves(d):
+        if d.moving:
             add(f"obstacles[{i}]", "moves: put moving obstacles under 'moving', 'obstacles' are static")
     for i, d in enumerate(s.moving):
-        if not _moves(d):
+        if not d.moving:
             add(f"moving[{i}]", "does not move: give vx/vy, or waypoints and a speed > 0 (or list it under "
                                 "'obstacles')")
         for k, (x, y) in enumerate(d.waypoints or []):

@@ -15,6 +15,7 @@ from robot.reactive import ReactiveDriver
 from control.formation import slots as make_slots
 from scenarios import load
 from tests.conftest import wait_until
+from tests.measured import Measured
 from world import keys as wkeys
 from world.core import Disc, World
 from world.models import FormationSlots, Perception
@@ -22,6 +23,7 @@ from world.process import perception_json
 
 DT = 0.05
 SAFE = 0.2 + 0.2 + 0.3  # two radii + the follower's safety margin
+SAFE_GAP = SAFE - 0.2 - 0.2  # the same between the two discs, as the runner measures separation
 
 
 def _perceive(world: World, i: int) -> Perception:
@@ -42,6 +44,7 @@ def test_follower_reaches_and_holds_a_slot_moving_at_constant_velocity():
     world.add_robot("leader", 0.0, 0.0, 0.0)
     world.add_robot("follower", -3.0, 2.5, -1.0)
     world.sense()
+    m = Measured(world)
     driver = FollowerDriver(0.2, 1.0, 2.0)
     velocity = (0.6, 0.0)
     errors = []
@@ -49,11 +52,11 @@ def test_follower_reaches_and_holds_a_slot_moving_at_constant_velocity():
         slot = make_slots(world.pose[0], "triangle", 2, 1.5)[1, :2]
         v, omega = driver.command(_perceive(world, 1), tuple(slot), velocity)
         errors.append(float(np.hypot(*(slot - world.pose[1, :2]))))
-        world.step(DT, [velocity[0], v], [0.0, omega])
+        m.step(DT, [velocity[0], v], [0.0, omega])
     assert errors[0] > 2.0
     assert max(errors[int(10 / DT):]) < 0.3  # settled after 10 s, and held
     assert driver.controller == "formation"
-    assert world.metrics.min_separation.min() >= SAFE and world.metrics.collisions.sum() == 0
+    assert min(m.separation.values()) >= SAFE_GAP and m.contacts_begun == 0
 
 
 def test_follower_stops_at_a_slot_that_does_not_move_and_goes_again_when_it_moves():
@@ -72,16 +75,17 @@ def test_follower_goes_round_an_obstacle_between_it_and_its_slot():
     world.add_robot("follower", 0.0, 0.0, 0.0)
     world.put_disc(Disc("rock", 2.5, 0.1, 0.5, known=True))
     world.sense()
+    m = Measured(world)
     driver = FollowerDriver(0.2, 1.0, 2.0, margin=0.3, xi=0.05)
     seen = set()
     for _ in range(int(20 / DT)):
         v, omega = driver.command(_perceive(world, 0), (5.0, 0.0), (0.0, 0.0))
         seen.add(driver.controller)
-        world.step(DT, [v], [omega])
+        m.step(DT, [v], [omega])
     assert seen == {"formation", "avoidance", "stop"}
     assert np.hypot(5.0 - world.pose[0, 0], world.pose[0, 1]) <= 0.1
     # The limit cycle's orbit is R_I - xi = rock + robot + margin - xi: the robot stays outside it.
-    assert world.metrics.min_clearance[0] >= 0.3 - 0.05 and world.metrics.collisions.sum() == 0
+    assert m.clearance["follower"] >= 0.3 - 0.05 and m.contacts_begun == 0
 
 
 def test_follower_waits_rather_than_close_in_on_a_robot_next_to_its_slot():
@@ -89,12 +93,13 @@ def test_follower_waits_rather_than_close_in_on_a_robot_next_to_its_slot():
     world.add_robot("follower", 0.0, 0.0, 0.0)
     world.add_robot("other", 2.5, 0.0, 0.0)
     world.sense()
+    m = Measured(world)
     driver = FollowerDriver(0.2, 1.0, 2.0, safety_margin=0.3)
     for _ in range(int(15 / DT)):
         v, omega = driver.command(_perceive(world, 0), (3.2, 0.0), (0.0, 0.0))  # 0.7 m beyond the other
-        world.step(DT, [v, 0.0], [omega, 0.0])
-    assert world.metrics.min_separation[0] >= SAFE - 1e-9
-    assert world.metrics.min_separation[0] < SAFE + 0.05  # it did come up to the safety distance
+        m.step(DT, [v, 0.0], [omega, 0.0])
+    assert m.separation["follower"] >= SAFE_GAP - 1e-9
+    assert m.separation["follower"] < SAFE_GAP + 0.05  # it did come up to the safety distance
 
 
 def test_two_followers_swapping_slots_pass_each_other_safely():
@@ -102,14 +107,15 @@ def test_two_followers_swapping_slots_pass_each_other_safely():
     world.add_robot("a", 0.0, 0.0, 0.0)
     world.add_robot("b", 4.0, 0.05, np.pi)
     world.sense()
+    m = Measured(world)
     a, b = FollowerDriver(), FollowerDriver()
     for _ in range(int(20 / DT)):
         va, wa = a.command(_perceive(world, 0), (4.0, 0.0), (0.0, 0.0))
         vb, wb = b.command(_perceive(world, 1), (0.0, 0.0), (0.0, 0.0))
-        world.step(DT, [va, vb], [wa, wb])
+        m.step(DT, [va, vb], [wa, wb])
     assert a.controller == b.controller == "stop"
     assert np.hypot(*(world.pose[0, :2] - (4, 0))) <= 0.1 and np.hypot(*world.pose[1, :2]) <= 0.1
-    assert world.metrics.min_separation.min() >= SAFE - 1e-9 and world.metrics.collisions.sum() == 0
+    assert min(m.separation.values()) >= SAFE_GAP - 1e-9 and m.contacts_begun == 0
 
 
 # -- the allocation (pure) -----------------------------------------------------------------------
@@ -181,6 +187,7 @@ def test_a_triangle_follows_a_leader_that_turns_back_without_anyone_coming_too_c
     world.add_robot("a", 10 - 1.299, 10.75, 0.0)
     world.add_robot("b", 10 - 1.299, 9.25, 0.0)
     world.sense()
+    m = Measured(world)
     leader = ReactiveDriver((0.0, 10.0), v_max=0.7)  # straight back west: a U-turn
     followers = {"a": FollowerDriver(), "b": FollowerDriver()}
     rank = {"a": 2, "b": 1}
@@ -208,10 +215,10 @@ def test_a_triangle_follows_a_leader_that_turns_back_without_anyone_coming_too_c
             v, omega = followers[f].command(seen[i], tuple(target), tuple(last[2][k]))
             vs.append(v)
             omegas.append(omega)
-        world.step(DT, vs, omegas)
+        m.step(DT, vs, omegas)
     assert leader.arrived
     assert changes == 1  # the followers swapped sides once as the leader turned, and only once
-    assert world.metrics.min_separation.min() >= SAFE - 1e-9 and world.metrics.collisions.sum() == 0
+    assert min(m.separation.values()) >= SAFE_GAP - 1e-9 and m.contacts_begun == 0
     pts = last[1]
     for i, f in ((1, "a"), (2, "b")):
         assert followers[f].controller == "stop"

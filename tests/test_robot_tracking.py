@@ -11,6 +11,7 @@ from robot.tracking import Map, TrackingDriver
 from control.geometry import Disc as GeoDisc
 from control.geometry import path_clearance
 from control.planning import NoPath
+from tests.measured import Measured
 from world.core import Disc, World
 from world.models import Perception
 from world.process import perception_json
@@ -58,6 +59,7 @@ def test_following_the_authorised_trajectory_reaches_the_goal_close_to_the_refer
     path = driver.plan((0.0, 0.0, 0.0))
     tr = driver.authorised(path, 0.8, start=1.0)
     world, t, errors = _world(), 0.0, []
+    m = Measured(world)
     while t < tr.t[-1] + 5 and driver.goal_distance(tuple(world.pose[0])) > 0.3:
         p = _perceive(world, t)
         assert driver.unexpected_ahead(p).event is None  # the rock is on the map: no aON
@@ -66,10 +68,10 @@ def test_following_the_authorised_trajectory_reaches_the_goal_close_to_the_refer
             assert v == 0 and driver.controller == "waiting"  # the start granted is 1 s from now
         ref = tr.at(t)[0][:2]
         errors.append(float(np.hypot(*(ref - world.pose[0, :2]))))
-        world.step(DT, [v], [omega])
+        m.step(DT, [v], [omega])
         t += DT
     assert driver.goal_distance(tuple(world.pose[0])) <= 0.3
-    assert max(errors) < 0.5 and world.metrics.collisions.sum() == 0
+    assert max(errors) < 0.5 and m.contacts_begun == 0
 
 
 def test_an_unexpected_obstacle_ahead_raises_aON_once_and_is_learnt():

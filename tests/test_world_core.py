@@ -1,4 +1,5 @@
-"""The simulator core against brute force: motion, contacts, sensing, metrics, moving obstacles."""
+"""The simulator core against brute force: motion, sensing, moving obstacles; and the contacts and metrics of
+its poses, as the runner measures them (:mod:`tests.measured`)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from tests.measured import Measured
 from world.core import (
     Disc,
     Wall,
@@ -70,17 +72,19 @@ def test_ragged_arange():
 def test_straight_motion_and_path_length():
     world = World()
     world.add_robot("a", 1.0, 2.0, math.pi / 2)
+    m = Measured(world)
     for _ in range(10):
-        world.step(0.1, [0.5], [0.0])
+        m.step(0.1, [0.5], [0.0])
     assert np.allclose(world.pose[0], [1.0, 2.5, math.pi / 2])
     assert math.isclose(world.t, 1.0) and world.steps == 10
-    assert math.isclose(world.metrics.path_length[0], 0.5)
+    assert math.isclose(m.path["a"], 0.5)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_sensing_and_contacts_match_brute_force(seed):
     world = random_world(seed)
     s = world.sense()
+    m = Measured(world)
     robots, touching_robots, discs, touching_discs, walls = brute(world)
     assert set(zip(s.robot_observer.tolist(), s.robot_other.tolist())) == robots
     assert set(zip(s.disc_observer.tolist(), s.disc_index.tolist())) == discs
@@ -93,15 +97,13 @@ def test_sensing_and_contacts_match_brute_force(seed):
         assert np.all(s.robot_observer[part] == i)
         assert np.all(np.diff(s.robot_distance[part]) >= 0)
     # Every contact present at the first look counts once, for each robot involved.
-    expected = np.zeros(n, int)
-    for i, j in touching_robots:
-        expected[i] += 1
-        expected[j] += 1
-    assert world.metrics.collisions_robot.tolist() == expected.tolist()
-    expected = np.zeros(n, int)
-    for i, _ in touching_discs:
-        expected[i] += 1
-    assert np.all(world.metrics.collisions_obstacle >= expected)  # walls may add to it
+    names = world.names
+    robot_contacts = {frozenset(c) for c in m.in_contact if all(p in m.radius for p in c)}
+    assert robot_contacts == {frozenset((names[i], names[j])) for i, j in touching_robots}
+    discs = list(world.discs)
+    assert {(names[i], f"obstacle {discs[k]!r}") for i, k in touching_discs} <= m.in_contact  # walls may add to it
+    for name in names:
+        assert m.collisions[name] == sum(name in c for c in m.in_contact)
 
 
 def test_a_lasting_contact_counts_once_and_metrics_accumulate():
@@ -109,20 +111,21 @@ def test_a_lasting_contact_counts_once_and_metrics_accumulate():
     world.add_robot("a", 0.0, 0.0, 0.0, radius=0.5)
     world.add_robot("b", 3.0, 0.0, math.pi, radius=0.5)
     world.put_disc(Disc("rock", 0.0, 3.0, 1.0))
-    world.sense()  # metrics sample every look: this one is the initial state, as the world process takes it
+    m = Measured(world)  # metrics sample every look: this one is the initial state, as the world process takes it
     # Head on at 1 m/s each: the gap of 2 m closes after 1 s; keep pushing for 1 more second.
     for _ in range(20):
-        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
-    assert world.metrics.collisions_robot.tolist() == [1, 1]
-    assert np.allclose(world.metrics.path_length, [2.0, 2.0])
-    # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s.
-    assert np.allclose(world.metrics.min_separation, 0.0, atol=1e-9)
+        m.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert m.collisions == {"a": 1, "b": 1}
+    assert np.allclose([m.path["a"], m.path["b"]], [2.0, 2.0])
+    # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s,
+    # a gap of 0 - 0.5 - 0.5 between their discs.
+    assert np.allclose([m.separation["a"], m.separation["b"]], -1.0, atol=1e-9)
     # Closest to the rock: a at its start (0, 0), gap 3 - 1 - 0.5 = 1.5; b at its end (1, 0).
-    assert math.isclose(world.metrics.min_clearance[0], 1.5)
-    assert math.isclose(world.metrics.min_clearance[1], math.hypot(1.0, 3.0) - 1.5, rel_tol=1e-9)
+    assert math.isclose(m.clearance["a"], 1.5)
+    assert math.isclose(m.clearance["b"], math.hypot(1.0, 3.0) - 1.5, rel_tol=1e-9)
     for _ in range(20):
-        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
-    assert world.metrics.collisions_robot.tolist() == [1, 1]  # they separated; no new onset
+        m.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert m.collisions == {"a": 1, "b": 1}  # they separated; no new onset
 
 
 def test_moving_obstacles_move():
@@ -191,9 +194,10 @@ def test_a_lasting_wall_contact_counts_once():
     world = World(sensor_range=1.0)
     world.add_robot("a", 0.0, 0.1, 0.0, radius=0.2)
     world.walls = [Wall("w", -5, 0, 5, 0)]
+    m = Measured(world)
     for _ in range(10):
-        world.step(0.1, [1.0], [0.0])
-    assert world.metrics.collisions_obstacle.tolist() == [1]
+        m.step(0.1, [1.0], [0.0])
+    assert m.collisions == {"a": 1}
 
 
 @pytest.mark.parametrize("offset", [0, 70_000])  # observers past 16 bits take the single-sort path

@@ -1,4 +1,4 @@
-"""The simulator core: every robot, obstacle, contact and reading of a world, as numpy arrays.
+"""The simulator core: every robot, obstacle and reading of a world, as numpy arrays.
 
 Pure and synchronous (no I/O, no asyncio): :meth:`World.step` is the whole tick
 that the world process, the benchmark and the tests all run.
@@ -12,17 +12,12 @@ State, N robots in struct-of-arrays form (one row per robot)::
 Obstacles are discs (static or moving: constant velocity, or a looped
 polyline of waypoints at constant speed) and wall segments.
 
-Geometry conventions, used by sensing and metrics alike:
-
-* the *distance* from a robot to a thing is from the robot's centre to the
-  nearest point of the thing (another robot's disc, an obstacle's disc, a
-  wall); the robot perceives the thing when that distance is at most its
-  ``sensor_range``;
-* *separation* between two robots is centre-to-centre;
-* *clearance* from a robot to an obstacle is the gap between the robot's disc
-  and the obstacle (negative: they overlap);
-* a *collision* is the onset of an overlap (a contact that lasts several steps
-  counts once).
+The *distance* from a robot to a thing is from the robot's centre to the
+nearest point of the thing (another robot's disc, an obstacle's disc, a wall);
+the robot perceives the thing when that distance is at most its
+``sensor_range``. The core measures nothing else: separations, clearances and
+contacts are the runner's, from the poses the world publishes
+(:mod:`scenarios.metrics`).
 
 Neighbour search is a uniform grid of cell size ``h >= sensor_range + max
 radius`` (and ``>= 2 max radius``): cells are numbered column-major, robots are
@@ -45,7 +40,7 @@ from control.unicycle import step as unicycle_step
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-__all__ = ["Disc", "Wall", "Sensing", "Metrics", "World", "ragged_arange"]
+__all__ = ["Disc", "Wall", "Sensing", "World", "ragged_arange"]
 
 
 # -- obstacles ---------------------------------------------------------------------
@@ -167,31 +162,6 @@ class Sensing:
     wall_offsets: IntArray
 
 
-@dataclass
-class Metrics:
-    """Per-robot accumulators over a run (arrays of length N)."""
-
-    path_length: FloatArray
-    min_separation: FloatArray  # centre to centre, to any other robot (inf: never within the grid's reach)
-    min_clearance: FloatArray  # gap to any obstacle or wall (inf: never within reach)
-    collisions_robot: IntArray
-    collisions_obstacle: IntArray
-
-    @classmethod
-    def empty(cls, n: int = 0) -> Metrics:
-        return cls(np.zeros(n), np.full(n, np.inf), np.full(n, np.inf),
-                   np.zeros(n, np.int64), np.zeros(n, np.int64))
-
-    def grow(self, n: int) -> None:
-        extra = Metrics.empty(n - len(self.path_length))
-        for name in ("path_length", "min_separation", "min_clearance", "collisions_robot", "collisions_obstacle"):
-            setattr(self, name, np.concatenate((getattr(self, name), getattr(extra, name))))
-
-    @property
-    def collisions(self) -> IntArray:
-        return self.collisions_robot + self.collisions_obstacle
-
-
 # -- helpers -----------------------------------------------------------------------
 
 
@@ -223,14 +193,6 @@ def _by_observer(observer: IntArray, distance: FloatArray) -> IntArray:
     # observer (the squash keeps observers apart), so ties keep their input order as above.
     by_observer = np.argsort(observer.astype(np.uint16), kind="stable")
     return by_observer.take(np.argsort(key.take(by_observer), kind="stable"))
-
-
-def _fresh(keys: IntArray, previous: IntArray) -> IntArray:
-    """The ``keys`` not in ``previous`` (sorted), in their order: ``keys[~np.isin(keys, previous)]``, cheaper."""
-    if not len(previous) or not len(keys):
-        return keys
-    at = np.minimum(np.searchsorted(previous, keys), len(previous) - 1)
-    return keys[previous.take(at) != keys]
 
 
 def _offsets(observer: IntArray, n: int) -> IntArray:
@@ -315,7 +277,7 @@ class _Grid:
 
 @dataclass
 class World:
-    """Robots, obstacles, walls and metrics; :meth:`step` advances them all by one tick."""
+    """Robots, obstacles and walls; :meth:`step` advances them all by one tick."""
 
     sensor_range: float = 2.0
     v_max: float | None = None
@@ -329,14 +291,10 @@ class World:
     radius: FloatArray = field(default_factory=lambda: np.zeros(0))
     discs: dict[str, Disc] = field(default_factory=dict)
     walls: list[Wall] = field(default_factory=list)
-    metrics: Metrics = field(default_factory=Metrics.empty)
     sensing: Sensing | None = None
 
     def __post_init__(self) -> None:
         self._index: dict[str, int] = {name: i for i, name in enumerate(self.names)}
-        self._contacts_robot = np.zeros(0, np.int64)  # pair keys i * N + j (i < j) overlapping last step, sorted
-        self._contacts_disc: set[tuple[int, str]] = set()
-        self._contacts_wall = np.zeros(0, np.int64)  # robot * walls + wall, sorted
         self._disc_arrays: tuple[list[str], FloatArray] | None = None
 
     # -- building ------------------------------------------------------------------
@@ -354,7 +312,6 @@ class World:
         self.v = np.append(self.v, 0.0)
         self.omega = np.append(self.omega, 0.0)
         self.radius = np.append(self.radius, radius)
-        self.metrics.grow(len(self.names))
         return self._index[name]
 
     def add_robots(self, names: list[str], pose: ArrayLike, radius: ArrayLike) -> None:
@@ -368,7 +325,6 @@ class World:
         self.v = np.concatenate((self.v, np.zeros(len(names))))
         self.omega = np.concatenate((self.omega, np.zeros(len(names))))
         self.radius = np.concatenate((self.radius, radius))
-        self.metrics.grow(len(self.names))
 
     def index(self, name: str) -> int:
         return self._index[name]
@@ -383,7 +339,6 @@ class World:
 
     def remove_disc(self, disc_id: str) -> bool:
         self._disc_arrays = None
-        self._contacts_disc = {c for c in self._contacts_disc if c[1] != disc_id}
         return self.discs.pop(disc_id, None) is not None
 
     def disc_arrays(self) -> tuple[list[str], FloatArray]:
@@ -397,14 +352,12 @@ class World:
     # -- the tick ------------------------------------------------------------------
 
     def step(self, dt: float, v_cmd: ArrayLike, omega_cmd: ArrayLike) -> Sensing:
-        """One tick: move obstacles and robots, detect contacts, sense, accumulate metrics."""
+        """One tick: move obstacles and robots, then sense."""
         self._move_discs(dt)
-        before = self.pose[:, :2].copy()
         self.v, self.omega = (np.broadcast_to(np.asarray(c, dtype=float), (len(self.names),)).copy()
                               for c in (v_cmd, omega_cmd))
         if len(self.names):
             self.pose = unicycle_step(self.pose, self.v, self.omega, dt, v_max=self.v_max, omega_max=self.omega_max)
-        self.metrics.path_length += np.linalg.norm(self.pose[:, :2] - before, axis=1)
         self.t += dt
         self.steps += 1
         self.sensing = self.sense()
@@ -447,7 +400,7 @@ class World:
         return max(self.sensor_range + r_max, 2.0 * r_max, 1e-6)
 
     def sense(self) -> Sensing:
-        """Readings, contacts and metrics for the current state (called by :meth:`step`)."""
+        """Readings for the current state (called by :meth:`step`)."""
         n = len(self.names)
         xy = self.pose[:, :2]
         empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
@@ -467,16 +420,7 @@ class World:
         centre = np.hypot(x.take(qi) - x.take(qj), y.take(qi) - y.take(qj))
         near = np.flatnonzero(centre <= h)
         qi, qj, centre = qi.take(near), qj.take(near), centre.take(near)
-        np.minimum.at(self.metrics.min_separation, qi, centre)
-        np.minimum.at(self.metrics.min_separation, qj, centre)
         ri, rj = self.radius.take(qi), self.radius.take(qj)
-        overlap = np.flatnonzero(centre < ri + rj)
-        contacts = qi.take(overlap) * n + qj.take(overlap)
-        new = _fresh(contacts, self._contacts_robot)
-        if len(new):
-            np.add.at(self.metrics.collisions_robot, new // n, 1)
-            np.add.at(self.metrics.collisions_robot, new % n, 1)
-        self._contacts_robot = np.sort(contacts)
         # Both directions, each with the distance to the *other* robot's nearest point.
         observer = np.concatenate((qi, qj))
         other = np.concatenate((qj, qi))
@@ -496,18 +440,11 @@ class World:
         xy = self.pose[:, :2]
         if not ids:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-        reach = rows[:, 2] + h  # a robot farther than this from the disc's centre neither sees nor touches it
+        reach = rows[:, 2] + h  # a robot farther than this from the disc's centre does not see it
         lo = np.floor((rows[:, :2] - reach[:, None]) / h).astype(np.int64)
         hi = np.floor((rows[:, :2] + reach[:, None]) / h).astype(np.int64)
         disc, robot = grid.query(lo, hi)
         gap_centre = np.linalg.norm(xy[robot] - rows[disc, :2], axis=1) - rows[disc, 2]
-        clearance = gap_centre - self.radius[robot]
-        np.minimum.at(self.metrics.min_clearance, robot, clearance)
-        touching = clearance < 0
-        contacts = {(int(r), ids[d]) for r, d in zip(robot[touching], disc[touching])}
-        for r, _ in contacts - self._contacts_disc:
-            self.metrics.collisions_obstacle[r] += 1
-        self._contacts_disc = contacts
         seen = gap_centre <= self.sensor_range
         robot, disc, gap_centre = robot[seen], disc[seen], gap_centre[seen]
         order = _by_observer(robot, gap_centre)
@@ -523,13 +460,6 @@ class World:
         wall, robot = grid.query(lo, hi)
         nearest = nearest_on_segment(xy[robot], seg[wall, :2], seg[wall, 2:])
         distance = np.linalg.norm(xy[robot] - nearest, axis=1)
-        clearance = distance - self.radius[robot]
-        np.minimum.at(self.metrics.min_clearance, robot, clearance)
-        contacts = robot[clearance < 0] * len(self.walls) + wall[clearance < 0]
-        new = _fresh(contacts, self._contacts_wall)
-        if len(new):
-            np.add.at(self.metrics.collisions_obstacle, new // len(self.walls), 1)
-        self._contacts_wall = np.sort(contacts)
         seen = distance <= self.sensor_range
         robot, wall, distance, nearest = robot[seen], wall[seen], distance[seen], nearest[seen]
         order = _by_observer(robot, distance)

@@ -209,6 +209,11 @@ class Disc(BaseModel):
     speed: float = Field(default=0.0, ge=0)
     give_way: float = Field(default=0.0, ge=0)  # > 0: it waits rather than come within this gap of a robot
 
+    @property
+    def moving(self) -> bool:
+        """At a constant velocity or round its waypoints (a scenario's ``moving`` ones), not standing."""
+        return self.vx != 0 or self.vy != 0 or (self.waypoints is not None and self.speed > 0)
+
 
 class Wall(BaseModel):
     model_config = _STRICT
