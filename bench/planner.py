@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from control.geometry import Disc, Obstacle, path_clearance, signed_distance, wall
+from control.geometry import Circle, Obstacle, path_clearance, signed_distance, wall
 from control.planning import plan_astar, plan_navigation_function, plan_potential_field
 
 ROBOT_RADIUS, CLEARANCE = 0.2, 0.1
@@ -44,7 +44,7 @@ def random_discs(
     obstacles: list[Obstacle] = []
     for _ in range(count if count is not None else int(size * size / 8)):
         x, y, r = rng.uniform(0, size), rng.uniform(0, size), rng.uniform(0.3, 1.2)
-        d = Disc(float(x), float(y), float(r))
+        d = Circle(float(x), float(y), float(r))
         if (
             signed_distance(np.stack([start[:2], goal[:2]]), [d]).min()
             > ROBOT_RADIUS + CLEARANCE + 0.3

@@ -30,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from world.core import Disc, Wall, World  # noqa: E402
+from world.core import DiscBody, WallBody, World  # noqa: E402
 
 SUITE = ((10, 2000), (100, 1000), (1000, 300), (10_000, 40))
 #: The naive baseline's O(N^2) block is at most this many robot pairs at once (~16 MB of float64).
@@ -46,12 +46,12 @@ def scene(n: int, seed: int = 0) -> tuple[World, np.ndarray, np.ndarray]:
     for k in range(max(4, n // 50)):
         x, y = rng.uniform(0, side, 2)
         if k % 2:
-            world.put_disc(Disc(f"cart-{k}", x, y, 0.5, *rng.uniform(-0.5, 0.5, 2), known=False))
+            world.put_disc(DiscBody(f"cart-{k}", x, y, 0.5, *rng.uniform(-0.5, 0.5, 2), known=False))
         else:
             corners = [(x, y), (x + 3.0, y), (x + 3.0, y + 3.0), (x, y + 3.0)]
-            world.put_disc(Disc(f"loop-{k}", x, y, 0.5, waypoints=corners, speed=0.8))
-    world.walls = [Wall("south", 0, 0, side, 0), Wall("east", side, 0, side, side),
-                   Wall("north", side, side, 0, side), Wall("west", 0, side, 0, 0)]
+            world.put_disc(DiscBody(f"loop-{k}", x, y, 0.5, waypoints=corners, speed=0.8))
+    world.walls = [WallBody("south", 0, 0, side, 0), WallBody("east", side, 0, side, side),
+                   WallBody("north", side, side, 0, side), WallBody("west", 0, side, 0, 0)]
     return world, rng.uniform(0.0, 1.0, n), rng.uniform(-0.5, 0.5, n)
 
 

@@ -70,7 +70,7 @@ __all__ = [
     "SAFETY_RADIUS",
     "authorise",
     "parked_on",
-    "Conflict",
+    "TrajectoryConflict",
     "Grant",
     "Resolution",
     "brute_force_pairs",
@@ -82,8 +82,9 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Conflict:
-    """Robots ``i < j`` closer than ``2r`` from ``t_start`` to ``t_end``; closest ``min_distance`` at ``t_min``."""
+class TrajectoryConflict:
+    """Robots ``i < j`` closer than ``2r`` from ``t_start`` to ``t_end``; closest ``min_distance`` at ``t_min``.
+    (What the supervisor draws of it on ``world/conflicts`` is a :class:`world.models.Conflict` zone.)"""
 
     i: int
     j: int
@@ -106,14 +107,14 @@ class Grant:
         Trajectory  # what the robot will do (a robot refused stays at its start)
     )
     conflicts: tuple[
-        Conflict, ...
+        TrajectoryConflict, ...
     ] = ()  # conflicts its path had at v_max, start 0, with earlier grants
 
 
 @dataclass(frozen=True)
 class Resolution:
     grants: list[Grant]
-    conflicts: list[Conflict] = field(
+    conflicts: list[TrajectoryConflict] = field(
         default_factory=list
     )  # all conflicts found at v_max (the "yellow zones")
 
@@ -196,14 +197,14 @@ def _conflict(
     Pi: NDArray[np.float64],
     Pj: NDArray[np.float64],
     limit: float,
-) -> Conflict | None:
+) -> TrajectoryConflict | None:
     d = np.linalg.norm(Pi - Pj, axis=-1)
     bad = np.flatnonzero(d < limit)
     if len(bad) == 0:
         return None
     m = int(np.argmin(d))
     mid = (Pi[m] + Pj[m]) / 2.0
-    return Conflict(
+    return TrajectoryConflict(
         min(i, j),
         max(i, j),
         float(times[bad[0]]),
@@ -222,7 +223,7 @@ def detect_conflicts(
     trajectories: Sequence[Trajectory],
     safety_radius: float = SAFETY_RADIUS,
     dt: float | None = None,
-) -> list[Conflict]:
+) -> list[TrajectoryConflict]:
     """All pairs whose safety discs intersect at a same time (sampled every ``dt``), via :func:`neighbour_pairs`."""
     if len(trajectories) < 2:
         return []
@@ -278,7 +279,7 @@ def resolve(
         else np.zeros((0, 4))
     )
     grants: list[Grant] = []
-    found: list[Conflict] = []
+    found: list[TrajectoryConflict] = []
     granted: list[Trajectory] = []
     granted_ids: list[int] = []
 
@@ -315,7 +316,7 @@ def _grant(
     delay_step: float | None,
     floors: NDArray[np.float64] | None = None,
     min_speed: float = 0.0,
-) -> tuple[Grant, list[Conflict]]:
+) -> tuple[Grant, list[TrajectoryConflict]]:
     """One FIFO step: the largest safe ``(speed, delay)`` for ``path`` against the granted ``near`` ones
     (``floors``: per near robot, a smaller distance that is enough, see :func:`authorise`)."""
     req = _FastRequest(robot, path, near, step, limit, floors)
@@ -355,7 +356,7 @@ def authorise(
     ``t[0] < 0``; each is held still outside its span: a robot that arrived
     stays at its goal).  The answer is FIFO's for the request that comes last:
     the largest conflict-free speed, else a delayed start, else ``refused``;
-    ``Grant.robot`` is ``len(granted)`` and ``Conflict.i`` indexes ``granted``.
+    ``Grant.robot`` is ``len(granted)`` and ``TrajectoryConflict.i`` indexes ``granted``.
 
     **No crawling.** A speed below ``min_speed · v_max`` (default :data:`SLOWEST`) is never granted:
     in a crowd the only free speed at some start can be a few cm/s, a trajectory of ten minutes that
@@ -496,7 +497,7 @@ class _Request:
         )
         return times, Pn, np.linalg.norm(held - Pn, axis=-1)
 
-    def clashes(self, tr: Trajectory) -> list[Conflict]:
+    def clashes(self, tr: Trajectory) -> list[TrajectoryConflict]:
         if not self.near:
             return []
         times, Pn, _ = self.gaps(tr)

@@ -30,8 +30,8 @@ Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class Disc:
-    """A disc obstacle of centre ``(x, y)`` and radius ``r``."""
+class Circle:
+    """A circular obstacle of a planner's map: the disc of centre ``(x, y)`` and radius ``r``."""
 
     x: float
     y: float
@@ -64,7 +64,7 @@ class Polygon:
         return v[:-1], v[1:]
 
 
-Obstacle = Disc | Polygon
+Obstacle = Circle | Polygon
 
 
 def wall(x0: float, y0: float, x1: float, y1: float, thickness: float = 0.0) -> Polygon:
@@ -81,7 +81,7 @@ def bounds_of(obstacles: Sequence[Obstacle]) -> tuple[float, float, float, float
     """Axis-aligned box ``(xmin, ymin, xmax, ymax)`` enclosing all obstacles."""
     lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
     for o in obstacles:
-        if isinstance(o, Disc):
+        if isinstance(o, Circle):
             c = np.array([o.x, o.y])
             lo, hi = np.minimum(lo, c - o.r), np.maximum(hi, c + o.r)
         else:
@@ -116,7 +116,7 @@ def obstacle_set(obstacles: Sequence[Obstacle] | ObstacleSet) -> ObstacleSet:
     if isinstance(obstacles, ObstacleSet):
         return obstacles
     discs = np.array(
-        [[o.x, o.y, o.r] for o in obstacles if isinstance(o, Disc)], dtype=float
+        [[o.x, o.y, o.r] for o in obstacles if isinstance(o, Circle)], dtype=float
     ).reshape(-1, 3)
     polys = [o for o in obstacles if isinstance(o, Polygon)]
     edges = [o.edges for o in polys]

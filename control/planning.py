@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from control.geometry import (
     Array,
-    Disc,
+    Circle,
     Obstacle,
     Obstacles,
     ObstacleSet,
@@ -66,7 +66,7 @@ from control.grid import (
 from control.tracking import Trajectory
 
 __all__ = [
-    "Disc",
+    "Circle",
     "NoPath",
     "PlanResult",
     "Polygon",

@@ -1,6 +1,6 @@
 """Hierarchical action selection: which elementary controller drives the wheels.
 
-The organisation imposes a *mode*; the sensors report a :class:`Perception`.
+The organisation imposes a *mode*; the sensors report a :class:`Situation`.
 Priorities, highest first:
 
 1. mode ``"stop"`` -> ``stop``;
@@ -29,14 +29,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MODES", "Perception", "SelectionParams", "Selection", "select", "ActionSelector"]
+__all__ = ["MODES", "Situation", "SelectionParams", "Selection", "select", "ActionSelector"]
 
 MODES = ("tracking", "reactive", "follower", "stop")
 NOMINAL = {"tracking": "tracking", "reactive": "attraction", "follower": "formation", "stop": "stop"}
 
 
 @dataclass(frozen=True)
-class Perception:
+class Situation:
     """What the sensors see: nearest obstacle clearance [m] and bearing [rad, robot frame]."""
 
     obstacle_distance: float = np.inf
@@ -70,7 +70,7 @@ class Selection:
 
 def select(
     mode: str,
-    perception: Perception,
+    perception: Situation,
     avoiding: bool,
     params: SelectionParams = SelectionParams(),
 ) -> tuple[Selection, bool]:
@@ -104,7 +104,7 @@ class ActionSelector:
         self.params = params
         self.avoiding = False
 
-    def update(self, mode: str, perception: Perception) -> Selection:
+    def update(self, mode: str, perception: Situation) -> Selection:
         """Select the controller for this control period."""
         selection, self.avoiding = select(mode, perception, self.avoiding, self.params)
         return selection

@@ -87,7 +87,7 @@ from institution.ontology import (
 )
 from institution.spec.loader import load_spec
 from world import keys as wkeys
-from world.models import Perception as WorldPerception
+from world.models import Perception
 
 #: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
 RETRY_S = 2.0
@@ -226,7 +226,7 @@ class RobotAgent(OrgMember):
 
     # -- supervised planning -----------------------------------------------------------------
 
-    async def plan_and_authorise(self, p: WorldPerception) -> None:
+    async def plan_and_authorise(self, p: Perception) -> None:
         """t1-t4: plan from here (unless a fresh plan is ready), send it, take the speed granted."""
         if self.plan is None and not await self._plan_from(p):
             return
@@ -259,7 +259,7 @@ class RobotAgent(OrgMember):
         self.log.info("path authorised at t=%.2f: %s, %.3f m/s from t=%.2f", p.t, grant.status, grant.speed,
                       p.t + grant.delay)
 
-    async def _plan_from(self, p: WorldPerception) -> bool:
+    async def _plan_from(self, p: Perception) -> bool:
         """t1-t2 in a thread (the drive loop goes on); no path: said on the errors key, retried later."""
         try:
             self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
@@ -269,7 +269,7 @@ class RobotAgent(OrgMember):
             return False
         return True
 
-    async def replan(self, p: WorldPerception) -> None:
+    async def replan(self, p: Perception) -> None:
         """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
         self.tracking.learn(p)
         if not await self._plan_from(p):
@@ -305,7 +305,7 @@ class RobotAgent(OrgMember):
     def deliberating(self) -> bool:
         return self.deliberation is not None and not self.deliberation.is_done()
 
-    def control(self, p: WorldPerception) -> tuple[float, float]:
+    def control(self, p: Perception) -> tuple[float, float]:
         """One control period: the command of the controller the mode and the perception select; a
         formation's leader then publishes the slots from where it is (:class:`FormationMember`)."""
         self.sim_time = p.t
@@ -317,7 +317,7 @@ class RobotAgent(OrgMember):
             self.formation.on_perception(p, arrived=self.arrived)
         return v, omega
 
-    def _guard(self, p: WorldPerception, v: float) -> float:
+    def _guard(self, p: Perception, v: float) -> float:
         """The collision guard's speed (:mod:`robot.guard`): on an authorised path, the safety radius
         to other robots; else the guard's small gaps."""
         return guarded_speed(p, v, radius=self.tracking.radius, supervised=self.supervised,
@@ -328,14 +328,14 @@ class RobotAgent(OrgMember):
         """Driving a path the Supervisor authorised (tracking mode, a granted trajectory)."""
         return self.mode == "tracking" and self.tracking.trajectory is not None
 
-    def _held(self, p: WorldPerception, v: float, safe: float) -> None:
+    def _held(self, p: Perception, v: float, safe: float) -> None:
         """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
         dt = 0.0 if self._guard_t is None else max(p.t - self._guard_t, 0.0)
         self._guard_t = p.t
         held = abs(v) > 0.05 and abs(safe) < 0.05 * abs(v)
         self.held_for = self.held_for + dt if held else 0.0
 
-    def _control(self, p: WorldPerception) -> tuple[float, float]:
+    def _control(self, p: Perception) -> tuple[float, float]:
         if self.arrived or self.mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
@@ -353,7 +353,7 @@ class RobotAgent(OrgMember):
         self.controller = "stop"
         return 0.0, 0.0
 
-    def _follow(self, p: WorldPerception) -> tuple[float, float]:
+    def _follow(self, p: Perception) -> tuple[float, float]:
         """A follower chases its slot reactively; once its leader has arrived and it holds its slot, it has arrived."""
         if self.formation is None or self.follower is None:
             self.controller = "stop"  # a follower mission outside a formation: nothing to follow
@@ -370,7 +370,7 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         return v, omega
 
-    def _tracking(self, p: WorldPerception) -> tuple[float, float]:
+    def _tracking(self, p: Perception) -> tuple[float, float]:
         if self.tracking.goal_distance((p.x, p.y, p.theta)) <= self.tracking.goal_tolerance:
             self._arrived()
             return 0.0, 0.0
@@ -397,7 +397,7 @@ class RobotAgent(OrgMember):
         self.controller = self.tracking.controller
         return v, omega
 
-    def _no_progress(self, p: WorldPerception, waiting: bool = False) -> bool:
+    def _no_progress(self, p: Perception, waiting: bool = False) -> bool:
         """The watchdog under the rules above: driving (not ``waiting``, e.g. for a delayed start) and not
         10 cm further for twice ``stuck_after``, whatever the reason, is being stuck."""
         anchor = self._progress
@@ -407,7 +407,7 @@ class RobotAgent(OrgMember):
             return False
         return p.t - anchor[2] > 2 * self.stuck_after
 
-    def _blocked(self, p: WorldPerception) -> Callable[[], Awaitable[None]]:
+    def _blocked(self, p: Perception) -> Callable[[], Awaitable[None]]:
         async def blocked() -> None:
             spec_has_it = self.transitions is not None and \
                 self.transitions.choose("blocked", self.norms, self.roles, self.leader) is not None
@@ -418,7 +418,7 @@ class RobotAgent(OrgMember):
                 self.avoiding = self.mode == "reactive"
         return blocked
 
-    def _reactive(self, p: WorldPerception) -> tuple[float, float]:
+    def _reactive(self, p: Perception) -> tuple[float, float]:
         v, omega = self.reactive.command(p, "reactive")
         self.controller = self.reactive.controller
         # oAN as soon as what was unexpected is behind or clear: known walls and racks are the planner's
@@ -441,7 +441,7 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         return v, omega
 
-    def _unexpected_behind(self, p: WorldPerception) -> bool:
+    def _unexpected_behind(self, p: Perception) -> bool:
         """oAN: no obstacle off the map, nor robot, between the robot and its goal within the clear
         distance (the goal's direction, not the heading: going round, the robot faces away from it)."""
         clear = self.tracking.selector.params.clear_distance
@@ -483,7 +483,7 @@ class _Drive(CyclicBehaviour):
         payload = await robot._perceptions.get()
         while not robot._perceptions.empty():  # only the newest matters
             payload = robot._perceptions.get_nowait()
-        p = WorldPerception.model_validate_json(payload)
+        p = Perception.model_validate_json(payload)
         if p.step <= robot.answered:
             return
         if robot.lockstep and not robot.missions and not robot.arrived and robot.waiting_for_first_mission():

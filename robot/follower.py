@@ -40,9 +40,9 @@ import numpy as np
 from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from control.limit_cycle import cycle_radius, hindering, limit_cycle_field, obstacle_frame
 from control.potential import pursuit_command
-from control.selection import Perception
+from control.selection import Situation
 from control.unicycle import heading_control, wrap_angle
-from world.models import Perception as WorldPerception
+from world.models import Perception
 
 __all__ = ["FollowerDriver"]
 
@@ -71,7 +71,7 @@ class FollowerDriver(ReactiveDriver):
         self.safety_margin = safety_margin
         self.settled = False
 
-    def command(self, p: WorldPerception, target: tuple[float, float],  # type: ignore[override]
+    def command(self, p: Perception, target: tuple[float, float],  # type: ignore[override]
                 target_velocity: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
         pose = np.array([p.x, p.y, p.theta])
         goal = self.goal = np.asarray(target, dtype=float)
@@ -95,10 +95,10 @@ class FollowerDriver(ReactiveDriver):
         gaps = [o.distance - self.radius for o in p.obstacles] + [w.distance - self.radius for w in p.walls]
         if gaps:
             k = int(np.argmin(gaps))
-            seen = Perception(obstacle_distance=gaps[k], obstacle_bearing=_bearing(pose, centres[k]),
+            seen = Situation(obstacle_distance=gaps[k], obstacle_bearing=_bearing(pose, centres[k]),
                               goal_distance=distance)
         else:
-            seen = Perception(goal_distance=distance)
+            seen = Situation(goal_distance=distance)
         avoiding = self.selector.update("follower", seen).controller == "avoidance"
         heading = None
         if avoiding:
@@ -115,7 +115,7 @@ class FollowerDriver(ReactiveDriver):
             v, w = heading_control(pose, heading, speed, self.limits)
         return self._safe_speed(float(v), pose, p), float(w)
 
-    def _robot_detour(self, pose: np.ndarray, p: WorldPerception, goal: np.ndarray,
+    def _robot_detour(self, pose: np.ndarray, p: Perception, goal: np.ndarray,
                       static_gap: float) -> float | None:
         """The heading of the clockwise limit cycle around the nearest robot in the way, if nearer than
         the nearest static thing and within ``danger_distance`` (the reactive driver's robot rule)."""
@@ -135,7 +135,7 @@ class FollowerDriver(ReactiveDriver):
         dx, dy = limit_cycle_field(pose[0] - c[0], pose[1] - c[1], rc, 1.0)
         return float(np.arctan2(dy, dx))
 
-    def _safe_speed(self, v: float, pose: np.ndarray, p: WorldPerception) -> float:
+    def _safe_speed(self, v: float, pose: np.ndarray, p: Perception) -> float:
         """``v`` bounded so that the closing speed to every robot is at most ``f v_max`` (module docstring)."""
         band = self.robot_margin - self.safety_margin
         for r in p.robots:

@@ -48,8 +48,7 @@ from agents.ontology import Ontology
 from agents.template import Template
 from control.formation import Shape, allocate, slots
 from world import keys as wkeys
-from world.models import FormationSlots, Name
-from world.models import Perception as WorldPerception
+from world.models import FormationSlots, Name, Perception
 
 if TYPE_CHECKING:
     from agents.agent import Agent
@@ -185,7 +184,7 @@ class FormationMember:
         self.rounds = Rounds(self.followers, hysteresis=h, stale_after=stale_after)
         self.key = wkeys.formation_slots(agent.run_id, group)
         self.slots: FormationSlots | None = None  # the newest slots message (published or received)
-        self.pose: WorldPerception | None = None  # the newest own perception
+        self.pose: Perception | None = None  # the newest own perception
         self._last_published: FormationSlots | None = None
         agent.registry.add(formation)  # so that the members' distances are understood
         agent.add_behaviour(_HearDistances(self), Template(ontology=formation.name, content_type="slot-distances"))
@@ -204,7 +203,7 @@ class FormationMember:
 
     # -- what the robot agent calls -----------------------------------------------------
 
-    def on_perception(self, p: WorldPerception, *, arrived: bool = False) -> None:
+    def on_perception(self, p: Perception, *, arrived: bool = False) -> None:
         """Every perception: the leader publishes its slots (``arrived``: it is at its goal); a follower
         remembers its pose (for its distances, :meth:`target` and :attr:`slot_error`)."""
         self.pose = p
@@ -248,7 +247,7 @@ class FormationMember:
 
     # -- the leader -------------------------------------------------------------------------
 
-    def _publish(self, p: WorldPerception, arrived: bool) -> None:
+    def _publish(self, p: Perception, arrived: bool) -> None:
         last = self._last_published
         changed = last is not None and (last.arrived != arrived or last.assignment != self.rounds.assignment)
         if last is not None and (p.t <= last.t or (p.t - last.t < self.period - 1e-9 and not changed)):

@@ -18,9 +18,9 @@ from control.limit_cycle import (
     obstacle_frame,
 )
 from control.potential import pursuit_command
-from control.selection import ActionSelector, Perception, SelectionParams
+from control.selection import ActionSelector, SelectionParams, Situation
 from control.unicycle import UnicycleLimits, heading_control, wrap_angle
-from world.models import Perception as WorldPerception
+from world.models import Perception
 
 #: Walls are avoided as small discs at their nearest point.
 WALL_POINT_RADIUS = 0.05
@@ -49,7 +49,7 @@ class ReactiveDriver:
         self.controller = "stop"
         self.arrived = False
 
-    def command(self, p: WorldPerception, mode: str = "reactive") -> tuple[float, float]:
+    def command(self, p: Perception, mode: str = "reactive") -> tuple[float, float]:
         pose = np.array([p.x, p.y, p.theta])
         if self.goal is None or self.arrived or mode == "stop":
             self.controller = "stop"
@@ -68,9 +68,9 @@ class ReactiveDriver:
         if nearest:
             gap, (cx, cy) = min(nearest)
             bearing = wrap_angle(math.atan2(cy - p.y, cx - p.x) - p.theta)
-            seen = Perception(obstacle_distance=gap, obstacle_bearing=bearing, goal_distance=goal_distance)
+            seen = Situation(obstacle_distance=gap, obstacle_bearing=bearing, goal_distance=goal_distance)
         else:
-            seen = Perception(goal_distance=goal_distance)
+            seen = Situation(goal_distance=goal_distance)
         selection = self.selector.update(mode, seen)
         self.controller = selection.controller
         if selection.controller == "avoidance":
@@ -81,7 +81,7 @@ class ReactiveDriver:
             return float(v), float(w)
         return 0.0, 0.0
 
-    def _avoid(self, pose: np.ndarray, p: WorldPerception, centres: list, radii: list, gaps: list,
+    def _avoid(self, pose: np.ndarray, p: Perception, centres: list, radii: list, gaps: list,
                robot_gaps: list, goal_distance: float) -> tuple[float, float]:
         """Limit cycles: around the nearest robot that hinders (always clockwise, so two robots that meet
         both turn the same way around each other and pass, however symmetric their approach), else

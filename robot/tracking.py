@@ -25,13 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from control.geometry import Disc, Obstacle, wall
+from control.geometry import Circle, Obstacle, wall
 from control.planning import NoPath, plan_navigation_function, time_parameterise
 from control.potential import pursuit_command
-from control.selection import ActionSelector, Perception, Selection, SelectionParams
+from control.selection import ActionSelector, Selection, SelectionParams, Situation
 from control.tracking import KanayamaGains, Trajectory, kanayama
 from control.unicycle import UnicycleLimits, wrap_angle
-from world.models import Perception as WorldPerception
+from world.models import Perception
 
 
 @dataclass
@@ -61,7 +61,7 @@ class Map:
         for x, y, r in [*self.discs.values(), *extra]:
             if around is not None:
                 r = min(r, max(math.hypot(around[0] - x, around[1] - y) - keep_out - 0.01, 0.01))
-            discs.append(Disc(x, y, r))
+            discs.append(Circle(x, y, r))
         return discs + [wall(*w) for w in self.walls.values()]
 
     def knows(self, obstacle_id: str) -> bool:
@@ -126,7 +126,7 @@ class TrackingDriver:
             reason = result.reason
         raise NoPath(reason)
 
-    def learn(self, p: WorldPerception) -> list[str]:
+    def learn(self, p: Perception) -> list[str]:
         """Put the static unexpected obstacles perceived now on the map; returns their ids."""
         new = [o for o in p.obstacles if not self.map.knows(o.id) and o.vx == 0 and o.vy == 0]
         for o in new:  # as seen, plus a margin: it was perceived, not surveyed
@@ -165,17 +165,17 @@ class TrackingDriver:
         self.stuck_for = 0.0
         return self.trajectory
 
-    def unexpected_ahead(self, p: WorldPerception) -> Selection:
+    def unexpected_ahead(self, p: Perception) -> Selection:
         """Selection in tracking mode: ``event == "aON"`` when an unexpected obstacle ahead is too close."""
         pose = (p.x, p.y, p.theta)
-        seen = Perception(goal_distance=self.goal_distance(pose))
+        seen = Situation(goal_distance=self.goal_distance(pose))
         unknown = [o for o in p.obstacles if not self.map.knows(o.id)]
         if unknown:
             o = min(unknown, key=lambda o: o.distance)
             # Something coming at the robot counts as ahead whatever its side: a person walking into a
             # robot that waits (for its start, for a plan) must be avoided too.
             coming = (o.vx * (p.x - o.x) + o.vy * (p.y - o.y)) > 0
-            seen = Perception(obstacle_distance=o.distance - self.radius,
+            seen = Situation(obstacle_distance=o.distance - self.radius,
                               obstacle_bearing=0.0 if coming else _bearing(p, o.x, o.y),
                               unexpected=True, goal_distance=seen.goal_distance)
         return self.selector.update("tracking", seen)
@@ -183,7 +183,7 @@ class TrackingDriver:
     def goal_distance(self, pose: tuple[float, float, float]) -> float:
         return math.inf if self.goal is None else float(np.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1]))
 
-    def command(self, p: WorldPerception) -> tuple[float, float]:
+    def command(self, p: Perception) -> tuple[float, float]:
         """Kanayama on the authorised trajectory, braked by robots close ahead.
 
         The reference runs on its own clock ``tau``, which follows simulated time at the rate
@@ -234,11 +234,11 @@ class TrackingDriver:
         return 0.0 if self.tau is None or self._last_t is None else self._last_t - self.tau
 
 
-def _bearing(p: WorldPerception, x: float, y: float) -> float:
+def _bearing(p: Perception, x: float, y: float) -> float:
     return wrap_angle(math.atan2(y - p.y, x - p.x) - p.theta)
 
 
-def _brake(p: WorldPerception, radius: float, distance: float = 0.5) -> float:
+def _brake(p: Perception, radius: float, distance: float = 0.5) -> float:
     """Speed factor in ``[0, 1]``: 0 when another robot ahead is within 0.1 m (gap), 1 beyond ``distance``."""
     factor = 1.0
     for r in p.robots:

@@ -11,7 +11,7 @@ import pytest
 
 from bench.planner import maze, random_discs, u_trap
 from control.geometry import (
-    Disc,
+    Circle,
     Polygon,
     path_clearance,
     segment_clearance,
@@ -55,7 +55,7 @@ def assert_valid(result, start, goal, obstacles) -> None:
 def test_exact_segment_clearance_matches_dense_sampling():
     rng = np.random.default_rng(3)
     obstacles = [
-        Disc(2, 2, 1),
+        Circle(2, 2, 1),
         Polygon([[5, 0], [7, 1], [6, 3]]),
         wall(0, 5, 8, 6),
         wall(1, -2, 3, -1, 0.3),
@@ -78,7 +78,7 @@ def test_exact_segment_clearance_matches_dense_sampling():
 
 
 def test_potential_field_reaches_goal_in_open_space():
-    obstacles = [Disc(5, 5.3, 1.0)]
+    obstacles = [Circle(5, 5.3, 1.0)]
     r = plan_potential_field((1, 5, 0), (10, 5, 0), obstacles, R, C)
     assert_valid(r, (1, 5), (10, 5), obstacles)
 
@@ -164,7 +164,7 @@ def test_obstacle_weight_keeps_more_clearance_and_stays_valid():
 
 
 def test_poses_carry_start_and_goal_headings():
-    r = plan_navigation_function((1, 1, 0.3), (6, 4, -2.0), [Disc(3.5, 2.5, 0.8)], R, C)
+    r = plan_navigation_function((1, 1, 0.3), (6, 4, -2.0), [Circle(3.5, 2.5, 0.8)], R, C)
     assert (
         r.ok
         and r.path[0, 2] == pytest.approx(0.3)
@@ -209,8 +209,8 @@ def test_gap_narrower_than_robot_is_no_path():
 
 def test_start_or_goal_inside_clearance():
     with pytest.raises(NoPath, match="goal"):
-        plan((0, 0), (5, 0), [Disc(5, 0.2, 0.1)], R, v_max=1.0, clearance=C)
-    r = plan_potential_field((0, 0), (5, 0), [Disc(0, 0.25, 0.1)], R, C)
+        plan((0, 0), (5, 0), [Circle(5, 0.2, 0.1)], R, v_max=1.0, clearance=C)
+    r = plan_potential_field((0, 0), (5, 0), [Circle(0, 0.25, 0.1)], R, C)
     assert not r.ok and "start" in r.reason
 
 

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from control.selection import ActionSelector, Perception, SelectionParams, select
+from control.selection import ActionSelector, SelectionParams, Situation, select
 
 PRM = SelectionParams(danger_distance=0.8, clear_distance=1.2)
 
 
 def _run(mode, distances, unexpected=True, bearing=0.0):
     sel = ActionSelector(PRM)
-    return [sel.update(mode, Perception(d, bearing, unexpected, 5.0)) for d in distances]
+    return [sel.update(mode, Situation(d, bearing, unexpected, 5.0)) for d in distances]
 
 
 def test_unexpected_obstacle_preempts_tracking_then_clears():
@@ -40,13 +40,13 @@ def test_known_or_behind_obstacles_do_not_preempt_tracking():
 
 
 def test_other_modes():
-    s, _ = select("reactive", Perception(0.5, 0.0, False, 5.0), False, PRM)
+    s, _ = select("reactive", Situation(0.5, 0.0, False, 5.0), False, PRM)
     assert s.controller == "avoidance" and s.event is None
-    s, _ = select("reactive", Perception(goal_distance=0.01), False, PRM)
+    s, _ = select("reactive", Situation(goal_distance=0.01), False, PRM)
     assert s.controller == "stop"
-    s, _ = select("follower", Perception(goal_distance=0.01), False, PRM)
+    s, _ = select("follower", Situation(goal_distance=0.01), False, PRM)
     assert s.controller == "formation"
-    s, avoiding = select("stop", Perception(0.1, 0.0, True), True, PRM)
+    s, avoiding = select("stop", Situation(0.1, 0.0, True), True, PRM)
     assert s.controller == "stop" and not avoiding
     with pytest.raises(ValueError):
-        select("dance", Perception(), False, PRM)
+        select("dance", Situation(), False, PRM)

@@ -17,7 +17,7 @@ from scenarios import load
 from tests.conftest import wait_until
 from tests.measured import Measured
 from world import keys as wkeys
-from world.core import Disc, World
+from world.core import DiscBody, World
 from world.models import FormationSlots, Perception
 from world.process import perception_json
 
@@ -73,7 +73,7 @@ def test_follower_stops_at_a_slot_that_does_not_move_and_goes_again_when_it_move
 def test_follower_goes_round_an_obstacle_between_it_and_its_slot():
     world = World(sensor_range=2.5)
     world.add_robot("follower", 0.0, 0.0, 0.0)
-    world.put_disc(Disc("rock", 2.5, 0.1, 0.5, known=True))
+    world.put_disc(DiscBody("rock", 2.5, 0.1, 0.5, known=True))
     world.sense()
     m = Measured(world)
     driver = FollowerDriver(0.2, 1.0, 2.0, margin=0.3, xi=0.05)

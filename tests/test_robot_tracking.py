@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 from robot.tracking import Map, TrackingDriver
-from control.geometry import Disc as GeoDisc
-from control.geometry import path_clearance
+from control.geometry import Circle, path_clearance
 from control.planning import NoPath
 from tests.measured import Measured
-from world.core import Disc, World
+from world.core import DiscBody, World
 from world.models import Perception
 from world.process import perception_json
 
@@ -25,10 +24,10 @@ def _driver(**kw) -> TrackingDriver:
     return TrackingDriver((10.0, 0.0), Map.from_config(MAP), radius=0.2, **kw)
 
 
-def _world(*discs: Disc) -> World:
+def _world(*discs: DiscBody) -> World:
     world = World(sensor_range=2.0)
     world.add_robot("r", 0.0, 0.0, 0.0)
-    world.put_disc(Disc("rock", 5.0, 0.0, 1.0))
+    world.put_disc(DiscBody("rock", 5.0, 0.0, 1.0))
     for d in discs:
         world.put_disc(d)
     world.sense()
@@ -44,7 +43,7 @@ def test_the_plan_keeps_the_clearance_from_the_known_map():
     driver = _driver(clearance=0.3)
     path = driver.plan((0.0, 0.0, 0.0))
     assert np.allclose(path[0], [0, 0]) and np.allclose(path[-1], [10, 0])
-    assert path_clearance(path, [GeoDisc(5.0, 0.0, 1.0)]) >= 0.2 + 0.3 - 1e-6
+    assert path_clearance(path, [Circle(5.0, 0.0, 1.0)]) >= 0.2 + 0.3 - 1e-6
 
 
 def test_no_path_is_said_not_hidden():
@@ -77,7 +76,7 @@ def test_following_the_authorised_trajectory_reaches_the_goal_close_to_the_refer
 def test_an_unexpected_obstacle_ahead_raises_aON_once_and_is_learnt():
     driver = _driver()
     driver.authorised(driver.plan((0.0, 0.0, 0.0)), 1.0, start=0.0)
-    world = _world(Disc("box", 1.4, 0.0, 0.3))  # not on the map: 1.1 m to its edge, a gap of 0.9 m
+    world = _world(DiscBody("box", 1.4, 0.0, 0.3))  # not on the map: 1.1 m to its edge, a gap of 0.9 m
     p = _perceive(world, 0.0)
     first = driver.unexpected_ahead(p)
     assert first.event == "aON" and first.controller == "avoidance"
@@ -88,7 +87,7 @@ def test_an_unexpected_obstacle_ahead_raises_aON_once_and_is_learnt():
 
 def test_a_moving_obstacle_is_avoided_but_never_put_on_the_map():
     driver = _driver()
-    world = _world(Disc("person", 1.5, 0.0, 0.3, vx=-0.5))
+    world = _world(DiscBody("person", 1.5, 0.0, 0.3, vx=-0.5))
     assert driver.learn(_perceive(world, 0.0)) == [] and not driver.map.knows("person")
 
 
@@ -100,18 +99,18 @@ def test_robots_that_will_stand_on_the_path_are_planned_around():
     assert driver.avoid_parked([("robot-9", 7.0, 0.5, False)]) == ["robot-9"]
     assert driver.avoid_parked([("robot-9", 8.0, 0.0, False)]) == ["robot-9"]
     path = driver.plan((0.0, 0.0, 0.0))
-    assert path_clearance(path, [GeoDisc(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
+    assert path_clearance(path, [Circle(8.0, 0.0, 0.0)]) >= 2 * 0.7 - 1e-6  # centres 1.4 m apart at least
     driver.forget_parked()
     assert driver.parked == {}
     # One only standing for now (waiting at its start) is given room for contact, not the 1.4 m...
     driver.avoid_parked([("robot-8", 8.0, 0.0, True)])
-    assert 0.9 <= path_clearance(driver.plan((0.0, 0.0, 0.0)), [GeoDisc(8.0, 0.0, 0.0)]) < 1.4
+    assert 0.9 <= path_clearance(driver.plan((0.0, 0.0, 0.0)), [Circle(8.0, 0.0, 0.0)]) < 1.4
     # ... and one the robot already stands too close to (it got there avoiding something): the plan
     # leads away from it, never closer than it is (the Supervisor's rule), not through it.
     driver.forget_parked()
     assert driver.avoid_parked([("robot-7", 0.6, 0.0, False)]) == ["robot-7"]
     path = driver.plan((0.0, 0.0, 0.0))
-    assert path_clearance(path, [GeoDisc(0.6, 0.0, 0.0)]) >= 0.6 - 0.02
+    assert path_clearance(path, [Circle(0.6, 0.0, 0.0)]) >= 0.6 - 0.02
 
 
 def test_robots_in_the_way_keep_their_distance_whatever_clearance_the_planner_falls_back_to():
@@ -122,15 +121,15 @@ def test_robots_in_the_way_keep_their_distance_whatever_clearance_the_planner_fa
     driver = TrackingDriver((10.0, 0.0), world_map, radius=0.2, clearance=0.3)
     driver.avoid_parked([("robot-9", 5.0, 1.2, False)])
     path = driver.plan((0.0, 0.0, 0.0))
-    assert path_clearance(path, [GeoDisc(5.0, 1.2, 0.0)]) >= 2 * 0.7 - 1e-6
+    assert path_clearance(path, [Circle(5.0, 1.2, 0.0)]) >= 2 * 0.7 - 1e-6
 
 
 def test_a_person_coming_from_behind_at_a_waiting_robot_raises_aON():
     driver = _driver()
-    world = _world(Disc("person", -1.3, 0.0, 0.3, vx=0.6))  # behind the robot, walking at it
+    world = _world(DiscBody("person", -1.3, 0.0, 0.3, vx=0.6))  # behind the robot, walking at it
     assert driver.unexpected_ahead(_perceive(world, 0.0)).event == "aON"
     walking_away = _driver()
-    world = _world(Disc("person", -1.3, 0.0, 0.3, vx=-0.6))
+    world = _world(DiscBody("person", -1.3, 0.0, 0.3, vx=-0.6))
     assert walking_away.unexpected_ahead(_perceive(world, 0.0)).event is None
 
 
@@ -190,7 +189,7 @@ def test_a_robot_closer_to_a_learnt_obstacle_than_its_margin_still_plans_away_fr
     driver = TrackingDriver((10.0, 0.0), Map.from_config({"bounds": [-2, -5, 12, 5]}), radius=0.25)
     world = World(sensor_range=2.0)
     world.add_robot("r", 3.0, -0.82, 0.0)
-    world.put_disc(Disc("pallet", 3.0, 0.0, 0.5, known=False))
+    world.put_disc(DiscBody("pallet", 3.0, 0.0, 0.5, known=False))
     world.sense()
     assert driver.learn(_perceive(world, 0.0)) == ["pallet"]
     path = driver.plan((3.0, -0.82, 0.0))

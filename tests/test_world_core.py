@@ -10,8 +10,8 @@ import pytest
 
 from tests.measured import Measured
 from world.core import (
-    Disc,
-    Wall,
+    DiscBody,
+    WallBody,
     World,
     _by_observer,
     _Grid,
@@ -28,8 +28,8 @@ def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float
                      np.c_[rng.uniform(0, side, (n, 2)), rng.uniform(-math.pi, math.pi, n)],
                      rng.uniform(0.1, 0.4, n))
     for k in range(8):
-        world.put_disc(Disc(f"d{k}", *rng.uniform(-1, side + 1, 2), float(rng.uniform(0.2, 2.0))))
-    world.walls = [Wall("w0", 0, 0, side, 0), Wall("w1", 2, 3, 7, 9), Wall("w2", side, side, side, -1)]
+        world.put_disc(DiscBody(f"d{k}", *rng.uniform(-1, side + 1, 2), float(rng.uniform(0.2, 2.0))))
+    world.walls = [WallBody("w0", 0, 0, side, 0), WallBody("w1", 2, 3, 7, 9), WallBody("w2", side, side, side, -1)]
     return world
 
 
@@ -110,7 +110,7 @@ def test_a_lasting_contact_counts_once_and_metrics_accumulate():
     world = World(sensor_range=5.0)
     world.add_robot("a", 0.0, 0.0, 0.0, radius=0.5)
     world.add_robot("b", 3.0, 0.0, math.pi, radius=0.5)
-    world.put_disc(Disc("rock", 0.0, 3.0, 1.0))
+    world.put_disc(DiscBody("rock", 0.0, 3.0, 1.0))
     m = Measured(world)  # metrics sample every look: this one is the initial state, as the world process takes it
     # Head on at 1 m/s each: the gap of 2 m closes after 1 s; keep pushing for 1 more second.
     for _ in range(20):
@@ -130,8 +130,8 @@ def test_a_lasting_contact_counts_once_and_metrics_accumulate():
 
 def test_moving_obstacles_move():
     world = World()
-    world.put_disc(Disc("cart", 0.0, 0.0, 0.5, vx=1.0, vy=-2.0))
-    world.put_disc(Disc("loop", 0.0, 0.0, 0.5, waypoints=[(0, 0), (4, 0), (4, 3)], speed=2.0))
+    world.put_disc(DiscBody("cart", 0.0, 0.0, 0.5, vx=1.0, vy=-2.0))
+    world.put_disc(DiscBody("loop", 0.0, 0.0, 0.5, waypoints=[(0, 0), (4, 0), (4, 3)], speed=2.0))
     for _ in range(10):
         world.step(0.1, [], [])
     cart, loop = world.discs["cart"], world.discs["loop"]
@@ -148,7 +148,7 @@ def test_moving_obstacles_move():
 def test_an_obstacle_added_in_front_is_sensed_and_removed_is_not():
     world = World(sensor_range=2.0)
     world.add_robot("a", 0.0, 0.0)
-    world.put_disc(Disc("x", 2.0, 0.0, 0.25, known=False))
+    world.put_disc(DiscBody("x", 2.0, 0.0, 0.25, known=False))
     s = world.step(0.05, [0.0], [0.0])
     assert s.disc_index.tolist() == [0] and math.isclose(s.disc_distance[0], 1.75)
     world.remove_disc("x")
@@ -183,7 +183,7 @@ def test_grid_neighbours_are_the_3x3_box_query_dense_table_or_binary_search(spre
 
 def test_cached_loop_path_is_loop_position_and_follows_edited_waypoints():
     rng = np.random.default_rng(3)
-    disc = Disc("loop", 0.0, 0.0, 0.5, waypoints=[tuple(p) for p in rng.uniform(-5, 5, (5, 2))], speed=1.0)
+    disc = DiscBody("loop", 0.0, 0.0, 0.5, waypoints=[tuple(p) for p in rng.uniform(-5, 5, (5, 2))], speed=1.0)
     for s in rng.uniform(0, 100, 200).tolist() + [0.0]:
         assert _loop_path(disc).position(s) == _loop_position(np.asarray(disc.waypoints, float), s)
     disc.waypoints[2] = (9.0, 9.0)  # edited in place: the cache notices
@@ -193,7 +193,7 @@ def test_cached_loop_path_is_loop_position_and_follows_edited_waypoints():
 def test_a_lasting_wall_contact_counts_once():
     world = World(sensor_range=1.0)
     world.add_robot("a", 0.0, 0.1, 0.0, radius=0.2)
-    world.walls = [Wall("w", -5, 0, 5, 0)]
+    world.walls = [WallBody("w", -5, 0, 5, 0)]
     m = Measured(world)
     for _ in range(10):
         m.step(0.1, [1.0], [0.0])
@@ -212,8 +212,8 @@ def test_by_observer_is_the_stable_sort_of_observer_plus_squashed_distance(offse
 def test_a_person_who_gives_way_waits_for_a_robot_in_the_way_then_walks_on():
     world = World()
     world.add_robot("r", 3.0, 0.0, radius=0.25)
-    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0, give_way=0.3))
-    world.put_disc(Disc("blind", 0, 1.0, 0.3, waypoints=[(0, 1.0), (6, 1.0)], speed=1.0))
+    world.put_disc(DiscBody("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0, give_way=0.3))
+    world.put_disc(DiscBody("blind", 0, 1.0, 0.3, waypoints=[(0, 1.0), (6, 1.0)], speed=1.0))
     for _ in range(60):  # 3 s: the person would be at x = 3, on the robot
         world.step(0.05, [0.0], [0.0])
     person = world.discs["person"]
@@ -231,8 +231,8 @@ def test_poses_say_where_the_moving_obstacles_are():
     from world.process import poses_json
     world = World()
     world.add_robot("r", 3.0, 0.0)
-    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0))
-    world.put_disc(Disc("rack", 9, 9, 0.5))
+    world.put_disc(DiscBody("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0))
+    world.put_disc(DiscBody("rack", 9, 9, 0.5))
     world.step(0.5, [0.0], [0.0])
     message = json.loads(poses_json(world))
     assert message["obstacles"] == {"person": {"x": pytest.approx(0.5), "y": 0.0, "vx": 1.0, "vy": 0.0}}

@@ -40,15 +40,16 @@ from control.unicycle import step as unicycle_step
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-__all__ = ["Disc", "Wall", "Sensing", "World", "ragged_arange"]
+__all__ = ["DiscBody", "WallBody", "Sensing", "World", "ragged_arange"]
 
 
 # -- obstacles ---------------------------------------------------------------------
 
 
 @dataclass
-class Disc:
-    """A disc obstacle: static, moving at constant velocity, or looping through waypoints.
+class DiscBody:
+    """A disc obstacle as the simulator moves it: static, at constant velocity, or looping through waypoints
+    (built from a scenario's :class:`world.models.Disc` or an ``obstacles/add``).
 
     With ``waypoints`` (at least two), the disc starts at the first one and runs
     the closed polyline through them at ``speed`` m/s, forever; ``x, y, vx, vy``
@@ -73,8 +74,9 @@ class Disc:
 
 
 @dataclass(frozen=True)
-class Wall:
-    """A wall: the segment from ``(x0, y0)`` to ``(x1, y1)``."""
+class WallBody:
+    """A wall as the simulator senses it: the segment from ``(x0, y0)`` to ``(x1, y1)`` (a scenario's
+    :class:`world.models.Wall`)."""
 
     id: str
     x0: float
@@ -124,7 +126,7 @@ class _LoopPath:
         return px + dx * (s - c), py + dy * (s - c), dx, dy
 
 
-def _loop_path(disc: Disc) -> _LoopPath:
+def _loop_path(disc: DiscBody) -> _LoopPath:
     """The disc's cached :class:`_LoopPath`, rebuilt whenever its waypoints change."""
     key = tuple(map(tuple, disc.waypoints))  # type: ignore[arg-type]
     cached = getattr(disc, "_loop_path", None)
@@ -289,8 +291,8 @@ class World:
     v: FloatArray = field(default_factory=lambda: np.zeros(0))
     omega: FloatArray = field(default_factory=lambda: np.zeros(0))
     radius: FloatArray = field(default_factory=lambda: np.zeros(0))
-    discs: dict[str, Disc] = field(default_factory=dict)
-    walls: list[Wall] = field(default_factory=list)
+    discs: dict[str, DiscBody] = field(default_factory=dict)
+    walls: list[WallBody] = field(default_factory=list)
     sensing: Sensing | None = None
 
     def __post_init__(self) -> None:
@@ -329,7 +331,7 @@ class World:
     def index(self, name: str) -> int:
         return self._index[name]
 
-    def put_disc(self, disc: Disc) -> None:
+    def put_disc(self, disc: DiscBody) -> None:
         """Add a disc, or replace the one with the same id."""
         if disc.waypoints is not None:
             disc.x, disc.y, _, _ = _loop_position(np.asarray(disc.waypoints, float), 0.0)
@@ -385,7 +387,7 @@ class World:
         if moved:
             self._disc_arrays = None
 
-    def _gives_way(self, disc: Disc, x: float, y: float) -> bool:
+    def _gives_way(self, disc: DiscBody, x: float, y: float) -> bool:
         """A disc that gives way (a person) does not step to ``(x, y)`` if that brings it closer to a robot
         it would then be within ``give_way`` of (disc to disc); stepping away is always allowed."""
         if disc.give_way <= 0.0 or not len(self.names):

@@ -45,7 +45,7 @@ from agents import keys
 from agents.acl import BusError, FieldProblem
 from agents.transport import Bus
 from world import keys as wkeys
-from world.core import Disc, Wall, World
+from world.core import DiscBody, WallBody, World
 from world.models import (
     Command,
     Conflicts,
@@ -71,9 +71,9 @@ def world_from_scenario(scenario: Scenario) -> World:
     for robot in scenario.robots:
         world.add_robot(robot.name, robot.x, robot.y, robot.theta, robot.radius)
     for d in scenario.obstacles:
-        world.put_disc(Disc(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed,
+        world.put_disc(DiscBody(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed,
                              give_way=d.give_way))
-    world.walls = [Wall(w.id, w.x0, w.y0, w.x1, w.y1) for w in scenario.walls]
+    world.walls = [WallBody(w.id, w.x0, w.y0, w.x1, w.y1) for w in scenario.walls]
     return world
 
 
@@ -197,7 +197,7 @@ class WorldProcess:
         assert isinstance(message, ObstacleAdd)
         if self._put_down.pop(message.id, None) == message:
             return  # our own announcement coming back: the disc is down already (and may have moved)
-        self.world.put_disc(Disc(message.id, message.x, message.y, message.radius, message.vx, message.vy,
+        self.world.put_disc(DiscBody(message.id, message.x, message.y, message.radius, message.vx, message.vy,
                                  known=False))
 
     def _remove(self, _key: str, message: BaseModel) -> None:
@@ -251,7 +251,7 @@ class WorldProcess:
         self.schedule.radii = dict(zip(world.names, map(float, world.radius)))  # robots may have joined since
         for u, record in self.schedule.due(world.t, positions):
             add = u.add()
-            world.put_disc(Disc(add.id, add.x, add.y, add.radius, add.vx, add.vy, known=False))
+            world.put_disc(DiscBody(add.id, add.x, add.y, add.radius, add.vx, add.vy, known=False))
             world.sensing = None  # what the robots perceive changed
             self._put_down[add.id] = add
             self.bus.put(wkeys.obstacles_add(self.run_id), add.model_dump_json().encode())
