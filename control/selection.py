@@ -1,9 +1,11 @@
 """Hierarchical action selection: which elementary controller drives the wheels.
 
-The organisation imposes a *mode*; the sensors report a :class:`Situation`.
-Priorities, highest first:
+The organisation imposes a *navigation mode* (one of :data:`NAVIGATION_MODES`);
+the sensors report a :class:`Situation`; the result is the *controller* that
+drives (:attr:`Selection.controller`, what a robot publishes as its ``mode`` on
+the wire). Priorities, highest first:
 
-1. mode ``"stop"`` -> ``stop``;
+1. navigation mode ``"stop"`` -> ``stop``;
 2. goal reached (``goal_distance <= goal_tolerance``, not in ``"follower"``) -> ``stop``;
 3. avoidance (hysteresis band ``danger_distance < clear_distance``):
 
@@ -16,7 +18,7 @@ Priorities, highest first:
      re-planned by the caller).
    * ``"reactive"`` / ``"follower"``: any obstacle within the band switches to
      ``avoidance`` (no organisational event);
-4. otherwise the mode's nominal controller: ``tracking``, ``attraction``
+4. otherwise the navigation mode's nominal controller: ``tracking``, ``attraction``
    (reactive mode: attraction to the goal) or ``formation``.
 
 Events are emitted only on transitions, so a reading oscillating inside the
@@ -29,15 +31,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MODES", "Situation", "SelectionParams", "Selection", "select", "ActionSelector"]
+__all__ = ["NAVIGATION_MODES", "Situation", "SelectionParams", "Selection", "select", "ActionSelector"]
 
-MODES = ("tracking", "reactive", "follower", "stop")
+NAVIGATION_MODES = ("tracking", "reactive", "follower", "stop")
+#: Navigation mode -> the controller it drives with when nothing pre-empts it.
 NOMINAL = {"tracking": "tracking", "reactive": "attraction", "follower": "formation", "stop": "stop"}
 
 
 @dataclass(frozen=True)
 class Situation:
-    """What the sensors see: nearest obstacle clearance [m] and bearing [rad, robot frame]."""
+    """What selection looks at: the nearest obstacle's clearance [m] and bearing [rad, robot frame],
+    whether it is unexpected (not on the map), and the distance to the goal [m]."""
 
     obstacle_distance: float = np.inf
     obstacle_bearing: float = 0.0
@@ -69,32 +73,32 @@ class Selection:
 
 
 def select(
-    mode: str,
-    perception: Situation,
+    navigation_mode: str,
+    situation: Situation,
     avoiding: bool,
     params: SelectionParams = SelectionParams(),
 ) -> tuple[Selection, bool]:
     """Pure selection step: returns the :class:`Selection` and the new ``avoiding`` flag."""
-    if mode not in MODES:
-        raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
-    if mode == "stop":
+    if navigation_mode not in NAVIGATION_MODES:
+        raise ValueError(f"unknown navigation mode {navigation_mode!r}; expected one of {NAVIGATION_MODES}")
+    if navigation_mode == "stop":
         return Selection("stop", "mode stop"), False
-    relevant = perception.unexpected or mode != "tracking"
-    d = perception.obstacle_distance
-    ahead = abs(perception.obstacle_bearing) <= params.field_of_view / 2
+    relevant = situation.unexpected or navigation_mode != "tracking"
+    d = situation.obstacle_distance
+    ahead = abs(situation.obstacle_bearing) <= params.field_of_view / 2
     if avoiding:
         still = relevant and d <= params.clear_distance
     else:
         still = relevant and ahead and d <= params.danger_distance
-    tracking = mode == "tracking"
+    tracking = navigation_mode == "tracking"
     if still:
         event = "aON" if tracking and not avoiding else None
         return Selection("avoidance", f"obstacle at {d:.2f} m", event), True
     event = "oAN" if tracking and avoiding else None
-    if mode != "follower" and perception.goal_distance <= params.goal_tolerance:
+    if navigation_mode != "follower" and situation.goal_distance <= params.goal_tolerance:
         return Selection("stop", "goal reached", event), False
-    reason = "obstacle cleared" if avoiding else f"mode {mode}"
-    return Selection(NOMINAL[mode], reason, event), False
+    reason = "obstacle cleared" if avoiding else f"mode {navigation_mode}"
+    return Selection(NOMINAL[navigation_mode], reason, event), False
 
 
 class ActionSelector:
@@ -104,7 +108,7 @@ class ActionSelector:
         self.params = params
         self.avoiding = False
 
-    def update(self, mode: str, perception: Situation) -> Selection:
+    def update(self, navigation_mode: str, situation: Situation) -> Selection:
         """Select the controller for this control period."""
-        selection, self.avoiding = select(mode, perception, self.avoiding, self.params)
+        selection, self.avoiding = select(navigation_mode, situation, self.avoiding, self.params)
         return selection

@@ -22,7 +22,7 @@ config (JSON; :func:`robot.config.robot_configs` makes it from a scenario):
   ``clearance`` [m]: the planner's margin ``c`` beyond the radius; ``planner_resolution`` [m] (0.1).
 
 **The organisation decides, the control level executes.** The robot has no navigation mode of its
-own: the missions the Supervisor orders give it one (:func:`mode_of`): ``mPlanification`` ->
+own: the missions the Supervisor orders give it one (:func:`navigation_mode_of`): ``mPlanification`` ->
 ``tracking`` (plan, have it authorised, follow), ``mReactif`` -> ``reactive`` (limit cycles,
 attraction to the goal), ``mCalc`` -> ``replanning`` (stop and plan again), ``mFormation`` with
 ``mReactif`` for a robot that is not its formation's leader -> ``follower``. No mission: it stands.
@@ -75,7 +75,7 @@ from robot.formation import FormationMember
 from robot.guard import guarded_speed
 from robot.reactive import ReactiveDriver
 from robot.tracking import Map, TrackingDriver
-from robot.transitions import Transitions, mode_of
+from robot.transitions import Transitions, navigation_mode_of
 from control.conflicts import SAFETY_RADIUS
 from control.planning import NoPath
 from institution.member import OrgMember
@@ -126,7 +126,7 @@ class RobotAgent(OrgMember):
         self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
             if formation and not self.leader else None
         self.transitions = Transitions(load_spec(Path(c["spec"]))) if c.get("spec") else None
-        self.mode = "stop"
+        self.navigation_mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
         self.arrived = False
@@ -145,7 +145,7 @@ class RobotAgent(OrgMember):
         self._missions_changed = asyncio.Event()
         self._first_mission_seen = False
         self._startup_deadline = asyncio.get_running_loop().time() + float(c.get("startup_hold", 30))
-        self._published_mode: str | None = None
+        self._published_controller: str | None = None
         self._perceptions: asyncio.Queue[bytes] = asyncio.Queue()
         self._cmd_key = wkeys.command(self.run_id, self.name)
         self._subscription = self.bus.subscribe(
@@ -156,7 +156,7 @@ class RobotAgent(OrgMember):
         # (the answer to the step the world waits for when this robot goes live) be heard.
         await self.presence.wait_for(self.world, timeout=float(c.get("world_timeout", 30)))
         self._command(0.0, 0.0, None)
-        self._publish_mode()
+        self._publish_controller()
 
     async def takedown(self) -> None:
         if self.formation is not None:
@@ -167,18 +167,18 @@ class RobotAgent(OrgMember):
     # -- the organisation ------------------------------------------------------------
 
     async def on_mission(self, order: ObligationOrder) -> None:
-        mode = mode_of(set(self.missions), self.leader)
-        if mode != self.mode:
-            self.log.info("missions %s -> mode %s", sorted(self.missions), mode)
+        navigation_mode = navigation_mode_of(set(self.missions), self.leader)
+        if navigation_mode != self.navigation_mode:
+            self.log.info("missions %s -> mode %s", sorted(self.missions), navigation_mode)
             self.replanned = False
             self._progress = None  # the watchdog starts afresh in every mode
-            if mode == "tracking":
+            if navigation_mode == "tracking":
                 self.tracking.trajectory = None  # a new stint of planning: plan (or send the new plan) first
                 self.tracking.stuck_for = 0.0
-            if mode == "reactive":
+            if navigation_mode == "reactive":
                 self.reactive.selector.avoiding = False
                 self.reactive_since = None  # set at its first perception
-            self.mode = mode
+            self.navigation_mode = navigation_mode
         self._first_mission_seen = True
         self._missions_changed.set()
 
@@ -209,12 +209,12 @@ class RobotAgent(OrgMember):
         # The Supervisor's orders follow the transition (a mission given, another withdrawn, in any
         # order): wait until they add up to the mode the spec gives there.
         deadline = asyncio.get_running_loop().time() + self.mode_timeout
-        while choice.mode is not None and self.mode != choice.mode:
+        while choice.navigation_mode is not None and self.navigation_mode != choice.navigation_mode:
             self._missions_changed.clear()
             try:
                 await asyncio.wait_for(self._missions_changed.wait(), deadline - asyncio.get_running_loop().time())
             except TimeoutError:
-                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.mode, self.mode_timeout,
+                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.navigation_mode, self.mode_timeout,
                                  choice.transition, sorted(self.missions))
                 break
         return True
@@ -289,10 +289,10 @@ class RobotAgent(OrgMember):
     def _command(self, v: float, omega: float, step: int | None) -> None:
         self.bus.put(self._cmd_key, json.dumps({"v": v, "omega": omega, "step": step}).encode())
 
-    def _publish_mode(self) -> None:
-        shown = "arrived" if self.arrived else (self.controller if self.mode != "stop" else "waiting")
-        if shown != self._published_mode:
-            self._published_mode = shown
+    def _publish_controller(self) -> None:
+        shown = "arrived" if self.arrived else (self.controller if self.navigation_mode != "stop" else "waiting")
+        if shown != self._published_controller:
+            self._published_controller = shown
             self.bus.put(wkeys.mode(self.run_id, self.name), json.dumps({"mode": shown}).encode())
 
     def waiting_for_first_mission(self) -> bool:
@@ -326,7 +326,7 @@ class RobotAgent(OrgMember):
     @property
     def supervised(self) -> bool:
         """Driving a path the Supervisor authorised (tracking mode, a granted trajectory)."""
-        return self.mode == "tracking" and self.tracking.trajectory is not None
+        return self.navigation_mode == "tracking" and self.tracking.trajectory is not None
 
     def _held(self, p: Perception, v: float, safe: float) -> None:
         """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
@@ -336,19 +336,19 @@ class RobotAgent(OrgMember):
         self.held_for = self.held_for + dt if held else 0.0
 
     def _control(self, p: Perception) -> tuple[float, float]:
-        if self.arrived or self.mode == "stop" or self.deliberating:
+        if self.arrived or self.navigation_mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
-        if self.mode == "tracking":
+        if self.navigation_mode == "tracking":
             return self._tracking(p)
-        if self.mode == "replanning":
+        if self.navigation_mode == "replanning":
             self.controller = "planning"
             if not self.replanned and p.t >= self.retry_at:
                 self.deliberate(lambda: self.replan(p))
             return 0.0, 0.0
-        if self.mode == "reactive":
+        if self.navigation_mode == "reactive":
             return self._reactive(p)
-        if self.mode == "follower":
+        if self.navigation_mode == "follower":
             return self._follow(p)
         self.controller = "stop"
         return 0.0, 0.0
@@ -415,7 +415,7 @@ class RobotAgent(OrgMember):
                 self.plan = None
                 await self.plan_and_authorise(p)
             elif await self.ask("blocked"):
-                self.avoiding = self.mode == "reactive"
+                self.avoiding = self.navigation_mode == "reactive"
         return blocked
 
     def _reactive(self, p: Perception) -> tuple[float, float]:
@@ -503,4 +503,4 @@ class _Drive(CyclicBehaviour):
         robot.answered = p.step
         robot.steps_driven += 1
         robot._command(v, omega, p.step)
-        robot._publish_mode()
+        robot._publish_controller()

@@ -49,9 +49,9 @@ class ReactiveDriver:
         self.controller = "stop"
         self.arrived = False
 
-    def command(self, p: Perception, mode: str = "reactive") -> tuple[float, float]:
+    def command(self, p: Perception, navigation_mode: str = "reactive") -> tuple[float, float]:
         pose = np.array([p.x, p.y, p.theta])
-        if self.goal is None or self.arrived or mode == "stop":
+        if self.goal is None or self.arrived or navigation_mode == "stop":
             self.controller = "stop"
             return 0.0, 0.0
         goal_distance = float(np.hypot(*(self.goal - pose[:2])))
@@ -71,7 +71,7 @@ class ReactiveDriver:
             seen = Situation(obstacle_distance=gap, obstacle_bearing=bearing, goal_distance=goal_distance)
         else:
             seen = Situation(goal_distance=goal_distance)
-        selection = self.selector.update(mode, seen)
+        selection = self.selector.update(navigation_mode, seen)
         self.controller = selection.controller
         if selection.controller == "avoidance":
             return self._avoid(pose, p, centres, radii, gaps, robot_gaps, goal_distance)

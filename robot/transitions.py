@@ -7,7 +7,7 @@ it asks the ContextManager for a transition that leaves one of those contexts:
 * ``"arrived"`` (at its goal; for a follower: its leader arrived) -> a transition to a *final*
   context (the thesis' ``arrivedN``, ``leaderArrived``);
 * ``"blocked"`` (an unexpected obstacle ahead) -> a transition to a context where the norms give
-  its role a mission of avoidance or re-planning (:func:`mode_of`: ``reactive`` / ``replanning``):
+  its role a mission of avoidance or re-planning (:func:`navigation_mode_of`: ``reactive`` / ``replanning``):
   ``aONN`` into ReactiveMode in the PRP spec, ``obstacleN`` into ReplanningMode in the centralised one;
 * ``"cleared"`` (avoided, or re-planned) -> a transition to a context where its missions make it
   track a planned path again (``tracking``): ``oANN`` / ``replannedN`` back to PlanningMode.
@@ -37,7 +37,7 @@ MISSION_MODES: dict[str, str] = {
 }
 
 
-def mode_of(missions: set[str], leader: bool = False) -> str:
+def navigation_mode_of(missions: set[str], leader: bool = False) -> str:
     """The navigation mode missions impose: reactive avoidance pre-empts planning (it is what a spec
     switches to on an unexpected obstacle), a follower is reactive towards its slot, re-planning
     pre-empts tracking; no navigation mission: ``stop``."""
@@ -56,7 +56,7 @@ class Choice:
     scene: str
     transition: str
     target: str
-    mode: str | None  # the mode its missions will impose there (None for "arrived")
+    navigation_mode: str | None  # the navigation mode its missions will impose there (None for "arrived")
 
 
 class Transitions:
@@ -111,11 +111,11 @@ class Transitions:
                 # The missions after it: those held elsewhere, plus the target's norms for its roles.
                 after = {n.mission for n in held.values() if n.context != f"{scene_id}/{context_id}"}
                 after |= {n.mission for n in self._norms if n.role in roles and n.context == f"{scene_id}/{t.target}"}
-                mode = mode_of(after, leader)
-                if mode in EVENT_MODES[event]:
-                    candidates.append((scene_id, t, mode))
+                navigation_mode = navigation_mode_of(after, leader)
+                if navigation_mode in EVENT_MODES[event]:
+                    candidates.append((scene_id, t, navigation_mode))
         if not candidates:
             return None
         named = [c for c in candidates if c[1].id.startswith(THESIS_NAMES[event])]
-        scene_id, t, mode = (named or candidates)[0]
-        return Choice(scene_id, t.id, t.target, mode)
+        scene_id, t, navigation_mode = (named or candidates)[0]
+        return Choice(scene_id, t.id, t.target, navigation_mode)

@@ -17,14 +17,15 @@ Per robot (:meth:`Metrics.robots`):
   static ones, and every obstacle added at run time (the scenario's unexpected ones and any other
   program's ``obstacles/add``) from the moment it was added, moving at its constant velocity;
 * ``collisions``: contacts begun (robot-robot or robot-obstacle/wall), one per pair and contact;
-* ``mode_switches``: ``[{"t", "mode", "x", "y"}]``, each change of ``world/mode/<robot>`` with the
-  simulated time and the robot's pose of the latest poses message;
+* ``mode_switches``: ``[{"t", "mode", "x", "y"}]``, each change of ``world/mode/<robot>`` (the robot's
+  controller, :class:`world.models.Mode`) with the simulated time and the robot's pose of the latest
+  poses message;
 * ``formation_error_m`` (robots named in a formation's ``assignment`` only): ``{"mean", "max",
   "final", "samples"}`` of the distance from its latest pose to its assigned slot, at each slots message.
 
 Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
 ``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
-``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode),
+``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and controller),
 ``min_separation_supervised_m`` (the smallest gap between two robots while both were ``tracking``
 a path the Supervisor authorised, counted from when their centres were the safety radius apart, and
 ``APART_SLACK``: a pair already closer when the second path was granted, e.g. one granted a path out
@@ -107,7 +108,7 @@ class Metrics:
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
-        self.modes: dict[str, str] = {}
+        self.controllers: dict[str, str] = {}  # robot -> its latest world/mode (its controller)
         self.switches: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
         self.conflicts: set[tuple[float, float, float]] = set()
         self.added: dict[str, tuple[ObstacleAdd, float]] = {}  # obstacles added at run time -> (it, sim time added)
@@ -152,7 +153,7 @@ class Metrics:
             if key == self.poses_key:
                 self.add(Poses.model_validate_json(payload))
             elif key.startswith(self._mode):
-                self._on_mode(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
+                self._on_controller(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
             elif key.startswith(self._paths):
                 self.planned[key.rsplit("/", 1)[-1]] = list(PlannedPath.model_validate_json(payload).points)
             elif key == self._conflicts:
@@ -232,7 +233,7 @@ class Metrics:
         their centres have been ``SAFETY_RADIUS + APART_SLACK`` apart (what the Supervisor's schedule
         and the robots' guard can keep)."""
         at = np.ix_([self.index[n] for n in names], [self.index[n] for n in names])
-        on = np.array([self.modes.get(n) == "tracking" for n in names])
+        on = np.array([self.controllers.get(n) == "tracking" for n in names])
         both = on[:, None] & on[None, :]
         np.fill_diagonal(both, False)
         apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS + APART_SLACK
@@ -248,11 +249,11 @@ class Metrics:
             self.supervised_closest = {"t": round(self.t, 3), "between": sorted((names[i], names[j]))}
 
     def _describe(self, contact: tuple[str, str]) -> dict[str, Any]:
-        """A contact as the report keeps it: when, who with what, where each robot was and in which mode."""
+        """A contact as the report keeps it: when, who with what, where each robot was and with which controller."""
         robots = [n for n in contact if n in self.radius]
         return {"t": round(self.t, 3), "between": list(contact),
                 "where": {n: [round(self.last[n][0], 3), round(self.last[n][1], 3)] for n in robots if n in self.last},
-                "modes": {n: self.modes.get(n, "waiting") for n in robots}}
+                "modes": {n: self.controllers.get(n, "waiting") for n in robots}}
 
     def obstacle_added(self, obstacle: ObstacleAdd) -> None:
         """An obstacle appeared now (an existing id is moved: the world replaces it)."""
@@ -270,12 +271,12 @@ class Metrics:
             self.formation_errors.setdefault(robot, []).append(error)
             self.group_errors.setdefault(group, []).append(error)
 
-    def _on_mode(self, robot: str, mode: str) -> None:
-        if robot not in self.radius or self.modes.get(robot) == mode:
+    def _on_controller(self, robot: str, controller: str) -> None:
+        if robot not in self.radius or self.controllers.get(robot) == controller:
             return
-        self.modes[robot] = mode
+        self.controllers[robot] = controller
         x, y = self.last.get(robot, (math.nan, math.nan))
-        self.switches[robot].append({"t": round(self.t, 6), "mode": mode, "x": None if math.isnan(x) else round(x, 4),
+        self.switches[robot].append({"t": round(self.t, 6), "mode": controller, "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 
     def _gaps(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
@@ -332,12 +333,12 @@ class Metrics:
         return [n for n in self.must_arrive if self.reached_at[n] is None]
 
     def progress(self) -> str:
-        """One line for the terminal: simulated time, then each robot's mode and distance to its goal."""
+        """One line for the terminal: simulated time, then each robot's controller and distance to its goal."""
         parts = []
         for name in self.radius:
             goal, last = self.goal[name], self.last.get(name)
             distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
-            state = "arrived" if self.reached_at[name] is not None else self.modes.get(name, "waiting")
+            state = "arrived" if self.reached_at[name] is not None else self.controllers.get(name, "waiting")
             parts.append(f"{name} {state} {distance}")
         return f"t={self.t:6.1f} s  " + " | ".join(parts)
 

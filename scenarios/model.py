@@ -33,8 +33,8 @@ from world.models import Disc, Join, Name, Scenario, Trigger, Unexpected, Wall  
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-Mode = Literal["centralised", "distributed", "prp", "formation", "heterogeneous", "warehouse"]
-#: Modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
+ScenarioMode = Literal["centralised", "distributed", "prp", "formation", "heterogeneous", "warehouse"]
+#: Scenario modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
 FORMATION_MODES: frozenset[str] = frozenset({"formation", "heterogeneous"})
 Speed = Annotated[float, Field(gt=0)]
 
@@ -150,7 +150,7 @@ class ScenarioFile(BaseModel):
     title: str = Field(min_length=1)
     description: str = ""  # what the thesis scenario shows
     organisation: str  # the specification XML, relative to this file
-    mode: Mode
+    mode: ScenarioMode  # what the run is (the organisation's kind), not a robot's navigation mode
     bounds: Bounds
     border_walls: bool = True  # the map's edges are walls the robots perceive
     sensor_range: float = Field(default=2.0, gt=0)

@@ -6,7 +6,8 @@ Agg canvas (headless; a :class:`matplotlib.figure.Figure` of its own, never pypl
 * the map's rectangle, equal aspect; walls as black segments;
 * known obstacles grey, unexpected ones red and hatched;
 * one colour per robot: planned path dashed, actual path solid, start a circle, goal a cross;
-* mode switches as labelled markers on the robot's path; conflicts as translucent discs;
+* mode switches (each change of the controller a robot publishes on ``world/mode``, labelled with the
+  new one) as markers on the robot's path; conflicts as translucent discs;
 * a legend.
 
 :func:`scenario_layers` turns a :class:`scenarios.model.ScenarioFile` (duck-typed: no import, so

@@ -174,7 +174,11 @@ class PlannedPath(BaseModel):
 
 
 class Mode(BaseModel):
-    """``world/mode/<robot>``: the controller a robot runs now (e.g. ``tracking``, ``avoidance``)."""
+    """``world/mode/<robot>``: what a robot drives with now. ``mode`` carries its *controller*
+    (``tracking``, ``avoidance``, ``attraction``, ``formation``, ``planning``, ``stop``, ``waiting``:
+    no navigation mission yet, or holding for its start or its slot) or ``arrived``; not its
+    navigation mode (``tracking``, ``reactive``, ``follower``, ``replanning``, ``stop``: what its
+    missions impose), nor the scenario's mode."""
 
     model_config = _STRICT
     mode: str

@@ -152,7 +152,7 @@ class WorldProcess:
         self.commanded: dict[str, int] = {}  # robot -> the step its latest command is for
         self.commands: dict[str, tuple[float, float]] = {}
         self.paths: dict[str, list[tuple[float, float]]] = {}
-        self.modes: dict[str, str] = {}
+        self.controllers: dict[str, str] = {}  # robot -> the controller it drives with (world/mode)
         self.conflicts: list[tuple[float, float, float]] = []
         self._changed = asyncio.Event()  # a command or a presence change arrived (lock-step wakes up)
         self._handles: list[object] = []
@@ -209,9 +209,9 @@ class WorldProcess:
         assert isinstance(message, PlannedPath)
         self.paths[self._robot(key)] = list(message.points)
 
-    def _mode(self, key: str, message: BaseModel) -> None:
+    def _controller(self, key: str, message: BaseModel) -> None:
         assert isinstance(message, Mode)
-        self.modes[self._robot(key)] = message.mode
+        self.controllers[self._robot(key)] = message.mode
 
     def _conflicts(self, _key: str, message: BaseModel) -> None:
         assert isinstance(message, Conflicts)
@@ -267,7 +267,7 @@ class WorldProcess:
             for i, name in enumerate(world.names):
                 self.bus.put(wkeys.perception(self.run_id, name), perception_json(world, i))
         if self.recorder is not None:
-            self.recorder.log(world, paths=self.paths, modes=self.modes, conflicts=self.conflicts)
+            self.recorder.log(world, paths=self.paths, controllers=self.controllers, conflicts=self.conflicts)
 
     async def run(self, stop: asyncio.Event) -> None:
         r = self.run_id
@@ -276,7 +276,7 @@ class WorldProcess:
         self._on(wkeys.obstacles_add(r), ObstacleAdd, self._add)
         self._on(wkeys.obstacles_remove(r), ObstacleRemove, self._remove)
         self._on(wkeys.paths(r, None), PlannedPath, self._path)
-        self._on(wkeys.mode(r, None), Mode, self._mode)
+        self._on(wkeys.mode(r, None), Mode, self._controller)
         self._on(wkeys.conflicts(r), Conflicts, self._conflicts)
         self._handles.append(self.bus.watch_liveliness(keys.presence(r), self._on_presence, history=True))
         # Every subscription is in place: only now may others see the world (presence is the handshake).

@@ -6,7 +6,7 @@ costs a handful of log calls whatever N is. Each :class:`Recorder` has its own
 
 Entities:
 
-* ``world/robots``            Points2D: centres, body radii, labels ``name`` or ``name: mode``, colour by mode
+* ``world/robots``            Points2D: centres, body radii, labels ``name`` or ``name: controller``, colour by controller (what the robot publishes on ``world/mode``)
 * ``world/robots/headings``   Arrows2D: heading of every robot (length = 2 x radius)
 * ``world/robots/safety``     Ellipses2D: safety discs (``safety_radius``)
 * ``world/obstacles/known``   Points2D: discs on the scenario's map (grey)
@@ -32,11 +32,11 @@ UNEXPECTED = (255, 140, 0)
 CONFLICT = (220, 30, 30)
 
 
-def mode_colour(mode: str | None) -> tuple[int, int, int]:
-    """A stable colour per mode name (the same mode looks the same in every run)."""
-    if not mode:
+def controller_colour(controller: str | None) -> tuple[int, int, int]:
+    """A stable colour per controller name (the same controller looks the same in every run)."""
+    if not controller:
         return (60, 120, 220)
-    h = zlib.crc32(mode.encode())
+    h = zlib.crc32(controller.encode())
     return (64 + h % 192, 64 + (h >> 8) % 192, 64 + (h >> 16) % 192)
 
 
@@ -59,7 +59,7 @@ class Recorder:
         self._walls_logged = False
 
     def log(self, world: World, *, paths: dict[str, list[tuple[float, float]]] | None = None,
-            modes: dict[str, str] | None = None,
+            controllers: dict[str, str] | None = None,
             conflicts: list[tuple[float, float, float]] | None = None) -> None:
         """One frame at ``world.t``."""
         s = self.stream
@@ -68,11 +68,11 @@ class Recorder:
             s.log("world/walls", rr.LineStrips2D(strips, colors=KNOWN), static=True)
             self._walls_logged = True
         s.set_time(TIMELINE, duration=world.t)
-        modes = modes or {}
+        controllers = controllers or {}
         xy = world.pose[:, :2]
         theta = world.pose[:, 2]
-        labels = [f"{n}: {modes[n]}" if n in modes else n for n in world.names]
-        colours = [mode_colour(modes.get(n)) for n in world.names]
+        labels = [f"{n}: {controllers[n]}" if n in controllers else n for n in world.names]
+        colours = [controller_colour(controllers.get(n)) for n in world.names]
         s.log("world/robots", rr.Points2D(xy, radii=world.radius, labels=labels, colors=colours))
         heading = np.stack((np.cos(theta), np.sin(theta)), axis=1) * (2.0 * world.radius)[:, None]
         s.log("world/robots/headings", rr.Arrows2D(origins=xy, vectors=heading))
@@ -87,7 +87,7 @@ class Recorder:
         if paths is not None:
             drawn = {name: points for name, points in paths.items() if len(points) >= 2}
             s.log("world/paths", rr.LineStrips2D(list(drawn.values()), labels=list(drawn),
-                                                 colors=[mode_colour(modes.get(n)) for n in drawn]))
+                                                 colors=[controller_colour(controllers.get(n)) for n in drawn]))
         if conflicts is not None:
             s.log("world/conflicts", rr.Points2D([(x, y) for x, y, _ in conflicts],
                                                  radii=[r for _, _, r in conflicts], colors=CONFLICT))
