@@ -24,7 +24,7 @@ value stops it with an error naming the field; :func:`robot.config.robot_configs
   ``clearance`` [m]: the planner's margin ``c`` beyond the radius; ``planner_resolution`` [m] (0.1).
 
 **The organisation decides, the control level executes.** The robot has no navigation mode of its
-own: the missions the Supervisor orders give it one (:func:`mode_of`): ``mPlanification`` ->
+own: the missions the Supervisor orders give it one (:func:`navigation_mode_of`): ``mPlanification`` ->
 ``tracking`` (plan, have it authorised, follow), ``mReactif`` -> ``reactive`` (limit cycles,
 attraction to the goal), ``mCalc`` -> ``replanning`` (stop and plan again), ``mFormation`` with
 ``mReactif`` for a robot that is not its formation's leader -> ``follower``. No mission: it stands.
@@ -77,7 +77,7 @@ from robot.formation import FormationMember
 from robot.guard import guarded_speed
 from robot.reactive import ReactiveDriver
 from robot.tracking import Map, TrackingDriver
-from robot.transitions import Transitions, mode_of
+from robot.transitions import Transitions, navigation_mode_of
 from control.planning import NoPath
 from institution.member import OrgMember
 from institution.ontology import (
@@ -88,7 +88,7 @@ from institution.ontology import (
 )
 from institution.spec.loader import load_spec
 from world import keys as wkeys
-from world.models import Perception as WorldPerception
+from world.models import Perception
 
 #: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
 RETRY_S = 2.0
@@ -133,7 +133,7 @@ class RobotAgent(OrgMember):
         self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
             if formation and not self.leader else None
         self.transitions = Transitions(load_spec(c.spec)) if c.spec else None
-        self.mode = "stop"
+        self.navigation_mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
         self.arrived = False
@@ -152,7 +152,7 @@ class RobotAgent(OrgMember):
         self._missions_changed = asyncio.Event()
         self._first_mission_seen = False
         self._startup_deadline = asyncio.get_running_loop().time() + c.startup_hold
-        self._published_mode: str | None = None
+        self._published_controller: str | None = None
         self._perceptions: asyncio.Queue[bytes] = asyncio.Queue()
         self._cmd_key = wkeys.command(self.run_id, self.name)
         self._subscription = self.bus.subscribe(
@@ -163,7 +163,7 @@ class RobotAgent(OrgMember):
         # (the answer to the step the world waits for when this robot goes live) be heard.
         await self.presence.wait_for(self.world, timeout=c.world_timeout)
         self._command(0.0, 0.0, None)
-        self._publish_mode()
+        self._publish_controller()
 
     async def takedown(self) -> None:
         # Also after a setup() that failed part way (a bad config): its error, not an AttributeError, is raised.
@@ -176,18 +176,18 @@ class RobotAgent(OrgMember):
     # -- the organisation ------------------------------------------------------------
 
     async def on_mission(self, order: ObligationOrder) -> None:
-        mode = mode_of(set(self.missions), self.leader)
-        if mode != self.mode:
-            self.log.info("missions %s -> mode %s", sorted(self.missions), mode)
+        navigation_mode = navigation_mode_of(set(self.missions), self.leader)
+        if navigation_mode != self.navigation_mode:
+            self.log.info("missions %s -> mode %s", sorted(self.missions), navigation_mode)
             self.replanned = False
             self._progress = None  # the watchdog starts afresh in every mode
-            if mode == "tracking":
+            if navigation_mode == "tracking":
                 self.tracking.trajectory = None  # a new stint of planning: plan (or send the new plan) first
                 self.tracking.stuck_for = 0.0
-            if mode == "reactive":
+            if navigation_mode == "reactive":
                 self.reactive.selector.avoiding = False
                 self.reactive_since = None  # set at its first perception
-            self.mode = mode
+            self.navigation_mode = navigation_mode
         self._first_mission_seen = True
         self._missions_changed.set()
 
@@ -218,12 +218,12 @@ class RobotAgent(OrgMember):
         # The Supervisor's orders follow the transition (a mission given, another withdrawn, in any
         # order): wait until they add up to the mode the spec gives there.
         deadline = asyncio.get_running_loop().time() + self.mode_timeout
-        while choice.mode is not None and self.mode != choice.mode:
+        while choice.navigation_mode is not None and self.navigation_mode != choice.navigation_mode:
             self._missions_changed.clear()
             try:
                 await asyncio.wait_for(self._missions_changed.wait(), deadline - asyncio.get_running_loop().time())
             except TimeoutError:
-                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.mode, self.mode_timeout,
+                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.navigation_mode, self.mode_timeout,
                                  choice.transition, sorted(self.missions))
                 break
         return True
@@ -235,7 +235,7 @@ class RobotAgent(OrgMember):
 
     # -- supervised planning -----------------------------------------------------------------
 
-    async def plan_and_authorise(self, p: WorldPerception) -> None:
+    async def plan_and_authorise(self, p: Perception) -> None:
         """t1-t4: plan from here (unless a fresh plan is ready), send it, take the speed granted."""
         if self.plan is None and not await self._plan_from(p):
             return
@@ -268,7 +268,7 @@ class RobotAgent(OrgMember):
         self.log.info("path authorised at t=%.2f: %s, %.3f m/s from t=%.2f", p.t, grant.status, grant.speed,
                       p.t + grant.delay)
 
-    async def _plan_from(self, p: WorldPerception) -> bool:
+    async def _plan_from(self, p: Perception) -> bool:
         """t1-t2 in a thread (the drive loop goes on); no path: said on the errors key, retried later."""
         try:
             self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
@@ -278,7 +278,7 @@ class RobotAgent(OrgMember):
             return False
         return True
 
-    async def replan(self, p: WorldPerception) -> None:
+    async def replan(self, p: Perception) -> None:
         """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
         self.tracking.learn(p)
         if not await self._plan_from(p):
@@ -299,10 +299,10 @@ class RobotAgent(OrgMember):
         # From the model: as fast as json.dumps on a dict, within the noise (bench/wire.py, "command").
         self.bus.put(self._cmd_key, Command(v=v, omega=omega, step=step).model_dump_json().encode())
 
-    def _publish_mode(self) -> None:
-        shown = "arrived" if self.arrived else (self.controller if self.mode != "stop" else "waiting")
-        if shown != self._published_mode:
-            self._published_mode = shown
+    def _publish_controller(self) -> None:
+        shown = "arrived" if self.arrived else (self.controller if self.navigation_mode != "stop" else "waiting")
+        if shown != self._published_controller:
+            self._published_controller = shown
             self.bus.put(wkeys.mode(self.run_id, self.name), Mode(mode=shown).model_dump_json().encode())
 
     def waiting_for_first_mission(self) -> bool:
@@ -315,7 +315,7 @@ class RobotAgent(OrgMember):
     def deliberating(self) -> bool:
         return self.deliberation is not None and not self.deliberation.is_done()
 
-    def control(self, p: WorldPerception) -> tuple[float, float]:
+    def control(self, p: Perception) -> tuple[float, float]:
         """One control period: the command of the controller the mode and the perception select; a
         formation's leader then publishes the slots from where it is (:class:`FormationMember`)."""
         self.sim_time = p.t
@@ -327,7 +327,7 @@ class RobotAgent(OrgMember):
             self.formation.on_perception(p, arrived=self.arrived)
         return v, omega
 
-    def _guard(self, p: WorldPerception, v: float) -> float:
+    def _guard(self, p: Perception, v: float) -> float:
         """The collision guard's speed (:mod:`robot.guard`): on an authorised path, the safety radius
         to other robots; else the guard's small gaps."""
         return guarded_speed(p, v, radius=self.tracking.radius, supervised=self.supervised,
@@ -336,34 +336,34 @@ class RobotAgent(OrgMember):
     @property
     def supervised(self) -> bool:
         """Driving a path the Supervisor authorised (tracking mode, a granted trajectory)."""
-        return self.mode == "tracking" and self.tracking.trajectory is not None
+        return self.navigation_mode == "tracking" and self.tracking.trajectory is not None
 
-    def _held(self, p: WorldPerception, v: float, safe: float) -> None:
+    def _held(self, p: Perception, v: float, safe: float) -> None:
         """How long [s sim] the guard has held the robot to (almost) nothing of the speed it was asked for."""
         dt = 0.0 if self._guard_t is None else max(p.t - self._guard_t, 0.0)
         self._guard_t = p.t
         held = abs(v) > 0.05 and abs(safe) < 0.05 * abs(v)
         self.held_for = self.held_for + dt if held else 0.0
 
-    def _control(self, p: WorldPerception) -> tuple[float, float]:
-        if self.arrived or self.mode == "stop" or self.deliberating:
+    def _control(self, p: Perception) -> tuple[float, float]:
+        if self.arrived or self.navigation_mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
-        if self.mode == "tracking":
+        if self.navigation_mode == "tracking":
             return self._tracking(p)
-        if self.mode == "replanning":
+        if self.navigation_mode == "replanning":
             self.controller = "planning"
             if not self.replanned and p.t >= self.retry_at:
                 self.deliberate(lambda: self.replan(p))
             return 0.0, 0.0
-        if self.mode == "reactive":
+        if self.navigation_mode == "reactive":
             return self._reactive(p)
-        if self.mode == "follower":
+        if self.navigation_mode == "follower":
             return self._follow(p)
         self.controller = "stop"
         return 0.0, 0.0
 
-    def _follow(self, p: WorldPerception) -> tuple[float, float]:
+    def _follow(self, p: Perception) -> tuple[float, float]:
         """A follower chases its slot reactively; once its leader has arrived and it holds its slot, it has arrived."""
         if self.formation is None or self.follower is None:
             self.controller = "stop"  # a follower mission outside a formation: nothing to follow
@@ -380,7 +380,7 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         return v, omega
 
-    def _tracking(self, p: WorldPerception) -> tuple[float, float]:
+    def _tracking(self, p: Perception) -> tuple[float, float]:
         if self.tracking.goal_distance((p.x, p.y, p.theta)) <= self.tracking.goal_tolerance:
             self._arrived()
             return 0.0, 0.0
@@ -407,7 +407,7 @@ class RobotAgent(OrgMember):
         self.controller = self.tracking.controller
         return v, omega
 
-    def _no_progress(self, p: WorldPerception, waiting: bool = False) -> bool:
+    def _no_progress(self, p: Perception, waiting: bool = False) -> bool:
         """The watchdog under the rules above: driving (not ``waiting``, e.g. for a delayed start) and not
         10 cm further for twice ``stuck_after``, whatever the reason, is being stuck."""
         anchor = self._progress
@@ -417,7 +417,7 @@ class RobotAgent(OrgMember):
             return False
         return p.t - anchor[2] > 2 * self.stuck_after
 
-    def _blocked(self, p: WorldPerception) -> Callable[[], Awaitable[None]]:
+    def _blocked(self, p: Perception) -> Callable[[], Awaitable[None]]:
         async def blocked() -> None:
             spec_has_it = self.transitions is not None and \
                 self.transitions.choose("blocked", self.norms, self.roles, self.leader) is not None
@@ -425,10 +425,10 @@ class RobotAgent(OrgMember):
                 self.plan = None
                 await self.plan_and_authorise(p)
             elif await self.ask("blocked"):
-                self.avoiding = self.mode == "reactive"
+                self.avoiding = self.navigation_mode == "reactive"
         return blocked
 
-    def _reactive(self, p: WorldPerception) -> tuple[float, float]:
+    def _reactive(self, p: Perception) -> tuple[float, float]:
         v, omega = self.reactive.command(p, "reactive")
         self.controller = self.reactive.controller
         # oAN as soon as what was unexpected is behind or clear: known walls and racks are the planner's
@@ -451,7 +451,7 @@ class RobotAgent(OrgMember):
             return 0.0, 0.0
         return v, omega
 
-    def _unexpected_behind(self, p: WorldPerception) -> bool:
+    def _unexpected_behind(self, p: Perception) -> bool:
         """oAN: no obstacle off the map, nor robot, between the robot and its goal within the clear
         distance (the goal's direction, not the heading: going round, the robot faces away from it)."""
         clear = self.tracking.selector.params.clear_distance
@@ -493,7 +493,7 @@ class _Drive(CyclicBehaviour):
         payload = await robot._perceptions.get()
         while not robot._perceptions.empty():  # only the newest matters
             payload = robot._perceptions.get_nowait()
-        p = WorldPerception.model_validate_json(payload)
+        p = Perception.model_validate_json(payload)
         if p.step <= robot.answered:
             return
         if robot.lockstep and not robot.missions and not robot.arrived and robot.waiting_for_first_mission():
@@ -513,4 +513,4 @@ class _Drive(CyclicBehaviour):
         robot.answered = p.step
         robot.steps_driven += 1
         robot._command(v, omega, p.step)
-        robot._publish_mode()
+        robot._publish_controller()

@@ -7,7 +7,7 @@ is per group.
 
 **Slots.** The leader, at every perception but at most once every ``period`` s of sim time, computes
 the follower slots from its pose, ``s_k = p_L + R(θ_L) o_k`` (:func:`control.formation.slots`), and
-puts on ``world.keys.formation_slots(run, group)`` (:class:`FormationSlots`)::
+puts on ``world.keys.formation_slots(run, group)`` (:class:`world.models.FormationSlots`)::
 
     {"t", "leader", "group", "slots": [[x, y], ...], "assignment": {robot: slot index},
      "velocity": [vx, vy], "slot_velocities": [[vx, vy], ...], "pose": [x, y, θ], "arrived"}
@@ -49,14 +49,13 @@ from agents.ontology import Ontology
 from agents.template import Template
 from control.formation import Shape, allocate, slots
 from world import keys as wkeys
-from world.models import Name
-from world.models import Perception as WorldPerception
+from world.models import FormationSlots, Name, Perception
 
 if TYPE_CHECKING:
     from agents.agent import Agent
     from scenarios.model import ScenarioFile
 
-__all__ = ["FAR", "FormationConfig", "FormationMember", "FormationSlots", "Rounds", "SlotDistances",
+__all__ = ["FAR", "FormationConfig", "FormationMember", "Rounds", "SlotDistances",
            "allocate_stable", "formation", "formation_config", "formation_of"]
 
 formation = Ontology("robotopia.formation")
@@ -74,20 +73,6 @@ class SlotDistances(BaseModel):
     rank: int
     t: float  # the slots message (the round) these distances answer
     distances: list[float]
-
-
-class FormationSlots(BaseModel):
-    """What a leader puts on ``world.keys.formation_slots(run, group)`` (module docstring)."""
-
-    t: float
-    leader: Name
-    group: Name | None = None
-    slots: list[tuple[float, float]]
-    assignment: dict[str, int] = Field(default_factory=dict)
-    velocity: tuple[float, float] = (0.0, 0.0)
-    slot_velocities: list[tuple[float, float]] | None = None
-    pose: tuple[float, float, float] | None = None
-    arrived: bool = False
 
 
 def allocate_stable(distances: np.ndarray, ranks: Iterable[float], current: Iterable[int],
@@ -201,7 +186,7 @@ class FormationMember:
         self.rounds = Rounds(self.followers, hysteresis=h, stale_after=stale_after)
         self.key = wkeys.formation_slots(agent.run_id, group)
         self.slots: FormationSlots | None = None  # the newest slots message (published or received)
-        self.pose: WorldPerception | None = None  # the newest own perception
+        self.pose: Perception | None = None  # the newest own perception
         self._last_published: FormationSlots | None = None
         agent.registry.add(formation)  # so that the members' distances are understood
         agent.add_behaviour(_HearDistances(self), Template(ontology=formation.name, content_type="slot-distances"))
@@ -220,7 +205,7 @@ class FormationMember:
 
     # -- what the robot agent calls -----------------------------------------------------
 
-    def on_perception(self, p: WorldPerception, *, arrived: bool = False) -> None:
+    def on_perception(self, p: Perception, *, arrived: bool = False) -> None:
         """Every perception: the leader publishes its slots (``arrived``: it is at its goal); a follower
         remembers its pose (for its distances, :meth:`target` and :attr:`slot_error`)."""
         self.pose = p
@@ -264,7 +249,7 @@ class FormationMember:
 
     # -- the leader -------------------------------------------------------------------------
 
-    def _publish(self, p: WorldPerception, arrived: bool) -> None:
+    def _publish(self, p: Perception, arrived: bool) -> None:
         last = self._last_published
         changed = last is not None and (last.arrived != arrived or last.assignment != self.rounds.assignment)
         if last is not None and (p.t <= last.t or (p.t - last.t < self.period - 1e-9 and not changed)):

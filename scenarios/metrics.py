@@ -17,14 +17,15 @@ Per robot (:meth:`Metrics.robots`):
   static ones, and every obstacle added at run time (the scenario's unexpected ones and any other
   program's ``obstacles/add``) from the moment it was added, moving at its constant velocity;
 * ``collisions``: contacts begun (robot-robot or robot-obstacle/wall), one per pair and contact;
-* ``mode_switches``: ``[{"t", "mode", "x", "y"}]``, each change of ``world/mode/<robot>`` with the
-  simulated time and the robot's pose of the latest poses message;
+* ``mode_switches``: ``[{"t", "mode", "x", "y"}]``, each change of ``world/mode/<robot>`` (the robot's
+  controller, :class:`world.models.Mode`) with the simulated time and the robot's pose of the latest
+  poses message;
 * ``formation_error_m`` (robots named in a formation's ``assignment`` only): ``{"mean", "max",
   "final", "samples"}`` of the distance from its latest pose to its assigned slot, at each slots message.
 
 Run-wide (:meth:`Metrics.run_wide`): ``min_separation_m`` (the smallest of the robots'),
 ``collisions`` (contacts begun, each pair once), ``contacts`` (the first fifty of them:
-``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and mode),
+``[{"t", "between", "where", "modes"}]``, the two parties, each robot's position and controller),
 ``min_separation_supervised_m`` (the smallest gap between two robots while both were ``tracking``
 a path the Supervisor authorised, counted from when their centres were the safety radius apart, and
 ``APART_SLACK``: a pair already closer when the second path was granted, e.g. one granted a path out
@@ -48,15 +49,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ValidationError, model_validator
+from pydantic import ValidationError
 
 from agents.keys import run_prefix
 from control.conflicts import SAFETY_RADIUS
+from control.geometry import point_segment_distance
 from scenarios.model import ScenarioFile
 from world import keys as wkeys
 from world.models import (
     Appeared,
     Conflicts,
+    FormationSlots,
     Mode,
     ObstacleAdd,
     ObstacleRemove,
@@ -72,22 +75,6 @@ CONTACTS_KEPT = 50
 #: one granted a path at the boundary is held where it is (no closer), less the millimetres the other
 #: slides meanwhile; counted from exactly the radius, a pair granted at 0.701 m would "break" it.
 APART_SLACK = 0.05
-
-
-class FormationSlots(BaseModel):
-    """``formation/<group>/slots``: the slots a formation's leader publishes as it moves."""
-
-    t: float
-    leader: str
-    slots: list[tuple[float, float]]
-    assignment: dict[str, int]  # robot -> index in slots
-
-    @model_validator(mode="after")
-    def _indices(self) -> FormationSlots:
-        bad = {r: i for r, i in self.assignment.items() if not 0 <= i < len(self.slots)}
-        if bad:
-            raise ValueError(f"assignment {bad} names slots that do not exist ({len(self.slots)} slots)")
-        return self
 
 
 class Metrics:
@@ -121,7 +108,7 @@ class Metrics:
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
-        self.modes: dict[str, str] = {}
+        self.controllers: dict[str, str] = {}  # robot -> its latest world/mode (its controller)
         self.switches: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
         self.conflicts: set[tuple[float, float, float]] = set()
         self.added: dict[str, tuple[ObstacleAdd, float]] = {}  # obstacles added at run time -> (it, sim time added)
@@ -166,7 +153,7 @@ class Metrics:
             if key == self.poses_key:
                 self.add(Poses.model_validate_json(payload))
             elif key.startswith(self._mode):
-                self._on_mode(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
+                self._on_controller(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
             elif key.startswith(self._paths):
                 self.planned[key.rsplit("/", 1)[-1]] = list(PlannedPath.model_validate_json(payload).points)
             elif key == self._conflicts:
@@ -200,8 +187,9 @@ class Metrics:
         xy = np.array([(message.robots[n].x, message.robots[n].y) for n in names], float)
         radii = np.array([self.radius[n] for n in names])
         contacts: set[tuple[str, str]] = set()
-        gaps, which = self._clearances(xy)
-        gaps = gaps - radii
+        gaps, things = self._gaps(xy)
+        clearance = self._nearest(gaps, things)[0] - radii
+        gaps -= radii[:, None]  # robot disc to obstacle
         for i, name in enumerate(names):
             x, y = float(xy[i, 0]), float(xy[i, 1])
             if name in self.last:
@@ -217,9 +205,9 @@ class Metrics:
             if goal is not None and self.reached_at[name] is None and \
                     math.hypot(x - goal.x, y - goal.y) <= self.tolerance:
                 self.reached_at[name] = self.t
-            self.clearance[name] = min(self.clearance[name], float(gaps[i]))
-            if gaps[i] < 0:
-                contacts.add((name, which[i]))
+            self.clearance[name] = min(self.clearance[name], float(clearance[i]))
+        for i, k in zip(*np.nonzero(gaps < 0)):
+            contacts.add((names[i], things[k]))  # every obstacle it touches, not only the nearest
         if len(names) > 1:
             # Every pair at once: centre distance minus both radii.
             pair = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1]) \
@@ -245,7 +233,7 @@ class Metrics:
         their centres have been ``SAFETY_RADIUS + APART_SLACK`` apart (what the Supervisor's schedule
         and the robots' guard can keep)."""
         at = np.ix_([self.index[n] for n in names], [self.index[n] for n in names])
-        on = np.array([self.modes.get(n) == "tracking" for n in names])
+        on = np.array([self.controllers.get(n) == "tracking" for n in names])
         both = on[:, None] & on[None, :]
         np.fill_diagonal(both, False)
         apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS + APART_SLACK
@@ -261,11 +249,11 @@ class Metrics:
             self.supervised_closest = {"t": round(self.t, 3), "between": sorted((names[i], names[j]))}
 
     def _describe(self, contact: tuple[str, str]) -> dict[str, Any]:
-        """A contact as the report keeps it: when, who with what, where each robot was and in which mode."""
+        """A contact as the report keeps it: when, who with what, where each robot was and with which controller."""
         robots = [n for n in contact if n in self.radius]
         return {"t": round(self.t, 3), "between": list(contact),
                 "where": {n: [round(self.last[n][0], 3), round(self.last[n][1], 3)] for n in robots if n in self.last},
-                "modes": {n: self.modes.get(n, "waiting") for n in robots}}
+                "modes": {n: self.controllers.get(n, "waiting") for n in robots}}
 
     def obstacle_added(self, obstacle: ObstacleAdd) -> None:
         """An obstacle appeared now (an existing id is moved: the world replaces it)."""
@@ -283,43 +271,56 @@ class Metrics:
             self.formation_errors.setdefault(robot, []).append(error)
             self.group_errors.setdefault(group, []).append(error)
 
-    def _on_mode(self, robot: str, mode: str) -> None:
-        if robot not in self.radius or self.modes.get(robot) == mode:
+    def _on_controller(self, robot: str, controller: str) -> None:
+        if robot not in self.radius or self.controllers.get(robot) == controller:
             return
-        self.modes[robot] = mode
+        self.controllers[robot] = controller
         x, y = self.last.get(robot, (math.nan, math.nan))
-        self.switches[robot].append({"t": round(self.t, 6), "mode": mode, "x": None if math.isnan(x) else round(x, 4),
+        self.switches[robot].append({"t": round(self.t, 6), "mode": controller, "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 
-    def _clearances(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        """For each centre: the gap to the nearest obstacle or wall (negative inside; a centre inside a polygon
-        is at -1), and what it is (the same as :func:`scenarios.model.clearance`, plus the obstacles added)."""
-        n = len(xy)
-        best, which = np.full(n, np.inf), [""] * n
+    def _gaps(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """The gap from each centre (rows) to each obstacle, wall and polygon (columns), and what each column is:
+        negative inside, a centre inside a polygon at -1 from it (as :func:`scenarios.model.clearance`, plus the
+        moving obstacles where they are and the obstacles added)."""
         discs = [(d.x, d.y, d.radius, f"obstacle {d.id!r}") for d in self.s.obstacles]
         discs += [(*self.moving_at[d.id], d.radius, f"obstacle {d.id!r}") for d in self.s.moving]
         for obstacle, t0 in self.added.values():
             age = self.t - t0
             discs.append((obstacle.x + obstacle.vx * age, obstacle.y + obstacle.vy * age, obstacle.radius,
                           f"obstacle {obstacle.id!r}"))
-        candidates = []
-        if discs:
-            c = np.array([d[:3] for d in discs], float)
-            candidates.append((np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
-                               [d[3] for d in discs]))
-        if len(self._walls):
-            candidates.append((_segment_distances(xy, self._walls), self._wall_names))
-        for gaps, names in candidates:
-            k = gaps.argmin(axis=1)
-            nearest = gaps[np.arange(n), k]
-            for i in np.nonzero(nearest < best)[0]:
-                best[i], which[i] = nearest[i], names[k[i]]
+        c = np.array([d[:3] for d in discs], float).reshape(-1, 3)
+        columns = [np.hypot(xy[:, None, 0] - c[None, :, 0], xy[:, None, 1] - c[None, :, 1]) - c[None, :, 2],
+                   point_segment_distance(xy[:, None, :], self._walls[:, :2], self._walls[:, 2:])]
+        names = [d[3] for d in discs] + self._wall_names
         for polygon, (x0, y0, x1, y1) in self._polygons:
-            inside_box = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
-            for i in np.nonzero(inside_box)[0]:
+            inside = np.full(len(xy), np.inf)
+            in_box = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+            for i in np.nonzero(in_box)[0]:
                 if polygon.contains(float(xy[i, 0]), float(xy[i, 1])):
-                    best[i], which[i] = -1.0, f"polygon {polygon.id!r}"
+                    inside[i] = -1.0
+            columns.append(inside[:, None])
+            names.append(f"polygon {polygon.id!r}")
+        return np.concatenate(columns, axis=1), names
+
+    def _nearest(self, gaps: np.ndarray, things: list[str]) -> tuple[np.ndarray, list[str]]:
+        """For each row of :meth:`_gaps`: the nearest thing's gap and name, a polygon the centre is inside first."""
+        n = len(gaps)
+        if not gaps.shape[1]:
+            return np.full(n, np.inf), [""] * n
+        k = gaps.argmin(axis=1)
+        best = gaps[np.arange(n), k]
+        which = [things[j] if g < np.inf else "" for j, g in zip(k, best)]
+        if self._polygons:
+            inside = gaps[:, -len(self._polygons):] == -1.0
+            for i in np.nonzero(inside.any(axis=1))[0]:
+                best[i], which[i] = -1.0, things[len(things) - len(self._polygons) + int(inside[i].argmax())]
         return best, which
+
+    def _clearances(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """For each centre: the gap to the nearest obstacle or wall (negative inside; a centre inside a polygon
+        is at -1), and what it is (the same as :func:`scenarios.model.clearance`, plus the obstacles added)."""
+        return self._nearest(*self._gaps(xy))
 
     # -- output -------------------------------------------------------------------------------------
 
@@ -332,12 +333,12 @@ class Metrics:
         return [n for n in self.must_arrive if self.reached_at[n] is None]
 
     def progress(self) -> str:
-        """One line for the terminal: simulated time, then each robot's mode and distance to its goal."""
+        """One line for the terminal: simulated time, then each robot's controller and distance to its goal."""
         parts = []
         for name in self.radius:
             goal, last = self.goal[name], self.last.get(name)
             distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
-            state = "arrived" if self.reached_at[name] is not None else self.modes.get(name, "waiting")
+            state = "arrived" if self.reached_at[name] is not None else self.controllers.get(name, "waiting")
             parts.append(f"{name} {state} {distance}")
         return f"t={self.t:6.1f} s  " + " | ".join(parts)
 
@@ -382,17 +383,6 @@ class Metrics:
                     if s["x"] is not None]
         return render(path, **layers, paths_actual=self.trail, paths_planned=self.planned,
                       mode_switches=switches, conflicts=sorted(self.conflicts), title=title)
-
-
-def _segment_distances(xy: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """Distance from each point (rows of ``xy``) to each segment (rows ``x0, y0, x1, y1`` of ``walls``)."""
-    a, d = walls[:, :2], walls[:, 2:] - walls[:, :2]
-    length2 = (d * d).sum(axis=1)
-    rel = xy[:, None, :] - a[None, :, :]
-    t = np.where(length2 > 0, (rel * d[None, :, :]).sum(axis=2) / np.where(length2 > 0, length2, 1.0), 0.0)
-    t = np.clip(t, 0.0, 1.0)
-    closest = a[None, :, :] + t[:, :, None] * d[None, :, :]
-    return np.hypot(xy[:, None, 0] - closest[:, :, 0], xy[:, None, 1] - closest[:, :, 1])
 
 
 def _finite(value: float) -> float | None:

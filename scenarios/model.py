@@ -25,14 +25,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from control.geometry import point_segment_distance
 from world.models import Disc, Join, Name, Scenario, Trigger, Unexpected, Wall  # noqa: F401 (Trigger: re-exported)
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-Mode = Literal["centralised", "distributed", "prp", "formation", "heterogeneous", "warehouse"]
-#: Modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
+ScenarioMode = Literal["centralised", "distributed", "prp", "formation", "heterogeneous", "warehouse"]
+#: Scenario modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
 FORMATION_MODES: frozenset[str] = frozenset({"formation", "heterogeneous"})
 Speed = Annotated[float, Field(gt=0)]
 
@@ -148,7 +150,7 @@ class ScenarioFile(BaseModel):
     title: str = Field(min_length=1)
     description: str = ""  # what the thesis scenario shows
     organisation: str  # the specification XML, relative to this file
-    mode: Mode
+    mode: ScenarioMode  # what the run is (the organisation's kind), not a robot's navigation mode
     bounds: Bounds
     border_walls: bool = True  # the map's edges are walls the robots perceive
     sensor_range: float = Field(default=2.0, gt=0)
@@ -251,13 +253,6 @@ def _readable(err: dict) -> str:
 # -- checks inside the file -----------------------------------------------------------------------------
 
 
-def _segment_distance(px: float, py: float, w: Wall) -> float:
-    dx, dy = w.x1 - w.x0, w.y1 - w.y0
-    length2 = dx * dx + dy * dy
-    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - w.x0) * dx + (py - w.y0) * dy) / length2))
-    return math.hypot(px - (w.x0 + t * dx), py - (w.y0 + t * dy))
-
-
 def clearance(s: ScenarioFile, x: float, y: float) -> tuple[float, str]:
     """Distance from ``(x, y)`` to the nearest known static obstacle or wall (negative inside), and its id."""
     best, which = math.inf, ""
@@ -265,18 +260,17 @@ def clearance(s: ScenarioFile, x: float, y: float) -> tuple[float, str]:
         gap = math.hypot(x - d.x, y - d.y) - d.radius
         if gap < best:
             best, which = gap, f"obstacle {d.id!r}"
-    for w in s.all_walls():
-        gap = _segment_distance(x, y, w)
-        if gap < best:
-            best, which = gap, f"wall {w.id!r}"
+    walls = s.all_walls()
+    if walls:
+        ends = np.array([(w.x0, w.y0, w.x1, w.y1) for w in walls], float)
+        gaps = point_segment_distance((x, y), ends[:, :2], ends[:, 2:])
+        k = int(np.argmin(gaps))
+        if gaps[k] < best:
+            best, which = float(gaps[k]), f"wall {walls[k].id!r}"
     for p in s.polygons:
         if p.contains(x, y):
             return -1.0, f"polygon {p.id!r}"
     return best, which
-
-
-def _moves(d: Disc) -> bool:
-    return d.vx != 0 or d.vy != 0 or (d.waypoints is not None and d.speed > 0)
 
 
 def check_world(s: ScenarioFile) -> list[Problem]:
@@ -320,10 +314,10 @@ def check_world(s: ScenarioFile) -> list[Problem]:
             add(f"walls[{i}].id", f"wall id {w.id!r} is used twice (polygon edges are <polygon>-<k>, borders "
                                   "border-<k>)")
     for i, d in enumerate(s.obstacles):
-        if _moves(d):
+        if d.moving:
             add(f"obstacles[{i}]", "moves: put moving obstacles under 'moving', 'obstacles' are static")
     for i, d in enumerate(s.moving):
-        if not _moves(d):
+        if not d.moving:
             add(f"moving[{i}]", "does not move: give vx/vy, or waypoints and a speed > 0 (or list it under "
                                 "'obstacles')")
         for k, (x, y) in enumerate(d.waypoints or []):

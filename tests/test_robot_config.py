@@ -188,20 +188,18 @@ def test_an_agents_config_may_be_a_file_and_a_bad_one_stops_it_naming_the_field(
 
 
 def test_poses_and_perceptions_keep_their_keys_and_shapes():
-    from world.core import Disc as WorldDisc
-    from world.core import Wall as WorldWall
-    from world.core import World
+    from world.core import DiscBody, WallBody, World
     from world.process import perception_json, poses_json
 
     world = World(sensor_range=2.0)
     world.add_robot("a", 0.0, 0.0, 0.0, 0.2)
     world.add_robot("b", 1.0, 0.0, 3.0, 0.25)
-    world.put_disc(WorldDisc("rock", 0.0, 1.5, 1, known=True))  # an int radius stays a number
-    world.walls = [WorldWall("w", -1.0, -1.0, 1.0, -1.0)]
+    world.put_disc(DiscBody("rock", 0.0, 1.5, 1, known=True))  # an int radius stays a number
+    world.walls = [WallBody("w", -1.0, -1.0, 1.0, -1.0)]
     assert json.loads(poses_json(world)) == {  # no moving obstacle: no "obstacles" key at all
         "t": 0.0, "robots": {"a": {"x": 0.0, "y": 0.0, "theta": 0.0, "v": 0.0, "omega": 0.0},
                              "b": {"x": 1.0, "y": 0.0, "theta": 3.0, "v": 0.0, "omega": 0.0}}}
-    world.put_disc(WorldDisc("cart", 5.0, 5.0, 0.5, vx=0.5))
+    world.put_disc(DiscBody("cart", 5.0, 5.0, 0.5, vx=0.5))
     assert json.loads(poses_json(world))["obstacles"] == {"cart": {"x": 5.0, "y": 5.0, "vx": 0.5, "vy": 0.0}}
     world.sensing = None
     seen = json.loads(perception_json(world, 0))

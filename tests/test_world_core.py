@@ -1,4 +1,5 @@
-"""The simulator core against brute force: motion, contacts, sensing, metrics, moving obstacles."""
+"""The simulator core against brute force: motion, sensing, moving obstacles; and the contacts and metrics of
+its poses, as the runner measures them (:mod:`tests.measured`)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from tests.measured import Measured
 from world.core import (
-    Disc,
-    Wall,
+    DiscBody,
+    WallBody,
     World,
     _by_observer,
     _Grid,
@@ -26,8 +28,8 @@ def random_world(seed: int, n: int = 60, side: float = 12.0, sensor_range: float
                      np.c_[rng.uniform(0, side, (n, 2)), rng.uniform(-math.pi, math.pi, n)],
                      rng.uniform(0.1, 0.4, n))
     for k in range(8):
-        world.put_disc(Disc(f"d{k}", *rng.uniform(-1, side + 1, 2), float(rng.uniform(0.2, 2.0))))
-    world.walls = [Wall("w0", 0, 0, side, 0), Wall("w1", 2, 3, 7, 9), Wall("w2", side, side, side, -1)]
+        world.put_disc(DiscBody(f"d{k}", *rng.uniform(-1, side + 1, 2), float(rng.uniform(0.2, 2.0))))
+    world.walls = [WallBody("w0", 0, 0, side, 0), WallBody("w1", 2, 3, 7, 9), WallBody("w2", side, side, side, -1)]
     return world
 
 
@@ -70,17 +72,19 @@ def test_ragged_arange():
 def test_straight_motion_and_path_length():
     world = World()
     world.add_robot("a", 1.0, 2.0, math.pi / 2)
+    m = Measured(world)
     for _ in range(10):
-        world.step(0.1, [0.5], [0.0])
+        m.step(0.1, [0.5], [0.0])
     assert np.allclose(world.pose[0], [1.0, 2.5, math.pi / 2])
     assert math.isclose(world.t, 1.0) and world.steps == 10
-    assert math.isclose(world.metrics.path_length[0], 0.5)
+    assert math.isclose(m.path["a"], 0.5)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_sensing_and_contacts_match_brute_force(seed):
     world = random_world(seed)
     s = world.sense()
+    m = Measured(world)
     robots, touching_robots, discs, touching_discs, walls = brute(world)
     assert set(zip(s.robot_observer.tolist(), s.robot_other.tolist())) == robots
     assert set(zip(s.disc_observer.tolist(), s.disc_index.tolist())) == discs
@@ -93,42 +97,41 @@ def test_sensing_and_contacts_match_brute_force(seed):
         assert np.all(s.robot_observer[part] == i)
         assert np.all(np.diff(s.robot_distance[part]) >= 0)
     # Every contact present at the first look counts once, for each robot involved.
-    expected = np.zeros(n, int)
-    for i, j in touching_robots:
-        expected[i] += 1
-        expected[j] += 1
-    assert world.metrics.collisions_robot.tolist() == expected.tolist()
-    expected = np.zeros(n, int)
-    for i, _ in touching_discs:
-        expected[i] += 1
-    assert np.all(world.metrics.collisions_obstacle >= expected)  # walls may add to it
+    names = world.names
+    robot_contacts = {frozenset(c) for c in m.in_contact if all(p in m.radius for p in c)}
+    assert robot_contacts == {frozenset((names[i], names[j])) for i, j in touching_robots}
+    discs = list(world.discs)
+    assert {(names[i], f"obstacle {discs[k]!r}") for i, k in touching_discs} <= m.in_contact  # walls may add to it
+    for name in names:
+        assert m.collisions[name] == sum(name in c for c in m.in_contact)
 
 
 def test_a_lasting_contact_counts_once_and_metrics_accumulate():
     world = World(sensor_range=5.0)
     world.add_robot("a", 0.0, 0.0, 0.0, radius=0.5)
     world.add_robot("b", 3.0, 0.0, math.pi, radius=0.5)
-    world.put_disc(Disc("rock", 0.0, 3.0, 1.0))
-    world.sense()  # metrics sample every look: this one is the initial state, as the world process takes it
+    world.put_disc(DiscBody("rock", 0.0, 3.0, 1.0))
+    m = Measured(world)  # metrics sample every look: this one is the initial state, as the world process takes it
     # Head on at 1 m/s each: the gap of 2 m closes after 1 s; keep pushing for 1 more second.
     for _ in range(20):
-        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
-    assert world.metrics.collisions_robot.tolist() == [1, 1]
-    assert np.allclose(world.metrics.path_length, [2.0, 2.0])
-    # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s.
-    assert np.allclose(world.metrics.min_separation, 0.0, atol=1e-9)
+        m.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert m.collisions == {"a": 1, "b": 1}
+    assert np.allclose([m.path["a"], m.path["b"]], [2.0, 2.0])
+    # They passed through each other (no physics): the smallest centre distance was 0 at t = 1.5 s,
+    # a gap of 0 - 0.5 - 0.5 between their discs.
+    assert np.allclose([m.separation["a"], m.separation["b"]], -1.0, atol=1e-9)
     # Closest to the rock: a at its start (0, 0), gap 3 - 1 - 0.5 = 1.5; b at its end (1, 0).
-    assert math.isclose(world.metrics.min_clearance[0], 1.5)
-    assert math.isclose(world.metrics.min_clearance[1], math.hypot(1.0, 3.0) - 1.5, rel_tol=1e-9)
+    assert math.isclose(m.clearance["a"], 1.5)
+    assert math.isclose(m.clearance["b"], math.hypot(1.0, 3.0) - 1.5, rel_tol=1e-9)
     for _ in range(20):
-        world.step(0.1, [1.0, 1.0], [0.0, 0.0])
-    assert world.metrics.collisions_robot.tolist() == [1, 1]  # they separated; no new onset
+        m.step(0.1, [1.0, 1.0], [0.0, 0.0])
+    assert m.collisions == {"a": 1, "b": 1}  # they separated; no new onset
 
 
 def test_moving_obstacles_move():
     world = World()
-    world.put_disc(Disc("cart", 0.0, 0.0, 0.5, vx=1.0, vy=-2.0))
-    world.put_disc(Disc("loop", 0.0, 0.0, 0.5, waypoints=[(0, 0), (4, 0), (4, 3)], speed=2.0))
+    world.put_disc(DiscBody("cart", 0.0, 0.0, 0.5, vx=1.0, vy=-2.0))
+    world.put_disc(DiscBody("loop", 0.0, 0.0, 0.5, waypoints=[(0, 0), (4, 0), (4, 3)], speed=2.0))
     for _ in range(10):
         world.step(0.1, [], [])
     cart, loop = world.discs["cart"], world.discs["loop"]
@@ -145,7 +148,7 @@ def test_moving_obstacles_move():
 def test_an_obstacle_added_in_front_is_sensed_and_removed_is_not():
     world = World(sensor_range=2.0)
     world.add_robot("a", 0.0, 0.0)
-    world.put_disc(Disc("x", 2.0, 0.0, 0.25, known=False))
+    world.put_disc(DiscBody("x", 2.0, 0.0, 0.25, known=False))
     s = world.step(0.05, [0.0], [0.0])
     assert s.disc_index.tolist() == [0] and math.isclose(s.disc_distance[0], 1.75)
     world.remove_disc("x")
@@ -180,7 +183,7 @@ def test_grid_neighbours_are_the_3x3_box_query_dense_table_or_binary_search(spre
 
 def test_cached_loop_path_is_loop_position_and_follows_edited_waypoints():
     rng = np.random.default_rng(3)
-    disc = Disc("loop", 0.0, 0.0, 0.5, waypoints=[tuple(p) for p in rng.uniform(-5, 5, (5, 2))], speed=1.0)
+    disc = DiscBody("loop", 0.0, 0.0, 0.5, waypoints=[tuple(p) for p in rng.uniform(-5, 5, (5, 2))], speed=1.0)
     for s in rng.uniform(0, 100, 200).tolist() + [0.0]:
         assert _loop_path(disc).position(s) == _loop_position(np.asarray(disc.waypoints, float), s)
     disc.waypoints[2] = (9.0, 9.0)  # edited in place: the cache notices
@@ -190,10 +193,11 @@ def test_cached_loop_path_is_loop_position_and_follows_edited_waypoints():
 def test_a_lasting_wall_contact_counts_once():
     world = World(sensor_range=1.0)
     world.add_robot("a", 0.0, 0.1, 0.0, radius=0.2)
-    world.walls = [Wall("w", -5, 0, 5, 0)]
+    world.walls = [WallBody("w", -5, 0, 5, 0)]
+    m = Measured(world)
     for _ in range(10):
-        world.step(0.1, [1.0], [0.0])
-    assert world.metrics.collisions_obstacle.tolist() == [1]
+        m.step(0.1, [1.0], [0.0])
+    assert m.collisions == {"a": 1}
 
 
 @pytest.mark.parametrize("offset", [0, 70_000])  # observers past 16 bits take the single-sort path
@@ -208,8 +212,8 @@ def test_by_observer_is_the_stable_sort_of_observer_plus_squashed_distance(offse
 def test_a_person_who_gives_way_waits_for_a_robot_in_the_way_then_walks_on():
     world = World()
     world.add_robot("r", 3.0, 0.0, radius=0.25)
-    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0, give_way=0.3))
-    world.put_disc(Disc("blind", 0, 1.0, 0.3, waypoints=[(0, 1.0), (6, 1.0)], speed=1.0))
+    world.put_disc(DiscBody("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0, give_way=0.3))
+    world.put_disc(DiscBody("blind", 0, 1.0, 0.3, waypoints=[(0, 1.0), (6, 1.0)], speed=1.0))
     for _ in range(60):  # 3 s: the person would be at x = 3, on the robot
         world.step(0.05, [0.0], [0.0])
     person = world.discs["person"]
@@ -227,8 +231,8 @@ def test_poses_say_where_the_moving_obstacles_are():
     from world.process import poses_json
     world = World()
     world.add_robot("r", 3.0, 0.0)
-    world.put_disc(Disc("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0))
-    world.put_disc(Disc("rack", 9, 9, 0.5))
+    world.put_disc(DiscBody("person", 0, 0, 0.3, waypoints=[(0, 0), (6, 0)], speed=1.0))
+    world.put_disc(DiscBody("rack", 9, 9, 0.5))
     world.step(0.5, [0.0], [0.0])
     message = json.loads(poses_json(world))
     assert message["obstacles"] == {"person": {"x": pytest.approx(0.5), "y": 0.0, "vx": 1.0, "vy": 0.0}}

@@ -1,5 +1,10 @@
 """The world's messages at the bus boundary (pydantic); ``docs/wire.md`` section *World* shows their schemas.
 
+Also the payload of the one key of :mod:`world.keys` that the world does not use,
+:class:`FormationSlots`: a leader robot publishes it, its followers and the runner's
+metrics read it, and here both reach it without the runner importing the robot (its
+schema is in ``docs/wire.md`` with the formation's messages, :mod:`robotopia.wire_doc`).
+
 Inbound models reject unknown fields and non-finite numbers: a typo or a NaN
 must be reported, never half-applied to the simulation.
 """
@@ -169,7 +174,11 @@ class PlannedPath(BaseModel):
 
 
 class Mode(BaseModel):
-    """``world/mode/<robot>``: the controller a robot runs now (e.g. ``tracking``, ``avoidance``)."""
+    """``world/mode/<robot>``: what a robot drives with now. ``mode`` carries its *controller*
+    (``tracking``, ``avoidance``, ``attraction``, ``formation``, ``planning``, ``stop``, ``waiting``:
+    no navigation mission yet, or holding for its start or its slot) or ``arrived``; not its
+    navigation mode (``tracking``, ``reactive``, ``follower``, ``replanning``, ``stop``: what its
+    missions impose), nor the scenario's mode."""
 
     model_config = _STRICT
     mode: str
@@ -204,6 +213,11 @@ class Disc(BaseModel):
     speed: float = Field(default=0.0, ge=0)
     give_way: float = Field(default=0.0, ge=0)  # > 0: it waits rather than come within this gap of a robot
 
+    @property
+    def moving(self) -> bool:
+        """At a constant velocity or round its waypoints (a scenario's ``moving`` ones), not standing."""
+        return self.vx != 0 or self.vy != 0 or (self.waypoints is not None and self.speed > 0)
+
 
 class Wall(BaseModel):
     model_config = _STRICT
@@ -212,6 +226,30 @@ class Wall(BaseModel):
     y0: float
     x1: float
     y1: float
+
+
+class FormationSlots(BaseModel):
+    """``formation/<group>/slots``: the slots a formation's leader publishes as it moves
+    (:mod:`robot.formation`): slot ``k`` at ``slots[k]`` moving at ``slot_velocities[k]`` (``velocity``,
+    the leader's, when absent), ``assignment`` robot -> slot index, the leader's ``pose`` and whether
+    it has ``arrived``. An assignment naming a slot that does not exist is rejected."""
+
+    t: float
+    leader: Name
+    group: Name | None = None
+    slots: list[tuple[float, float]]
+    assignment: dict[str, int] = Field(default_factory=dict)
+    velocity: tuple[float, float] = (0.0, 0.0)
+    slot_velocities: list[tuple[float, float]] | None = None
+    pose: tuple[float, float, float] | None = None
+    arrived: bool = False
+
+    @model_validator(mode="after")
+    def _indices(self) -> FormationSlots:
+        bad = {r: i for r, i in self.assignment.items() if not 0 <= i < len(self.slots)}
+        if bad:
+            raise ValueError(f"assignment {bad} names slots that do not exist ({len(self.slots)} slots)")
+        return self
 
 
 class Scenario(BaseModel):

@@ -44,7 +44,7 @@ from agents import keys
 from agents.acl import BusError, FieldProblem
 from agents.transport import Bus
 from world import keys as wkeys
-from world.core import Disc, Wall, World
+from world.core import DiscBody, WallBody, World
 from world.models import (
     Command,
     Conflicts,
@@ -72,9 +72,9 @@ def world_from_scenario(scenario: Scenario) -> World:
     for robot in scenario.robots:
         world.add_robot(robot.name, robot.x, robot.y, robot.theta, robot.radius)
     for d in scenario.obstacles:
-        world.put_disc(Disc(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed,
+        world.put_disc(DiscBody(d.id, d.x, d.y, d.radius, d.vx, d.vy, known=True, waypoints=d.waypoints, speed=d.speed,
                              give_way=d.give_way))
-    world.walls = [Wall(w.id, w.x0, w.y0, w.x1, w.y1) for w in scenario.walls]
+    world.walls = [WallBody(w.id, w.x0, w.y0, w.x1, w.y1) for w in scenario.walls]
     return world
 
 
@@ -155,7 +155,7 @@ class WorldProcess:
         self.commanded: dict[str, int] = {}  # robot -> the step its latest command is for
         self.commands: dict[str, tuple[float, float]] = {}
         self.paths: dict[str, list[tuple[float, float]]] = {}
-        self.modes: dict[str, str] = {}
+        self.controllers: dict[str, str] = {}  # robot -> the controller it drives with (world/mode)
         self.conflicts: list[tuple[float, float, float]] = []
         self._changed = asyncio.Event()  # a command or a presence change arrived (lock-step wakes up)
         self._handles: list[object] = []
@@ -200,7 +200,7 @@ class WorldProcess:
         assert isinstance(message, ObstacleAdd)
         if self._put_down.pop(message.id, None) == message:
             return  # our own announcement coming back: the disc is down already (and may have moved)
-        self.world.put_disc(Disc(message.id, message.x, message.y, message.radius, message.vx, message.vy,
+        self.world.put_disc(DiscBody(message.id, message.x, message.y, message.radius, message.vx, message.vy,
                                  known=False))
 
     def _remove(self, _key: str, message: BaseModel) -> None:
@@ -212,9 +212,9 @@ class WorldProcess:
         assert isinstance(message, PlannedPath)
         self.paths[self._robot(key)] = list(message.points)
 
-    def _mode(self, key: str, message: BaseModel) -> None:
+    def _controller(self, key: str, message: BaseModel) -> None:
         assert isinstance(message, Mode)
-        self.modes[self._robot(key)] = message.mode
+        self.controllers[self._robot(key)] = message.mode
 
     def _conflicts(self, _key: str, message: BaseModel) -> None:
         assert isinstance(message, Conflicts)
@@ -254,7 +254,7 @@ class WorldProcess:
         self.schedule.radii = dict(zip(world.names, map(float, world.radius)))  # robots may have joined since
         for u, record in self.schedule.due(world.t, positions):
             add = u.add()
-            world.put_disc(Disc(add.id, add.x, add.y, add.radius, add.vx, add.vy, known=False))
+            world.put_disc(DiscBody(add.id, add.x, add.y, add.radius, add.vx, add.vy, known=False))
             world.sensing = None  # what the robots perceive changed
             self._put_down[add.id] = add
             self.bus.put(wkeys.obstacles_add(self.run_id), add.model_dump_json().encode())
@@ -270,7 +270,7 @@ class WorldProcess:
             for i, name in enumerate(world.names):
                 self.bus.put(wkeys.perception(self.run_id, name), perception_json(world, i))
         if self.recorder is not None:
-            self.recorder.log(world, paths=self.paths, modes=self.modes, conflicts=self.conflicts)
+            self.recorder.log(world, paths=self.paths, controllers=self.controllers, conflicts=self.conflicts)
 
     async def run(self, stop: asyncio.Event) -> None:
         r = self.run_id
@@ -279,7 +279,7 @@ class WorldProcess:
         self._on(wkeys.obstacles_add(r), ObstacleAdd, self._add)
         self._on(wkeys.obstacles_remove(r), ObstacleRemove, self._remove)
         self._on(wkeys.paths(r, None), PlannedPath, self._path)
-        self._on(wkeys.mode(r, None), Mode, self._mode)
+        self._on(wkeys.mode(r, None), Mode, self._controller)
         self._on(wkeys.conflicts(r), Conflicts, self._conflicts)
         self._handles.append(self.bus.watch_liveliness(keys.presence(r), self._on_presence, history=True))
         # Every subscription is in place: only now may others see the world (presence is the handshake).
