@@ -2,7 +2,7 @@
 
 Run it like any agent (``python -m agents run robot:RobotAgent --name robot-1 ...``); its
 config (JSON, validated into :class:`robot.config.RobotConfig` at setup: an unknown field or a bad
-value stops it with an error naming the field; :func:`robot.config.robot_configs` makes it from a scenario):
+value stops it with an error naming the field; :func:`scenarios.robots.robot_configs` makes it from a scenario):
 
 * ``start`` / ``goal``: poses ``{"x", "y", "theta"?}`` (the world places the robot from its scenario);
   ``radius``, ``v_max``, ``omega_max``; ``goal_tolerance`` [m] (0.3);

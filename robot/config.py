@@ -1,5 +1,5 @@
-"""A robot agent's config: :class:`RobotConfig` (what :class:`robot.agent.RobotAgent` reads), and
-:func:`robot_configs`, what :func:`scenarios.run.run_scenario` hands each robot of a scenario.
+"""A robot agent's config: :class:`RobotConfig` (what :class:`robot.agent.RobotAgent` reads); the runner makes
+one per robot of a scenario (:func:`scenarios.robots.robot_configs`).
 
 The map (:class:`RobotMap`) travels inline (``map``, tests and in-process robots) or as a file
 (``map_file``, what the runner does: a warehouse's every wall on each robot's command line would
@@ -8,24 +8,16 @@ pass Linux's 128 KiB limit on one argument, ``MAX_ARG_STRLEN``).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from control.conflicts import SAFETY_RADIUS
-from robot.formation import FormationConfig, formation_of
-from scenarios.model import GoalPose, Pose
-from world.models import Name, Wall
+from robot.formation import FormationConfig
+from world.models import GoalPose, Name, Pose, Wall
 
-if TYPE_CHECKING:
-    from institution.spec.model import OrganisationSpec
-    from scenarios import Entry
-    from scenarios.model import ScenarioFile
-
-__all__ = ["ConfigError", "MapDisc", "RobotConfig", "RobotMap", "planner_resolution", "robot_configs",
-           "robot_map"]
+__all__ = ["ConfigError", "MapDisc", "RobotConfig", "RobotMap"]
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 Positive = Annotated[float, Field(gt=0)]
@@ -151,48 +143,3 @@ def _problems(exc: ValidationError) -> str:
         message = e["msg"].removeprefix("Value error, ")
         return f"{where}: {message}" if where else message
     return "; ".join(one(e) for e in exc.errors())
-
-
-def robot_map(s: ScenarioFile) -> RobotMap:
-    """The scenario's :class:`RobotMap`: its bounds, static discs and every wall (polygon edges and borders)."""
-    b = s.bounds
-    return RobotMap(bounds=(b.x_min, b.y_min, b.x_max, b.y_max),
-                    discs=[MapDisc(id=d.id, x=d.x, y=d.y, radius=d.radius) for d in s.obstacles],
-                    walls=s.all_walls())
-
-
-def planner_resolution(s: ScenarioFile, cells: float = 30_000) -> float:
-    """The planning grid's cell [m]: 0.1 m, coarser on large maps so that a plan keeps to about
-    ``cells`` cells (the 40 x 30 m warehouse: 0.2 m, 0.12 s a plan instead of 0.7 s, same lengths)."""
-    b = s.bounds
-    return round(max(0.1, math.sqrt((b.x_max - b.x_min) * (b.y_max - b.y_min) / cells)), 2)
-
-
-def robot_configs(entry: Entry, organisation: OrganisationSpec | None = None, run_id: str = "", *,
-                  spec_path: str | Path | None = None, lockstep: bool = True,
-                  map_file: str | Path | None = None) -> dict[str, RobotConfig]:
-    """The config of each robot agent (see :mod:`robot.agent`): limits, goal, map, the spec it
-    reads its transitions from (``spec_path``, default the scenario's organisation file), the role it
-    offers (the scenario's ``role``, else ``rRobot-<i>``, when ``organisation``'s structural
-    specification defines it; default the entry's parsed spec), its formation
-    (:func:`robot.formation.formation_of`).
-
-    ``map_file``: the robots read the map from there (absolute; the caller writes :func:`robot_map`
-    to it); None: the map inline in every config."""
-    s = entry.scenario
-    organisation = organisation if organisation is not None else entry.spec
-    playable = {r.id for r in organisation.structural.roles.values() if not r.abstract}
-    spec = Path(spec_path or s.organisation_path(entry.path))
-    world_map = robot_map(s) if map_file is None else None
-    where = None if map_file is None else Path(map_file).resolve()
-    resolution = planner_resolution(s)
-    configs = {}
-    for i, r in enumerate(s.robots, start=1):
-        role = r.role or f"rRobot-{i}"
-        configs[r.name] = RobotConfig(
-            start=r.start, goal=r.goal, radius=r.radius, v_max=r.v_max or s.v_max or 1.0,
-            omega_max=r.omega_max or s.omega_max or 2.0, goal_tolerance=s.expected.goal_tolerance,
-            wants=[role] if role in playable else [], spec=spec, map=world_map, map_file=where,
-            lockstep=lockstep, planner_resolution=resolution,
-            formation=formation_of(s, r.name))  # None outside a formation
-    return configs

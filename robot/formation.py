@@ -2,7 +2,7 @@
 
 Thesis §3.3, §5.4 (DESIGN.md §4, *Formation*). One :class:`FormationMember` per robot agent of a group
 (config ``group``, ``members``, ``rank``, ``leader``, ``shape``, ``side``, a :class:`FormationConfig`;
-:func:`formation_of` derives them from a scenario). Several groups share a world (Annex C): everything
+:func:`scenarios.robots.formation_of` derives them from a scenario). Several groups share a world (Annex C): everything
 is per group.
 
 **Slots.** The leader, at every perception but at most once every ``period`` s of sim time, computes
@@ -53,10 +53,9 @@ from world.models import FormationSlots, Name, Perception
 
 if TYPE_CHECKING:
     from agents.agent import Agent
-    from scenarios.model import ScenarioFile
 
 __all__ = ["FAR", "FormationConfig", "FormationMember", "Rounds", "SlotDistances",
-           "allocate_stable", "formation", "formation_config", "formation_of"]
+           "allocate_stable", "formation"]
 
 formation = Ontology("robotopia.formation")
 
@@ -333,24 +332,3 @@ class FormationConfig(BaseModel):
     hysteresis: float | None = Field(default=None, ge=0, description="[m]; None: half the side")
     stale_after: float = Field(default=1.0, gt=0, description="a round undecided this long is decided "
                                                               "with what is known [sim s]")
-
-
-def formation_of(scenario: ScenarioFile, robot: str) -> FormationConfig | None:
-    """The formation of ``robot`` in ``scenario`` (None outside a formation)."""
-    me = next((r for r in scenario.robots if r.name == robot), None)
-    if me is None or me.group is None:
-        return None
-    group = [r for r in scenario.robots if r.group == me.group]
-    leader = next((r.name for r in group if r.leader), None)
-    shape = scenario.formations.get(me.group)
-    if leader is None or shape is None:
-        return None
-    return FormationConfig(group=me.group, members=[r.name for r in group], rank=me.rank or 0, leader=leader,
-                           shape=shape.shape, side=shape.side)
-
-
-def formation_config(scenario: ScenarioFile, robot: str) -> dict[str, Any] | None:
-    """:func:`formation_of` as the :class:`FormationMember` arguments it sets (None outside a formation):
-    ``{"group", "members", "rank", "leader", "shape", "side"}`` (``members``: the whole group, file order)."""
-    config = formation_of(scenario, robot)
-    return None if config is None else config.model_dump(exclude_unset=True)

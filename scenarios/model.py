@@ -29,7 +29,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from control.geometry import point_segment_distance
-from world.models import Disc, Join, Name, Scenario, Trigger, Unexpected, Wall  # noqa: F401 (Trigger: re-exported)
+from world.models import (  # noqa: F401 (GoalPose, Pose, Trigger: re-exported)
+    Disc, GoalPose, Join, Name, Pose, Scenario, Trigger, Unexpected, Wall,
+)
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -37,22 +39,6 @@ ScenarioMode = Literal["centralised", "distributed", "prp", "formation", "hetero
 #: Scenario modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
 FORMATION_MODES: frozenset[str] = frozenset({"formation", "heterogeneous"})
 Speed = Annotated[float, Field(gt=0)]
-
-
-class Pose(BaseModel):
-    model_config = _STRICT
-    x: float
-    y: float
-    theta: float = 0.0
-
-
-class GoalPose(BaseModel):
-    """Where a robot must arrive; ``theta`` ``None`` when any heading will do."""
-
-    model_config = _STRICT
-    x: float
-    y: float
-    theta: float | None = None
 
 
 class Robot(BaseModel):

@@ -53,7 +53,8 @@ from agents import new_id
 from agents.commands import standalone
 from agents.processes import ProcessGroup, free_port, runs_dir
 from agents.protocols import ProtocolError
-from robot.config import RobotConfig, robot_configs, robot_map
+from robot.config import RobotConfig
+from scenarios.robots import robot_configs, robot_map
 from scenarios.metrics import Metrics
 from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
 from scenarios.report import measured

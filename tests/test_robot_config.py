@@ -15,7 +15,8 @@ from agents import keys
 from agents.acl import BusError
 from institution.spec.model import OrganisationSpec
 from robot import RobotAgent
-from robot.config import ConfigError, RobotConfig, RobotMap, robot_configs, robot_map
+from robot.config import ConfigError, RobotConfig, RobotMap
+from scenarios.robots import robot_configs, robot_map
 from robot.formation import FormationConfig
 from scenarios import Entry, load
 from scenarios.model import Wall

@@ -10,7 +10,8 @@ import pytest
 
 from agents import Agent
 from robot.follower import FollowerDriver
-from robot.formation import FormationMember, Rounds, SlotDistances, allocate_stable, formation_config
+from robot.formation import FormationMember, Rounds, SlotDistances, allocate_stable
+from scenarios.robots import formation_config
 from robot.reactive import ReactiveDriver
 from control.formation import slots as make_slots
 from scenarios import load

@@ -22,6 +22,24 @@ Name = Annotated[str, Field(pattern=NAME_PATTERN)]
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+class Pose(BaseModel):
+    """A robot's pose [m, rad] (where a scenario starts it)."""
+
+    model_config = _STRICT
+    x: float
+    y: float
+    theta: float = 0.0
+
+
+class GoalPose(BaseModel):
+    """Where a robot must arrive [m, rad]; ``theta`` ``None`` when any heading will do."""
+
+    model_config = _STRICT
+    x: float
+    y: float
+    theta: float | None = None
+
+
 class ObstacleAdd(BaseModel):
     """``world/obstacles/add``: a disc obstacle, moving at constant velocity ``(vx, vy)``; an existing id is replaced."""
 
