@@ -216,7 +216,7 @@ def _conflict(
 
 
 def _time_grid(t_end: float, dt: float) -> NDArray[np.float64]:
-    return np.arange(max(2, int(np.ceil(t_end / dt)) + 1)) * dt
+    return np.arange(max(2, int(np.ceil(t_end / dt)) + 1), dtype=np.float64) * dt
 
 
 def detect_conflicts(
@@ -333,7 +333,8 @@ def _grant(
     if choice is None:
         return Grant(robot, "refused", 0.0, 0.0, req.trajectory(0.0, 0.0), tuple(at_full)), at_full
     speed, delay = choice
-    status = "delayed" if delay > 0 else ("granted" if speed >= v_max else "slowed")
+    status: Literal["granted", "slowed", "delayed", "refused"] = (
+        "delayed" if delay > 0 else ("granted" if speed >= v_max else "slowed"))
     return Grant(robot, status, speed, delay, req.trajectory(speed, delay), tuple(at_full)), at_full
 
 
@@ -484,12 +485,8 @@ class _Request:
         self, tr: Trajectory
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Times ``(T,)``, the new robot's positions ``(T, 2)``, its distances to the near granted ones ``(G, T)``."""
-        times = (
-            np.arange(
-                max(self.k_granted, int(np.ceil(float(tr.t[-1]) / self.step)) + 1)
-            )
-            * self.step
-        )
+        times = np.arange(max(self.k_granted, int(np.ceil(float(tr.t[-1]) / self.step)) + 1),
+                          dtype=np.float64) * self.step
         Pn = positions([tr], times)[0]
         held = np.concatenate(
             [self.Pg, np.repeat(self.Pg[:, -1:], len(times) - self.k_granted, axis=1)],

@@ -64,7 +64,8 @@ class OccupancyGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.free.shape  # type: ignore[return-value]
+        rows, cols = self.free.shape
+        return rows, cols
 
     def centres(self, cells: NDArray[np.int64]) -> Array:
         """World coordinates of cell centres ``cells (..., 2)`` as ``(i, j)``."""

@@ -139,7 +139,8 @@ def merge_overlapping(
         reach = nxt
     labels = np.argmax(reach, axis=1)  # smallest member index labels a cluster
     pts = np.zeros((0, 2)) if keep_outside is None else np.asarray(keep_outside, dtype=float).reshape(-1, 2)
-    out_c, out_r = [], []
+    out_c: list[np.ndarray] = []
+    out_r: list[float] = []
     for lab in np.unique(labels):
         idx = np.flatnonzero(labels == lab)
         centre = c[idx].mean(axis=0)

@@ -450,7 +450,7 @@ def plan_navigation_function(
             "no free grid cell can be joined to the start (refine the resolution)",
         )
     stop = [(int(i), int(j)) for i, j in start_cells]
-    D = navigation_function(pb.grid, gcell, cost, stop_at=stop)  # type: ignore[arg-type]
+    D = navigation_function(pb.grid, gcell, cost, stop_at=stop)
     total = D[start_cells[:, 0], start_cells[:, 1]] + start_d
     k = int(np.argmin(total))
     if not np.isfinite(total[k]):

@@ -53,16 +53,17 @@ def admissible_speed(pose: ArrayLike, v: float, *, radius: float, horizon: float
     e = np.array([np.cos(theta), np.sin(theta)]) * np.sign(v)
     s = abs(v) * horizon * np.arange(steps, -1, -1) / steps  # candidate displacements, largest first
     admissible = np.ones(steps + 1, dtype=bool)
-    if discs is not None and len(discs):
-        d = np.asarray(discs, dtype=float).reshape(-1, 3)
+    d = np.zeros((0, 3)) if discs is None else np.asarray(discs, dtype=float).reshape(-1, 3)
+    if len(d):
         u = np.zeros((len(d), 2)) if disc_velocities is None else np.asarray(disc_velocities, float).reshape(-1, 2)
         need = np.broadcast_to(np.asarray(min_gap if disc_gaps is None else disc_gaps, float), (len(d),))
         c = d[:, :2] + u * horizon
         moved = p[None, None, :] + s[:, None, None] * e[None, None, :] - c[None, :, :]  # (k, n, 2)
         g = np.hypot(moved[..., 0], moved[..., 1]) - d[None, :, 2] - radius
         admissible &= np.all((g >= need[None, :]) | (g >= g[-1][None, :]), axis=1)  # g[-1]: s = 0
-    if walls is not None and len(walls):
-        q = np.asarray(walls, dtype=float).reshape(-1, 2) - p[None, :]
+    nearest = np.zeros((0, 2)) if walls is None else np.asarray(walls, dtype=float).reshape(-1, 2)
+    if len(nearest):
+        q = nearest - p[None, :]
         distance = np.hypot(q[:, 0], q[:, 1])
         n = q / np.maximum(distance, 1e-9)[:, None]
         g = distance[None, :] - s[:, None] * (n @ e)[None, :] - radius

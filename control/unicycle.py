@@ -79,13 +79,13 @@ def clip_inputs(
 
     A bound of ``None`` leaves the corresponding input unclipped.
     """
-    v = np.asarray(v, dtype=float)
-    omega = np.asarray(omega, dtype=float)
+    v_out = np.asarray(v, dtype=np.float64)
+    omega_out = np.asarray(omega, dtype=np.float64)
     if v_max is not None:
-        v = np.clip(v, -v_max, v_max)
+        v_out = np.clip(v_out, -v_max, v_max)
     if omega_max is not None:
-        omega = np.clip(omega, -omega_max, omega_max)
-    return v, omega
+        omega_out = np.clip(omega_out, -omega_max, omega_max)
+    return v_out, omega_out
 
 
 def _sinc(u: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -94,7 +94,7 @@ def _loop_position(waypoints: FloatArray, s: float) -> tuple[float, float, float
         return float(waypoints[0, 0]), float(waypoints[0, 1]), 0.0, 0.0
     s = s % total
     cumulative = np.concatenate(([0.0], np.cumsum(lengths)))
-    k = int(min(np.searchsorted(cumulative, s, side="right") - 1, len(lengths) - 1))
+    k = min(int(np.searchsorted(cumulative, s, side="right")) - 1, len(lengths) - 1)
     direction = (ends[k] - waypoints[k]) / max(lengths[k], 1e-12)
     point = waypoints[k] + direction * (s - cumulative[k])
     return float(point[0]), float(point[1]), float(direction[0]), float(direction[1])
@@ -430,12 +430,12 @@ class World:
         seen = np.flatnonzero(distance <= self.sensor_range)
         observer, other, distance = observer.take(seen), other.take(seen), distance.take(seen)
         order = _by_observer(observer, distance)
-        robots = (observer.take(order), other.take(order), distance.take(order))
-
-        discs = self._sense_discs(grid, h)
-        walls = self._sense_walls(grid, h)
-        return Sensing(*robots, _offsets(robots[0], n), *discs, _offsets(discs[0], n),
-                       *walls, _offsets(walls[0], n))
+        robot_observer = observer.take(order)
+        disc_observer, disc_index, disc_distance = self._sense_discs(grid, h)
+        wall_observer, wall_index, wall_distance, wall_point = self._sense_walls(grid, h)
+        return Sensing(robot_observer, other.take(order), distance.take(order), _offsets(robot_observer, n),
+                       disc_observer, disc_index, disc_distance, _offsets(disc_observer, n),
+                       wall_observer, wall_index, wall_distance, wall_point, _offsets(wall_observer, n))
 
     def _sense_discs(self, grid: _Grid, h: float) -> tuple[IntArray, IntArray, FloatArray]:
         ids, rows = self.disc_arrays()

@@ -16,6 +16,8 @@ something a robot could have avoided); ``t`` is when it did appear.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import math
 from collections.abc import Iterable, Mapping
 
@@ -36,7 +38,7 @@ class UnexpectedSchedule:
         """The obstacles that appear now (each is returned once, ever), with their record."""
         now: list[tuple[Unexpected, Appeared]] = []
         for u in list(self.pending):
-            cause = None
+            cause: Literal["appear_at", "trigger"] | None = None
             if u.appear_at is not None and t >= u.appear_at - 1e-9:  # t accumulates dt: 2.9999999 is 3
                 cause = "appear_at"
             elif u.trigger is not None and (p := positions.get(u.trigger.robot)) is not None and \
