@@ -81,7 +81,8 @@ def main() -> int:
     print("|---|---:|---:|---:|")
     for name, figures in result.items():
         if figures:
-            print(f"| {name} | {figures['rtt_median_us']:.0f} | {figures['rtt_p99_us']:.0f} | {figures['msgs_per_s']:.0f} |")
+            print(f"| {name} | {figures['rtt_median_us']:.0f} | {figures['rtt_p99_us']:.0f} "
+                  f"| {figures['msgs_per_s']:.0f} |")
     ours, mango = result["robotopia"], result.get("mango")
     if ours and mango:
         print(f"robotopia / mango: RTT {ours['rtt_median_us'] / mango['rtt_median_us']:.2f}x "

@@ -71,7 +71,8 @@ def u_trap(rng: np.random.Generator, size: float) -> Map:
 def maze(
     rng: np.random.Generator, size: float, cell: float = 2.0, thickness: float = 0.1
 ) -> Map:
-    """A perfect maze of ``cell``-metre corridors (randomised depth-first carving), start and goal at opposite corners."""
+    """A perfect maze of ``cell``-metre corridors (randomised depth-first carving), start and goal at opposite
+    corners."""
     n = max(2, int(size // cell))
     # open_[i, j, d]: the wall of cell (i, j) towards d = 0 east, 1 north is removed.
     open_e = np.zeros((n, n), dtype=bool)

@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         tb, ab = serve(paths, _Exact)
         tf, af = serve(paths, conflicts._FastRequest)
         if ab != af:
-            print(f"round {r}: the two tests disagree: {[(i, x, y) for i, (x, y) in enumerate(zip(ab, af)) if x != y][:3]}")
+            disagreements = [(i, x, y) for i, (x, y) in enumerate(zip(ab, af)) if x != y]
+            print(f"round {r}: the two tests disagree: {disagreements[:3]}")
             return 1
         base_med.append(statistics.median(tb)), fast_med.append(statistics.median(tf))
         base_tot.append(sum(tb)), fast_tot.append(sum(tf))

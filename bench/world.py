@@ -84,7 +84,8 @@ class NaiveTick:
         self.discs[:, :2] += self.disc_v * dt
         xy = self.pose[:, :2]
         # Nearest obstacle: every robot against every disc, then every wall.
-        d = np.hypot(xy[:, None, 0] - self.discs[None, :, 0], xy[:, None, 1] - self.discs[None, :, 1]) - self.discs[None, :, 2]
+        d = (np.hypot(xy[:, None, 0] - self.discs[None, :, 0], xy[:, None, 1] - self.discs[None, :, 1])
+             - self.discs[None, :, 2])
         nearest = d.min(axis=1) if d.shape[1] else np.full(len(xy), np.inf)
         if len(self.walls):
             a, ab = self.walls[None, :, :2], self.walls[None, :, 2:] - self.walls[None, :, :2]
@@ -124,7 +125,8 @@ def run_case(robots: int, steps: int, dt: float, baseline: bool = True) -> dict[
 
 
 def suite() -> None:
-    print("| robots | steps/s | naive baseline steps/s | ratio | real-time factor at 10 ms | real-time factor at 50 ms |")
+    print("| robots | steps/s | naive baseline steps/s | ratio | real-time factor at 10 ms "
+          "| real-time factor at 50 ms |")
     print("|---:|---:|---:|---:|---:|---:|")
     for robots, steps in SUITE:
         fast = run_case(robots, steps, 0.01)
@@ -133,8 +135,8 @@ def suite() -> None:
         rate = max(fast["steps_per_s"], slow["steps_per_s"])
         base = max(fast["baseline_steps_per_s"], slow["baseline_steps_per_s"])
         base_text = f"{base:,.1f}" if base < 100 else f"{base:,.0f}"
-        print(f"| {robots:,} | {rate:,.0f} | {base_text} | {rate / base:,.2f} | {rate * 0.01:,.1f} | {rate * 0.05:,.1f} |",
-              flush=True)
+        print(f"| {robots:,} | {rate:,.0f} | {base_text} | {rate / base:,.2f} | {rate * 0.01:,.1f} "
+              f"| {rate * 0.05:,.1f} |", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -153,8 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"world.step: {args.robots:,} robots, {args.steps} steps, dt {args.dt} s", flush=True)
     result = run_case(args.robots, args.steps, args.dt, baseline=not args.no_baseline)
     if "ratio" in result:
-        print(f"ours {result['steps_per_s']:,.1f} steps/s, naive baseline {result['baseline_steps_per_s']:,.1f} steps/s, "
-              f"ratio {result['ratio']:.2f}", flush=True)
+        print(f"ours {result['steps_per_s']:,.1f} steps/s, "
+              f"naive baseline {result['baseline_steps_per_s']:,.1f} steps/s, ratio {result['ratio']:.2f}", flush=True)
     print(json.dumps(result))
     return 0
 

@@ -84,7 +84,8 @@ def potential(
     """Total potential ``U = U_att + sum U_rep`` at positions ``[..., 2]``."""
     p = np.asarray(p, dtype=float)
     u_att = 0.5 * params.k_att * np.sum((p - np.asarray(goal, dtype=float)) ** 2, axis=-1)
-    _, _, rho = _clearance(p, np.asarray(centres, dtype=float).reshape(-1, 2), np.asarray(radii, dtype=float).reshape(-1))
+    c = np.asarray(centres, dtype=float).reshape(-1, 2)
+    _, _, rho = _clearance(p, c, np.asarray(radii, dtype=float).reshape(-1))
     u_rep = np.where(rho <= params.rho_0, 0.5 * params.eta * (1.0 / rho - 1.0 / params.rho_0) ** 2, 0.0)
     return u_att + np.sum(u_rep, axis=-1)
 

@@ -34,12 +34,12 @@ def main() -> int:
     config.insert_json5("scouting/multicast/enabled", "false")
     session = zenoh.open(config)
     prefix = f"robotopia/{args.run_id}"
-    replies: "queue.Queue[bytes]" = queue.Queue()
+    replies: queue.Queue[bytes] = queue.Queue()
+    # Our inbox, then our presence: once others see us, our inbox is known to the bus.
+    inbox = session.declare_subscriber(f"{prefix}/acl/{args.name}",
+                                       lambda sample: replies.put(sample.payload.to_bytes()))
+    presence = session.liveliness().declare_token(f"{prefix}/presence/{args.name}")
     try:
-        # Our inbox, then our presence: once others see us, our inbox is known to the bus.
-        inbox = session.declare_subscriber(f"{prefix}/acl/{args.name}",
-                                           lambda sample: replies.put(sample.payload.to_bytes()))
-        presence = session.liveliness().declare_token(f"{prefix}/presence/{args.name}")
         # Wait (bounded) until the agent is alive.
         deadline = time.monotonic() + args.timeout
         while time.monotonic() < deadline:
@@ -68,7 +68,9 @@ def main() -> int:
         print(f"no reply from {args.agent!r} within {args.timeout} s", file=sys.stderr)
         return 1
     finally:
-        session.close()  # also withdraws our inbox and presence token
+        presence.undeclare()  # gone from the run first, then deaf
+        inbox.undeclare()
+        session.close()
 
 
 if __name__ == "__main__":

@@ -265,8 +265,9 @@ class _Institute(OneShotBehaviour):
         await sup.advance("loading")
         spec = sup.spec
         await asyncio.gather(
-            request(sup, "role-manager", LoadStructural(spec=spec.structural,
-                                                        compatibility=sup.config.get("compatibility")), timeout=timeout),
+            request(sup, "role-manager",
+                    LoadStructural(spec=spec.structural, compatibility=sup.config.get("compatibility")),
+                    timeout=timeout),
             request(sup, "context-manager", LoadContextual(spec=spec.contextual), timeout=timeout),
             request(sup, "goal-manager", LoadFunctional(spec=spec.functional), timeout=timeout),
         )

@@ -223,8 +223,8 @@ class RobotAgent(OrgMember):
             try:
                 await asyncio.wait_for(self._missions_changed.wait(), deadline - asyncio.get_running_loop().time())
             except TimeoutError:
-                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.navigation_mode, self.mode_timeout,
-                                 choice.transition, sorted(self.missions))
+                self.log.warning("not in mode %s %.0f s after %s (missions %s)", choice.navigation_mode,
+                                 self.mode_timeout, choice.transition, sorted(self.missions))
                 break
         return True
 

@@ -48,7 +48,8 @@ def navigation_mode_of(missions: set[str], leader: bool = False) -> str:
         if mode in modes:
             return mode
     return "stop"
-THESIS_NAMES = {"arrived": ("arrived", "leaderArrived"), "blocked": ("aON", "obstacle"), "cleared": ("oAN", "replanned")}
+THESIS_NAMES = {"arrived": ("arrived", "leaderArrived"), "blocked": ("aON", "obstacle"),
+                "cleared": ("oAN", "replanned")}
 
 
 @dataclass(frozen=True)

@@ -276,7 +276,8 @@ class Metrics:
             return
         self.controllers[robot] = controller
         x, y = self.last.get(robot, (math.nan, math.nan))
-        self.switches[robot].append({"t": round(self.t, 6), "mode": controller, "x": None if math.isnan(x) else round(x, 4),
+        self.switches[robot].append({"t": round(self.t, 6), "mode": controller,
+                                     "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 
     def _gaps(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
@@ -337,7 +338,8 @@ class Metrics:
         parts = []
         for name in self.radius:
             goal, last = self.goal[name], self.last.get(name)
-            distance = "-" if goal is None or last is None else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m"
+            distance = ("-" if goal is None or last is None
+                        else f"{math.hypot(last[0] - goal.x, last[1] - goal.y):.1f} m")
             state = "arrived" if self.reached_at[name] is not None else self.controllers.get(name, "waiting")
             parts.append(f"{name} {state} {distance}")
         return f"t={self.t:6.1f} s  " + " | ".join(parts)

@@ -5,7 +5,8 @@ the institution's part, from the Supervisor's :class:`~institution.ontology.Inst
 
 Institution, top level (:func:`institution_fields`): ``institution`` (the Supervisor's report as it is, or
 ``None``), ``transitions`` (the context transition log: ``[{"time", "sim_time", "scene", "from", "to",
-"transition"}]``; ``time`` on the ContextManager's clock, ``sim_time`` the requester's simulated time), ``distribution`` (``[{"agent", "role", "group"}]``), ``obligations`` (the
+"transition"}]``; ``time`` on the ContextManager's clock, ``sim_time`` the requester's simulated time),
+``distribution`` (``[{"agent", "role", "group"}]``), ``obligations`` (the
 obligations sent), ``violations`` and ``departures``. Per robot (:func:`robot_fields`): ``replans``
 (its authorisations with ``replan`` true) and ``granted_speeds`` (the ``speed`` of each of its
 authorisations, in order).

@@ -82,7 +82,8 @@ def formation_of(scenario: ScenarioFile, robot: str) -> FormationConfig | None:
 
 
 def formation_config(scenario: ScenarioFile, robot: str) -> dict[str, Any] | None:
-    """:func:`formation_of` as the :class:`~robot.formation.FormationMember` arguments it sets (None outside a formation):
+    """:func:`formation_of` as the :class:`~robot.formation.FormationMember` arguments it sets (None outside a
+    formation):
     ``{"group", "members", "rank", "leader", "shape", "side"}`` (``members``: the whole group, file order)."""
     config = formation_of(scenario, robot)
     return None if config is None else config.model_dump(exclude_unset=True)

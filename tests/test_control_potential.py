@@ -2,7 +2,9 @@
 
 import numpy as np
 
-from control.potential import PotentialParams, attractive_force, field_command, potential, pursuit_command, repulsive_force
+from control.potential import (
+    PotentialParams, attractive_force, field_command, potential, pursuit_command, repulsive_force,
+)
 from control.unicycle import UnicycleLimits, step
 
 LIM = UnicycleLimits(v_max=1.0, omega_max=3.0)
@@ -16,7 +18,11 @@ def test_force_is_minus_gradient_of_potential():
     p = p[np.all(np.linalg.norm(p[:, None] - centres, axis=-1) - radii > 0.2, axis=1)]
     f = attractive_force(p, goal, prm.k_att) + repulsive_force(p, centres, radii, prm.eta, prm.rho_0)
     h = 1e-6
-    grad = np.stack([(potential(p + h * e, goal, centres, radii, prm) - potential(p - h * e, goal, centres, radii, prm)) / (2 * h)
+
+    def u(q):
+        return potential(q, goal, centres, radii, prm)
+
+    grad = np.stack([(u(p + h * e) - u(p - h * e)) / (2 * h)
                      for e in np.eye(2)], -1)
     assert np.allclose(f, -grad, atol=1e-4)
     assert np.all(repulsive_force(np.array([[9.0, 9.0]]), centres, radii, prm.eta, prm.rho_0) == 0.0)

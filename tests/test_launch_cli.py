@@ -65,7 +65,8 @@ def test_roles_prints_the_distribution_as_json_and_explains_infeasibility():
     assert short.returncode == 2 and "at least 4 agents" in short.stderr
 
 
-@pytest.mark.parametrize("spec, agents", [("jacamo_house-building_house-os.xml", 2), ("jacamo_writing-paper_wp-os.xml", 1),
+@pytest.mark.parametrize("spec, agents", [("jacamo_house-building_house-os.xml", 2),
+                                          ("jacamo_writing-paper_wp-os.xml", 1),
                                           ("moise_specifications_mining-robots-OS.xml", 4),
                                           ("moise_tutorial_jojOS.xml", 12)])
 def test_roles_instantiates_the_moise_examples(spec, agents):

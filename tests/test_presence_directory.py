@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 
 from agents import Agent, PresenceEvent
 

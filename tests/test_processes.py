@@ -118,7 +118,8 @@ async def test_bad_payload_to_a_process_is_reported_and_it_keeps_answering(proce
     try:
         processes.spawn_agent("ping", "agents.examples:PingAgent", run_id, agent_options(router))
         await me.presence.wait_for("ping", timeout=20)
-        router_bus.put(keys.inbox(run_id, "ping"), b'{"performative": "query-ref", "sender": "tester", "receivers": "ping"}')
+        router_bus.put(keys.inbox(run_id, "ping"),
+                       b'{"performative": "query-ref", "sender": "tester", "receivers": "ping"}')
         pong = await request(me, "ping", "ping", performative=Performative.QUERY_REF, timeout=10)
         assert pong.content == "pong"
         async with asyncio.timeout(10):

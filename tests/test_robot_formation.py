@@ -195,7 +195,7 @@ def test_a_triangle_follows_a_leader_that_turns_back_without_anyone_coming_too_c
     rounds = {n: Rounds(["a", "b"], hysteresis=0.75) for n in ("leader", "a", "b")}
     last = None
     changes = 0
-    for step in range(int(40 / DT)):
+    for _ in range(int(40 / DT)):
         seen = [_perceive(world, i) for i in range(3)]
         p = seen[0]
         if last is None or p.t - last[0] >= 0.2 - 1e-9:
@@ -322,7 +322,7 @@ async def test_two_formations_in_one_world_keep_to_themselves(bus, run_id):
                     key, m = await asyncio.wait_for(got.get(), 5)
                     assert key == wkeys.formation_slots(run_id, m.group)
                     seen[m.group] = m
-                await wait_until(lambda: all(m.formation.rounds.decided == t for m in east + west))
+                await wait_until(lambda t=t: all(m.formation.rounds.decided == t for m in east + west))
             assert seen["formationA"].leader == "lead-a" and seen["formationB"].leader == "lead-b"
             assert set(seen["formationA"].assignment) == {"a1", "a2"}
             assert set(seen["formationB"].assignment) == {"b1", "b2"}

@@ -45,7 +45,8 @@ def test_prp_spec_blocked_is_aON_cleared_is_oAN():
 def test_same_events_in_the_centralised_spec_are_obstacle_and_replanned():
     t = transitions("nav-centralised.xml")
     blocked = t.choose("blocked", {"NPlanningMode-1"}, {"rRobot-1"})
-    assert (blocked.transition, blocked.target, blocked.navigation_mode) == ("obstacle1", "ReplanningMode", "replanning")
+    assert (blocked.transition, blocked.target, blocked.navigation_mode) == \
+        ("obstacle1", "ReplanningMode", "replanning")
     cleared = t.choose("cleared", {"NReplanningMode-1"}, {"rRobot-1"})
     assert (cleared.transition, cleared.navigation_mode) == ("replanned1", "tracking")
 

@@ -9,7 +9,8 @@ import pytest
 
 from institution.roles.cli import main, parse_agents
 
-HOUSE_XML = Path(__file__).resolve().parent.parent / "specs" / "examples" / "moise" / "jacamo_house-building_house-os.xml"
+MOISE = Path(__file__).resolve().parent.parent / "specs" / "examples" / "moise"
+HOUSE_XML = MOISE / "jacamo_house-building_house-os.xml"
 
 pytest.importorskip("institution.spec.loader")
 

@@ -12,7 +12,8 @@ from institution.roles.examples import group, house_group, house_optimum, houses
 from institution.roles.verify import violations
 
 READINGS = ["group", "global"]
-HOUSE_XML = Path(__file__).resolve().parent.parent / "specs" / "examples" / "moise" / "jacamo_house-building_house-os.xml"
+MOISE = Path(__file__).resolve().parent.parent / "specs" / "examples" / "moise"
+HOUSE_XML = MOISE / "jacamo_house-building_house-os.xml"
 
 
 def check(ss, a, reading):

@@ -65,7 +65,8 @@ def test_distributed_scenario_every_robot_arrives_without_collision(tmp_path):
     assert report["violations"] == [] and report["departures"] == []
     assert (out / "run.rrd").stat().st_size > 0
     assert (out / "world.json").exists() and (out / "organisation.xml").exists()
-    assert report["picture"] == str(out / "trajectories.png") and (out / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert report["picture"] == str(out / "trajectories.png")
+    assert (out / "trajectories.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def _seen(x: float, y: float, theta: float = 0.0, **things: list) -> Perception:

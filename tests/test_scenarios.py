@@ -170,7 +170,9 @@ def test_invalid_organisation_is_named(tmp_path: Path) -> None:
 
 
 def test_too_few_robots_for_the_roles(tmp_path: Path) -> None:
-    def two(d): d["robots"] = d["robots"][:2]; d["expected"]["transitions"].pop("robot-3")
+    def two(d):
+        d["robots"] = d["robots"][:2]
+        d["expected"]["transitions"].pop("robot-3")
     assert "robots: the roles of 'nav-prp.xml' cannot be played by these 2 robot(s)" in problems_of(
         broken(tmp_path, two))
 
@@ -184,14 +186,18 @@ def test_unexpected_obstacle_needs_one_cause_and_a_known_robot(tmp_path: Path) -
 
 
 def test_unknown_transition_and_robot_in_expected(tmp_path: Path) -> None:
-    def wrong(d): d["expected"]["transitions"]["robot-2"] = ["aON9"]; d["expected"]["reach_goal"] = ["robot-7"]
+    def wrong(d):
+        d["expected"]["transitions"]["robot-2"] = ["aON9"]
+        d["expected"]["reach_goal"] = ["robot-7"]
     text = problems_of(broken(tmp_path, wrong))
     assert "expected.transitions.robot-2[0]: 'nav-prp.xml' has no transition 'aON9'" in text
     assert "expected.reach_goal[0]: no robot 'robot-7'" in text
 
 
 def test_formation_needs_one_leader(tmp_path: Path) -> None:
-    def two_leaders(d): d["robots"][1]["leader"] = True; d["robots"][1]["goal"] = {"x": 27, "y": 11}
+    def two_leaders(d):
+        d["robots"][1]["leader"] = True
+        d["robots"][1]["goal"] = {"x": 27, "y": 11}
     text = problems_of(broken(tmp_path, two_leaders, "formation"))
     assert "group 'formation' has 2 leaders" in text
 

@@ -157,7 +157,8 @@ def test_goals_move_only_from_the_right_state():
 
 
 def test_parallel_with_min():
-    s = Scheme(id="p", root=Goal(id="any2", min=2, plan=Plan(operator="parallel", goals=[leaf("a"), leaf("b"), leaf("c")])))
+    plan = Plan(operator="parallel", goals=[leaf("a"), leaf("b"), leaf("c")])
+    s = Scheme(id="p", root=Goal(id="any2", min=2, plan=plan))
     run = SchemeRun(s)
     run.achieve("a")
     run.fail("b")

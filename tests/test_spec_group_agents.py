@@ -56,7 +56,7 @@ def test_min_above_max_is_reported_at_the_attribute(tmp_path: Path) -> None:
     text = document(' r:min-agents="5" r:max-agents="3"')
     spec, problems = validate(write(tmp_path, text))
     assert len(problems) == 1, problems
-    line = next(i for i, l in enumerate(text.splitlines(), 1) if 'id="team"' in l)
+    line = next(i for i, text_line in enumerate(text.splitlines(), 1) if 'id="team"' in text_line)
     col = text.splitlines()[line - 1].index("r:min-agents") + 1
     p = problems[0]
     assert (p.line, p.col) == (line, col)

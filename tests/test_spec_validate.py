@@ -98,7 +98,8 @@ CASES = {
         "roles", '<role id="rBoss"/>\n<role idx="rWorker"/>' + MARK,
         ["<role>: The attribute 'id' is required", "<role> attribute idx: The attribute 'idx' is not allowed"]),
     "moise schema: element out of place": (
-        "group", GROUP.replace("<links>", "<bogus/>" + MARK + "\n  <links>"), ["<bogus>: This element is not expected"]),
+        "group", GROUP.replace("<links>", "<bogus/>" + MARK + "\n  <links>"),
+        ["<bogus>: This element is not expected"]),
     "robotopia schema: bad boolean": (
         "scenes", SCENES.replace('initial="true"/>', 'initial="yes"/>' + MARK), ["'yes' is not a valid value"]),
     "robotopia schema: undeclared r: attribute": (
@@ -113,7 +114,8 @@ CASES = {
                                 + '\n    <role id="rBoss" min'),
         ["group 'team' names role 'rGhost', which is not defined"]),
     "undefined role in a link": (
-        "group", GROUP.replace('to="rWorker"', 'to="rNobody"') .replace('type="authority"/>', 'type="authority"/>' + MARK),
+        "group", GROUP.replace('to="rWorker"', 'to="rNobody"')
+                      .replace('type="authority"/>', 'type="authority"/>' + MARK),
         ["authority link names role 'rNobody'"]),
     "undefined parent role": (
         "roles", '<role id="rBoss"> <extends role="rChief"/> </role>' + MARK + '\n<role id="rWorker"/>',
@@ -160,7 +162,8 @@ CASES = {
         "scenes", SCENES + "\n" + SCENES.replace('<r:scene id="sWork">', '<r:scene id="sWork">' + MARK),
         ["duplicate scene 'sWork'"]),
     "duplicate context in a scene": (
-        "scenes", SCENES.replace('<r:context id="done"', '<r:context id="working"/>' + MARK + '\n  <r:context id="done"'),
+        "scenes",
+        SCENES.replace('<r:context id="done"', '<r:context id="working"/>' + MARK + '\n  <r:context id="done"'),
         ["duplicate context 'working' in scene 'sWork'"]),
     "duplicate transition in a scene": (
         "scenes", SCENES.replace("</r:scene>", '  <r:transition id="finish" from="working" to="done"/>' + MARK
@@ -174,7 +177,8 @@ CASES = {
         "scheme", SCHEME.replace('<mission id="mBoss" min="1" max="1">', '<mission id="mBoss" min="2" max="1">' + MARK),
         ["mission 'mBoss' has min 2 > max 1"]),
     "min > max of a sub-group": (
-        "group", GROUP.replace("</group-specification>", '<subgroups>\n  <group-specification id="crew" min="4" max="1"/>'
+        "group", GROUP.replace("</group-specification>",
+                               '<subgroups>\n  <group-specification id="crew" min="4" max="1"/>'
                                + MARK + '\n</subgroups>\n</group-specification>'),
         ["sub-group 'crew' of 'team' has min 4 > max 1"]),
     "min > max of a formation constraint": (

@@ -177,7 +177,8 @@ async def test_lockstep_one_step_per_round_and_a_departed_robot_is_not_waited_fo
     assert rows[-1][0].total_seconds() == 0.4
 
 
-async def test_the_world_puts_unexpected_obstacles_down_on_its_own_clock(processes, router, router_bus, run_id, tmp_path):
+async def test_the_world_puts_unexpected_obstacles_down_on_its_own_clock(processes, router, router_bus, run_id,
+                                                                          tmp_path):
     """A timed obstacle at its time, a triggered one at the very step its robot comes within (not some
     steps later, whatever the load), one due on a robot not at all while the robot is there; each
     announced on world/unexpected and world/obstacles/add, and in the perception of that same step."""

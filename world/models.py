@@ -41,7 +41,7 @@ class GoalPose(BaseModel):
 
 
 class ObstacleAdd(BaseModel):
-    """``world/obstacles/add``: a disc obstacle, moving at constant velocity ``(vx, vy)``; an existing id is replaced."""
+    """``world/obstacles/add``: a disc obstacle, moving at constant velocity ``(vx, vy)``; an existing id is replaced."""  # noqa: E501 - the schema's description, as documented
 
     model_config = _STRICT
     id: Name

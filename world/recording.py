@@ -6,7 +6,8 @@ costs a handful of log calls whatever N is. Each :class:`Recorder` has its own
 
 Entities:
 
-* ``world/robots``            Points2D: centres, body radii, labels ``name`` or ``name: controller``, colour by controller (what the robot publishes on ``world/mode``)
+* ``world/robots``            Points2D: centres, body radii, labels ``name`` or ``name: controller``, colour by
+                              controller (what the robot publishes on ``world/mode``)
 * ``world/robots/headings``   Arrows2D: heading of every robot (length = 2 x radius)
 * ``world/robots/safety``     Ellipses2D: safety discs (``safety_radius``)
 * ``world/obstacles/known``   Points2D: discs on the scenario's map (grey)

@@ -89,7 +89,7 @@ def queue_recv(q: asyncio.Queue):
     async def recv(timeout: float):
         try:
             return await asyncio.wait_for(q.get(), timeout)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             return None
 
     return recv

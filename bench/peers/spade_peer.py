@@ -117,7 +117,7 @@ async def parent(counts: dict, budget: float) -> dict:
             if behaviour.error is not None:
                 raise behaviour.error
             return behaviour.result
-    except (asyncio.TimeoutError, OSError) as e:
+    except (TimeoutError, OSError) as e:
         raise BenchError(f"SPADE setup or run failed: {e!r}") from e
     finally:
         if agent is not None:

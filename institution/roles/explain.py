@@ -30,7 +30,9 @@ class Explanation:
 
     def __str__(self) -> str:
         lines = self.reasons + [f"hint: {h}" for h in self.hints]
-        return lines[0] if len(lines) == 1 else "\n".join(["no role distribution exists:"] + [f"  - {x}" for x in lines])
+        if len(lines) == 1:
+            return lines[0]
+        return "\n".join(["no role distribution exists:"] + [f"  - {x}" for x in lines])
 
 
 class Infeasible(Exception):

@@ -325,8 +325,9 @@ class _Run:
                 need, chosen = incompatible_clique(q)
                 if need > b.hi:
                     ws = [u for w in chosen for u in q.vertices[w].members]
+                    slots = describe_slots([self.st.slots[u] for u in ws], [mins[u] for u in ws])
                     reasons.append(f"group '{b.group}' may have at most {b.hi} agent(s) but its roles need {need} "
-                                   f"pairwise-incompatible agents ({describe_slots([self.st.slots[u] for u in ws], [mins[u] for u in ws])})")
+                                   f"pairwise-incompatible agents ({slots})")
                     continue
             caps = [self.st.slots[u].max for u in b.slots]
             if None not in caps and sum(caps) < b.lo:
@@ -346,7 +347,8 @@ class _Run:
         order = {a: k for k, a in enumerate(self.pool.names)}
         agents = sorted(self.given, key=lambda a: (order.get(a, len(order)), _natural(a)))
         rows = [RoleAssignment(agent=a, role=self.st.slots[u].role, group=self.st.slots[u].group)
-                for a in agents for u in sorted(self.given[a], key=lambda u: (self.st.slots[u].group, self.st.slots[u].role))]
+                for a in agents
+                for u in sorted(self.given[a], key=lambda u: (self.st.slots[u].group, self.st.slots[u].role))]
         before = {(x.agent, x.role, x.group) for x in previous.assignment} if previous else set()
         now = {(x.agent, x.role, x.group) for x in rows}
         present = set(agents) | set(self.pool.names)

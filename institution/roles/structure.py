@@ -197,7 +197,8 @@ def instantiate(ss: StructuralSpec, instances: Mapping[str, int] | None = None) 
         for sub in spec.subgroups:
             card, gid = sub.cardinality, sub.group.id
             if card.max is not None and card.min > card.max:
-                out.problems.append(f"sub-group '{gid}' in group '{spec.id}': min {card.min} > max {card.max} instances")
+                out.problems.append(f"sub-group '{gid}' in group '{spec.id}': "
+                                    f"min {card.min} > max {card.max} instances")
             n = instances.get(gid, card.min)
             if not card.admits(n):
                 out.problems.append(f"{n} instance(s) of sub-group '{gid}' asked for, but group '{spec.id}' "

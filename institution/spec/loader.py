@@ -207,7 +207,8 @@ def read_document(path: str | Path) -> Document:
         # "mismatched") follows from it.
         first = next((e for e in parser.error_log if e.level >= etree.ErrorLevels.ERROR), None)
         line, col, message = (first.line, first.column, first.message) if first else (exc.lineno, None, exc.msg)
-        raise SpecError([Problem(file=path, line=line, col=col or None, message=f"XML syntax error: {message}")]) from exc
+        problem = Problem(file=path, line=line, col=col or None, message=f"XML syntax error: {message}")
+        raise SpecError([problem]) from exc
     encoding = (root.getroottree().docinfo.encoding or "utf-8").lower()
     text = data.decode("utf-8-sig" if encoding in ("utf-8", "utf8") else encoding, errors="replace")
     return Document(path, root, text)

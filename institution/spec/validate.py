@@ -70,7 +70,8 @@ ATTRIBUTE_HOSTS = {robotopia("context"): moise("norm"), robotopia("implementatio
                    robotopia("min-agents"): moise("group-specification"),
                    robotopia("max-agents"): moise("group-specification")}
 
-_SCHEMA_MESSAGE = re.compile(r"^Element '(?P<element>[^']+)'(?:, attribute '(?P<attribute>[^']+)')?: (?P<text>.*)$", re.S)
+_SCHEMA_MESSAGE = re.compile(
+    r"^Element '(?P<element>[^']+)'(?:, attribute '(?P<attribute>[^']+)')?: (?P<text>.*)$", re.S)
 
 
 def validate(path: str | Path) -> tuple[OrganisationSpec | None, list[Problem]]:
