@@ -10,28 +10,28 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-from pathlib import Path
 
-from agents.cli import add_zenoh_arguments, json_object, zenoh_options
+from agents.cli import (add_zenoh_arguments, agent_name, endpoint, json_object, log_level, run_id,
+                        zenoh_config_file, zenoh_options)
 from agents.runner import AgentSpec, load_class, run, run_agents, run_router
-from agents.transport import DEFAULT_ROUTER
+from agents.transport import DEFAULT_ROUTER, BusUnavailable
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING ... (default INFO)")
+    parser.add_argument("--log-level", default="INFO", type=log_level, help="DEBUG, INFO, WARNING ... (default INFO)")
     commands = parser.add_subparsers(dest="command", required=True)
 
     run_cmd = commands.add_parser("run", help="run one agent in this process")
     run_cmd.add_argument("agent_class", metavar="module:AgentClass")
-    run_cmd.add_argument("--name", required=True)
-    run_cmd.add_argument("--run-id", required=True)
+    run_cmd.add_argument("--name", required=True, type=agent_name)
+    run_cmd.add_argument("--run-id", required=True, type=run_id)
     run_cmd.add_argument("--config", default="{}", metavar="JSON", help="the agent's configuration (a JSON object)")
     add_zenoh_arguments(run_cmd)
 
     container = commands.add_parser("container", help="run several agents in this process, on one session")
-    container.add_argument("--run-id", required=True)
+    container.add_argument("--run-id", required=True, type=run_id)
     container.add_argument("--agent", action="append", required=True, metavar="NAME=module:Class",
                            help="an agent to host (repeatable)")
     container.add_argument("--config", action="append", default=[], metavar="NAME=JSON",
@@ -39,14 +39,14 @@ def main(argv: list[str] | None = None) -> int:
     add_zenoh_arguments(container)
 
     router = commands.add_parser("router", help="run a zenoh router (how the processes of a run meet)")
-    router.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
+    router.add_argument("--listen", action="append", default=None, metavar="ENDPOINT", type=endpoint,
                         help=f"endpoint to listen on (default {DEFAULT_ROUTER})")
-    router.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+    router.add_argument("--connect", action="append", default=[], metavar="ENDPOINT", type=endpoint,
                         help="another router to join (multi-host runs)")
-    router.add_argument("--zenoh-config", type=Path, default=None, metavar="FILE")
+    router.add_argument("--zenoh-config", type=zenoh_config_file, default=None, metavar="FILE")
 
     args = parser.parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+    logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         if args.command == "router":
@@ -69,7 +69,13 @@ def main(argv: list[str] | None = None) -> int:
                 name, sep, cls = item.partition("=")
                 if not sep:
                     raise ValueError(f"--agent {item!r} must be NAME=module:Class")
+                try:
+                    agent_name(name)
+                except argparse.ArgumentTypeError as exc:
+                    raise ValueError(f"--agent {item!r}: {exc}") from None
                 specs.append(AgentSpec(name, cls, configs.pop(name, {})))
+            if len({spec.name for spec in specs}) != len(specs):
+                raise ValueError(f"--agent: agent names must be unique in a container, got {[s.name for s in specs]}")
             if configs:
                 raise ValueError(f"--config for unknown agents {sorted(configs)}")
         for spec in specs:
@@ -78,6 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BusUnavailable as exc:
+        what = "the router could not listen" if args.command == "router" else "could not join the bus"
+        print(f"error: {what}: {exc.reason}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
     return 0
 
 

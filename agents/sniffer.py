@@ -6,6 +6,9 @@ receiver, so it shows once per receiver (``a -> b`` then ``a -> c``), the way
 JADE's sniffer draws one arrow each. Once subscribed it holds a liveliness
 token at ``robotopia/<run>/sniffer/<id>``: a program that sees that token knows
 the sniffer will see what *it* sends next (other sessions may learn a moment later).
+
+It joins with :func:`agents.presence.observe`: it subscribes first, and says it is ready
+(``on_ready(agents present)``) only once its session sees every agent already in the run.
 """
 
 from __future__ import annotations
@@ -13,11 +16,13 @@ from __future__ import annotations
 import asyncio
 import json
 import sys
+from collections.abc import Callable
 from datetime import datetime
 from typing import TextIO
 
 from agents import keys
 from agents.acl import BusError, Message, new_id
+from agents.presence import observe
 from agents.transport import Bus, ZenohOptions
 from agents.wire import Rejected, decode
 
@@ -31,10 +36,15 @@ def format_message(message: Message, delivered_to: str, when: datetime) -> str:
 
 
 async def sniff(run_id: str, options: ZenohOptions, out: TextIO = sys.stdout, as_json: bool = False,
-                stop: asyncio.Event | None = None) -> None:
-    """Print the run's messages to ``out`` until ``stop`` is set (or forever)."""
+                stop: asyncio.Event | None = None, on_ready: Callable[[set[str]], None] | None = None,
+                timeout: float = 5.0) -> None:
+    """Print the run's messages to ``out`` until ``stop`` is set (or forever).
+
+    ``on_ready(names)`` is called once subscribed and the session sees every agent present (``names``);
+    joining raises :class:`~agents.transport.BusUnavailable` when nothing answers at the endpoints, and
+    ``TimeoutError`` when the present agents are not all seen within ``timeout`` seconds."""
     stop = stop or asyncio.Event()
-    bus = Bus.open(options)
+    subscribers: list = []
 
     def on_messages(batch: list[tuple[str, bytes]]) -> None:
         now = datetime.now()
@@ -63,9 +73,15 @@ async def sniff(run_id: str, options: ZenohOptions, out: TextIO = sys.stdout, as
                 f"{now:%H:%M:%S.%f}"[:-3] + f"  !! error: {text}")
             print(line, file=out, flush=True)
 
-    subscribers = [bus.subscribe(keys.all_inboxes(run_id), on_messages),
-                   bus.subscribe(keys.errors(run_id), on_errors)]
+    def prepare(bus: Bus) -> None:
+        subscribers.extend([bus.subscribe(keys.all_inboxes(run_id), on_messages),
+                            bus.subscribe(keys.errors(run_id), on_errors)])
+
+    keys.run_prefix(run_id)  # a bad run id is refused before joining
+    bus, present = await observe(options, run_id, timeout=timeout, prepare=prepare)
     token = bus.token(f"{keys.run_prefix(run_id)}/sniffer/{new_id()}")
+    if on_ready is not None:
+        on_ready(present)
     try:
         await stop.wait()
     finally:

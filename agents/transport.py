@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -25,6 +26,23 @@ DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 
 # A coalesced put is cut once it holds this many bytes, so one burst never becomes one giant sample.
 _BATCH_BYTES = 64 * 1024
+
+
+def zenoh_error_text(exc: BaseException) -> str:
+    """A Zenoh error as one line, without the Rust source location it carries."""
+    text = " ".join(str(exc).split())
+    return re.sub(r"\s+at /\S+\.rs:\d+\.?", "", text).strip()
+
+
+class BusUnavailable(ConnectionError):
+    """A Zenoh session could not be opened (e.g. in client mode, when nothing answers at the endpoints)."""
+
+    def __init__(self, options: ZenohOptions, reason: str):
+        self.options = options
+        self.reason = reason
+        where = ", ".join(options.connect) or (f"the endpoints of {options.config_file}" if options.config_file
+                                                else "no endpoint")
+        super().__init__(f"could not join the bus at {where}: {reason}")
 
 
 @dataclass(frozen=True)
@@ -100,7 +118,12 @@ class Bus:
     def open(cls, options: ZenohOptions | None = None) -> Bus:
         """Open a session; call from inside the running loop that will use it."""
         loop = asyncio.get_running_loop()
-        return cls(zenoh.open((options or ZenohOptions()).to_config()), loop)
+        options = options or ZenohOptions()
+        try:
+            session = zenoh.open(options.to_config())
+        except zenoh.ZError as exc:
+            raise BusUnavailable(options, zenoh_error_text(exc)) from None
+        return cls(session, loop)
 
     def close(self) -> None:
         self.flush()

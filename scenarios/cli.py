@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from agents.commands import standalone
 from scenarios.catalogue import SCENARIO_DIR, discover
@@ -34,7 +35,13 @@ def add_list_command(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    entries, errors = discover(args.dir)
+    directory = Path(args.dir)
+    if not directory.is_dir():
+        what = "is not a directory" if directory.exists() else "no such directory"
+        print(f"error: --dir {args.dir}: {what} (the scenarios are *.json files in a directory, "
+              f"default {SCENARIO_DIR})", file=sys.stderr)
+        return EXIT_INVALID
+    entries, errors = discover(directory)
     rows = [(e.name, e.scenario.mode, f"{len(e.scenario.robots)} robots", e.scenario.title) for e in entries]
     widths = [max((len(r[k]) for r in rows), default=0) for k in range(3)]
     for row in rows:

@@ -425,12 +425,17 @@ def add_run_command(subparsers: argparse._SubParsersAction) -> argparse.Argument
         "run", help="run a scenario end to end (router, world, institution, one process per robot)",
         description="Run a scenario (a name from 'list' or a file): every participant its own process. "
                     "Writes report.json, trajectories.png, run.rrd, processes.json and the logs to --out. "
-                    "Exit 0 when every robot reached its goal and every scene is final, 1 otherwise.")
+                    "Exit 0 when every robot reached its goal and every scene is final, 1 otherwise. "
+                    "stdout gets one JSON line (scenario, run_id, completed, sim_time_s, wall_time_s, report); "
+                    "progress, where the outputs are and the reason go to stderr.")
+    from agents.cli import endpoint, number, out_dir, run_id
+
     parser.add_argument("scenario", metavar="SCENARIO")
-    parser.add_argument("--out", default=None, metavar="DIR", help="output directory (default: runs/<run-id>)")
-    parser.add_argument("--run-id", default=None, metavar="ID")
+    parser.add_argument("--out", default=None, metavar="DIR", type=out_dir,
+                        help="output directory (default: runs/<run-id>)")
+    parser.add_argument("--run-id", default=None, metavar="ID", type=run_id)
     clock = parser.add_mutually_exclusive_group()
-    clock.add_argument("--realtime", type=float, default=None, metavar="FACTOR",
+    clock.add_argument("--realtime", type=number, default=None, metavar="FACTOR",
                        help="real-time clock, FACTOR simulated seconds per wall second")
     clock.add_argument("--lockstep", action="store_true",
                        help="the world steps once every robot answered (the default)")
@@ -439,9 +444,9 @@ def add_run_command(subparsers: argparse._SubParsersAction) -> argparse.Argument
                                                             "(instead of recording run.rrd)")
     sink.add_argument("--rerun", default=None, metavar="URL", help="the world streams to a running Rerun viewer "
                                                                   "(instead of recording run.rrd)")
-    parser.add_argument("--timeout", type=float, default=None, metavar="S",
+    parser.add_argument("--timeout", type=number, default=None, metavar="S",
                         help=f"wall seconds (default: the scenario's, else {DEFAULT_TIMEOUT_S:g})")
-    parser.add_argument("--listen", default=None, metavar="ENDPOINT",
+    parser.add_argument("--listen", default=None, metavar="ENDPOINT", type=endpoint,
                         help="the run's Zenoh entry point: the router listens there (default a free loopback port)")
     parser.set_defaults(func=cmd_run)
     return parser
@@ -453,6 +458,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.timeout is not None and not args.timeout > 0:
         raise ValueError(f"--timeout: must be positive, got {args.timeout}")
     say = lambda line: print(line, file=sys.stderr, flush=True)
+    if Path(args.scenario).is_dir():
+        say(f"error: {args.scenario}: is a directory; give a scenario name (robotopia list) or a scenario file")
+        return 2
     try:
         entry = load(args.scenario)
     except ScenarioError as exc:
@@ -469,9 +477,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     report = run_scenario(entry, out_dir=out, run_id=run_id, realtime=args.realtime, viewer=args.viewer,
                           rerun_url=args.rerun, timeout_s=args.timeout, listen=args.listen, on_progress=say,
                           on_listening=listening)
-    print(json.dumps({k: report.get(k) for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}))
-    print(f"report: {out / 'report.json'}  picture: {report.get('picture')}  recording: "
-          f"{report['recording'] or report['rerun']}")
+    # stdout carries only the machine-readable outcome; the human text is on stderr.
+    outcome = {k: report.get(k) for k in ("scenario", "run_id", "completed", "sim_time_s", "wall_time_s")}
+    print(json.dumps({**outcome, "report": str(out.resolve() / "report.json")}), flush=True)
+    say(f"report: {out / 'report.json'}  picture: {report.get('picture')}  recording: "
+        f"{report['recording'] or report['rerun']}")
     if report.get("interrupted"):
         say(f"run interrupted ({report['interrupted']}); every process it started is stopped")
         return 128 + signal.Signals[report["interrupted"]].value

@@ -47,3 +47,9 @@ def test_an_entry_point_already_in_use_ends_the_run_with_a_reason_naming_it(tmp_
     assert not report["completed"] and f"could not listen on {endpoint}" in report["reason"]
     assert report["endpoint"] == endpoint and f"could not listen on {endpoint}" in done.stderr
     assert set(json.loads((tmp_path / "run" / "processes.json").read_text())) == {"router"}  # nothing after it
+    # stdout is only the machine-readable outcome, one JSON line; the human text went to stderr
+    [line] = done.stdout.splitlines()
+    outcome = json.loads(line)
+    assert outcome["completed"] is False and outcome["run_id"] == report["run_id"]
+    assert outcome["report"] == str((tmp_path / "run" / "report.json").resolve())
+    assert "report: " in done.stderr and "outputs in" in done.stderr

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from agents import keys
+from agents.cli import positive
 from agents.commands import standalone
 from institution.roles.solver import DEFAULT_READING
 
@@ -18,11 +20,24 @@ def parse_agents(text: str | None) -> list[str] | int | None:
     if text is None:
         return None
     text = text.strip()
-    if text.isdigit():
-        return int(text)
+    try:
+        count = int(text)
+    except ValueError:
+        pass
+    else:
+        if count < 1:
+            raise argparse.ArgumentTypeError(f"a number of agents must be at least 1, got {count}")
+        return count
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
         raise argparse.ArgumentTypeError("--agents takes a number or comma-separated names")
+    for name in names:
+        try:
+            keys.check_name(name, "agent name")
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"agent names must be unique, got {sorted(n for n in set(names) if names.count(n) > 1)} more than once")
     return names
 
 
@@ -35,7 +50,7 @@ def add_roles_command(subparsers: argparse._SubParsersAction) -> argparse.Argume
     p.add_argument("--compatibility", choices=["group", "global"], default=DEFAULT_READING,
                    help="check role compatibility only within a group instance, or across all of an agent's "
                         f"roles (default: {DEFAULT_READING})")
-    p.add_argument("--time-limit", type=float, default=10.0, metavar="S", help="solver time limit in seconds")
+    p.add_argument("--time-limit", type=positive, default=10.0, metavar="S", help="solver time limit in seconds")
     p.set_defaults(func=run_roles)
     return p
 
@@ -43,9 +58,13 @@ def add_roles_command(subparsers: argparse._SubParsersAction) -> argparse.Argume
 def run_roles(args: argparse.Namespace) -> int:
     from institution.roles.explain import Infeasible
     from institution.roles.solver import solve
-    from institution.spec.loader import load_spec
+    from institution.spec.loader import SpecError, load_spec
 
-    spec = load_spec(args.spec)
+    try:
+        spec = load_spec(args.spec)
+    except SpecError as e:
+        print(f"error: {spec_problem(args.spec, e)}", file=sys.stderr)
+        return 2
     try:
         result = solve(spec.structural, args.agents, compatibility=args.compatibility, time_limit_s=args.time_limit)
     except Infeasible as e:
@@ -53,6 +72,18 @@ def run_roles(args: argparse.Namespace) -> int:
         return 2
     print(result.model_dump_json(indent=2))
     return 0
+
+
+def spec_problem(path: str, error: Exception) -> str:
+    """A :class:`~institution.spec.loader.SpecError` as one line: its first problem at ``file:line``, and how
+    to see the others."""
+    problems = getattr(error, "problems", None) or []
+    if not problems:
+        return f"{path}: {error}"
+    first = problems[0]
+    where = f"{first.file}:{first.line}" if first.line else first.file
+    more = f" (and {len(problems) - 1} more problem(s): robotopia validate {path} lists them)" if len(problems) > 1 else ""
+    return f"{where}: {first.message}{more}"
 
 
 def main(argv: list[str] | None = None) -> int:
