@@ -11,8 +11,16 @@ import argparse
 import logging
 import sys
 
-from agents.cli import (add_zenoh_arguments, agent_name, endpoint, json_object, log_level, run_id,
-                        zenoh_config_file, zenoh_options)
+from agents.cli import (
+    add_zenoh_arguments,
+    agent_name,
+    endpoint,
+    json_object,
+    log_level,
+    run_id,
+    zenoh_config_file,
+    zenoh_options,
+)
 from agents.runner import AgentSpec, load_class, run, run_agents, run_router
 from agents.transport import DEFAULT_ROUTER, BusUnavailable
 

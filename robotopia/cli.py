@@ -21,8 +21,15 @@ import time
 from pathlib import Path
 
 from agents import Agent, Bus, Performative, ZenohOptions, new_id
-from agents.cli import (add_zenoh_arguments, endpoint, number, out_dir, positive, run_id,
-                        zenoh_options)
+from agents.cli import (
+    add_zenoh_arguments,
+    endpoint,
+    number,
+    out_dir,
+    positive,
+    run_id,
+    zenoh_options,
+)
 from agents.presence import Presence, observe
 from agents.processes import ProcessGroup, free_port, runs_dir, zenoh_flags
 from agents.protocols import contract_net, request, subscribe
@@ -247,8 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from institution.roles.cli import add_roles_command
     from institution.spec.cli import add_validate_command
-    from scenarios.run import add_run_command
     from scenarios.cli import add_list_command
+    from scenarios.run import add_run_command
 
     add_validate_command(commands)
     add_roles_command(commands)

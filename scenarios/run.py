@@ -453,11 +453,14 @@ def add_run_command(subparsers: argparse._SubParsersAction) -> argparse.Argument
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    if args.realtime is not None and not args.realtime > 0:
-        raise ValueError(f"--realtime: the factor must be positive, got {args.realtime}")
-    if args.timeout is not None and not args.timeout > 0:
-        raise ValueError(f"--timeout: must be positive, got {args.timeout}")
     say = lambda line: print(line, file=sys.stderr, flush=True)
+    # Said here, not raised, so that `python -m scenarios.run` answers as `robotopia run` does.
+    if args.realtime is not None and not args.realtime > 0:
+        say(f"error: --realtime: the factor must be positive, got {args.realtime:g}")
+        return 2
+    if args.timeout is not None and not args.timeout > 0:
+        say(f"error: --timeout: must be positive, got {args.timeout:g}")
+        return 2
     if Path(args.scenario).is_dir():
         say(f"error: {args.scenario}: is a directory; give a scenario name (robotopia list) or a scenario file")
         return 2

@@ -25,7 +25,7 @@ TRIES = 5
 
 
 def robotopia(*argv: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "launch.py", *argv], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    return subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=60)
 
 
 async def start_container(processes, router: str, run_id: str, router_bus) -> None:
@@ -52,8 +52,8 @@ async def test_sniff_sees_every_agent_present_when_it_starts(processes, router, 
     await start_container(processes, router, run_id, router_bus)
     for attempt in range(3):
         name = f"sniff-{mode}-{attempt}"
-        processes.spawn(name, ["sh", "-c", f'exec "{sys.executable}" launch.py sniff --run-id {run_id} '
-                                           f'--connect {router} --mode {mode} 2>&1'], stdout_pipe=True)
+        command = f'exec "{sys.executable}" launch.py sniff --run-id {run_id} --connect {router} --mode {mode} 2>&1'
+        processes.spawn(name, ["sh", "-c", command], stdout_pipe=True)
         line = await asyncio.to_thread(processes.read_line, name, "agent(s) present", 30)
         assert f"{len(AGENTS)} agent(s) present ({', '.join(AGENTS)})" in line, line
         processes.kill(name)
@@ -74,8 +74,8 @@ async def test_inject_obstacle_finds_the_running_world_every_time(processes, rou
 
 @pytest.mark.process
 def test_demo_prints_its_results_on_stdout_and_what_it_sets_up_on_stderr(tmp_path):
-    done = subprocess.run([sys.executable, "launch.py", "demo", "--out", str(tmp_path / "demo")], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "launch.py", "demo", "--out", str(tmp_path / "demo")],
+                          check=False, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     out = done.stdout.splitlines()
     assert any("query-ref 'ping' -> inform 'pong'" in line for line in out), done.stdout

@@ -126,7 +126,7 @@ ROBOTOPIA = [
 def test_robotopia_refuses_bad_input_with_one_line_and_exit_2(argv, message, files, capsys, tmp_path,
                                                               monkeypatch):
     monkeypatch.chdir(tmp_path)  # nothing it might write lands in the checkout
-    code, out, err = call(robotopia_cli.main, [a.format(**files) for a in argv], capsys)
+    code, _out, err = call(robotopia_cli.main, [a.format(**files) for a in argv], capsys)
     assert code == 2, err
     assert message.format(**files) in error_line(err)
     assert not (tmp_path / "runs").exists()  # nothing was started
@@ -164,7 +164,7 @@ AGENTS = [
 
 @pytest.mark.parametrize("argv, message", AGENTS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_python_m_agents_refuses_bad_input_with_one_line_and_exit_2(argv, message, files, capsys):
-    code, out, err = call(agents_main.main, [a.format(**files) for a in argv], capsys)
+    code, _out, err = call(agents_main.main, [a.format(**files) for a in argv], capsys)
     assert code == 2, err
     assert message.format(**files) in error_line(err)
 
@@ -192,7 +192,7 @@ WORLD = [
 
 @pytest.mark.parametrize("argv, message", WORLD, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_python_m_world_refuses_bad_input_with_one_line_and_exit_2(argv, message, files, capsys):
-    code, out, err = call(world_main.main, [a.format(**files) for a in argv], capsys)
+    code, _out, err = call(world_main.main, [a.format(**files) for a in argv], capsys)
     assert code == 2, err
     assert message.format(**files) in error_line(err)
 
@@ -209,7 +209,7 @@ def nothing_listening() -> str:
 def test_nothing_at_the_endpoint_is_said_with_exit_1(command, mode):
     endpoint = nothing_listening()
     argv = [*command, "--run-id", "x", "--connect", endpoint, "--timeout", "2"] + (["--mode", mode] if mode else [])
-    done = subprocess.run([sys.executable, "launch.py", *argv], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    done = subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert done.returncode == 1 and done.stdout == ""
     line = error_line(done.stderr)
     assert line.startswith("error: no Zenoh router answered at " + endpoint), line
@@ -220,7 +220,7 @@ def test_the_default_endpoint_is_named_when_nothing_answers_there():
     with socket.socket() as s:  # is anything on Zenoh's usual port? then this test cannot say
         if s.connect_ex(("127.0.0.1", 7447)) == 0:
             pytest.skip("something listens on 127.0.0.1:7447")
-    done = subprocess.run([sys.executable, "launch.py", "agents", "--run-id", "x"], cwd=ROOT, capture_output=True,
+    done = subprocess.run([sys.executable, "launch.py", "agents", "--run-id", "x"], check=False, cwd=ROOT, capture_output=True,
                           text=True, timeout=30)
     assert done.returncode == 1 and "no Zenoh router answered at tcp/127.0.0.1:7447" in error_line(done.stderr)
 
@@ -231,10 +231,11 @@ def test_the_default_endpoint_is_named_when_nothing_answers_there():
     (["launch.py", "roles", str(ROOT / "specs")], "cannot read the file: Is a directory"),
     (["-m", "robotopia", "agents", "--run-id", "a/b"], "run id 'a/b' is not usable"),
     (["-m", "world", "--run-id", "a/b"], "run id 'a/b' is not usable"),
+    (["-m", "scenarios.run", "run", "distributed", "--realtime", "0"], "--realtime: the factor must be positive"),
     (["-m", "agents", "run", "agents.examples:PingAgent", "--name", "x", "--run-id", "r", "--connect", "nonsense"],
      "'nonsense' is not a Zenoh endpoint"),
 ], ids=lambda v: " ".join(v[:3]) if isinstance(v, list) else None)
 def test_as_a_user_runs_them_no_traceback(argv, message, tmp_path):
-    done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    done = subprocess.run([sys.executable, *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2, done.stderr
     assert message in error_line(done.stderr)
