@@ -42,6 +42,8 @@ def cmd_list(args: argparse.Namespace) -> int:
               f"default {SCENARIO_DIR})", file=sys.stderr)
         return EXIT_INVALID
     entries, errors = discover(directory)
+    if not entries and not errors:
+        print(f"{args.dir}: no scenario files (*.json) there", file=sys.stderr)
     rows = [(e.name, e.scenario.mode, f"{len(e.scenario.robots)} robots", e.scenario.title) for e in entries]
     widths = [max((len(r[k]) for r in rows), default=0) for k in range(3)]
     for row in rows:

@@ -239,3 +239,9 @@ def test_as_a_user_runs_them_no_traceback(argv, message, tmp_path):
     done = subprocess.run([sys.executable, *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2, done.stderr
     assert message in error_line(done.stderr)
+
+
+def test_list_of_an_empty_directory_says_so(tmp_path, capsys):
+    code, out, err = call(robotopia_cli.main, ["list", "--dir", str(tmp_path)], capsys)
+    assert code == 0 and out == ""
+    assert err == f"{tmp_path}: no scenario files (*.json) there\n"
