@@ -26,6 +26,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# ruff on the whole tree; mypy on the typed layers (control/, world/, agents/: see pyproject.toml).
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy
+
 # The quick loop while editing: the tests that start no process.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m 'not slow and not process'

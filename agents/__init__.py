@@ -6,8 +6,15 @@
 from agents.acl import BusError, Message, Performative, new_id
 from agents.agent import Agent, AgentNotRunning
 from agents.behaviours import (
-    Behaviour, CyclicBehaviour, FSMBehaviour, FSMError, OneShotBehaviour, ParallelBehaviour,
-    SequentialBehaviour, TickerBehaviour, WakerBehaviour,
+    Behaviour,
+    CyclicBehaviour,
+    FSMBehaviour,
+    FSMError,
+    OneShotBehaviour,
+    ParallelBehaviour,
+    SequentialBehaviour,
+    TickerBehaviour,
+    WakerBehaviour,
 )
 from agents.directory import Directory, DirectoryEvent, ServiceDescription
 from agents.ontology import ContentError, Ontology

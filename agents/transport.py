@@ -67,7 +67,7 @@ class ZenohOptions:
         if mode is not None:
             config.insert_json5("mode", json.dumps(mode))
         listen = self.listen
-        if listen is None and self.config_file is None:
+        if listen is None and self.config_file is None and mode is not None:  # no file: mode is set
             listen = {"peer": ("tcp/127.0.0.1:0",), "router": (DEFAULT_ROUTER,), "client": ()}[mode]
         if listen is not None:
             config.insert_json5("listen/endpoints", json.dumps(list(listen)))
@@ -241,9 +241,13 @@ class Bus:
             if reply.ok is not None:
                 replies.append((str(reply.ok.key_expr), reply.ok.payload.to_bytes()))
 
+        def finish() -> None:
+            if not done.done():
+                done.set_result(None)
+
         def on_done() -> None:
             try:
-                self._loop.call_soon_threadsafe(lambda: done.done() or done.set_result(None))
+                self._loop.call_soon_threadsafe(finish)
             except RuntimeError:
                 pass
 

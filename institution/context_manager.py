@@ -17,7 +17,13 @@ from agents import Agent, Message
 from agents.protocols import Refuse
 from institution.managers import Dispatch, Topic
 from institution.ontology import (
-    ContextChange, ContextsQuery, CurrentContexts, Loaded, LoadContextual, TransitionDone, TransitionRequest,
+    ContextChange,
+    ContextsQuery,
+    CurrentContexts,
+    LoadContextual,
+    Loaded,
+    TransitionDone,
+    TransitionRequest,
     institution,
 )
 from institution.scenes import Change, Contexts, IllegalTransition

@@ -14,7 +14,7 @@ from agents import Agent, Message, OneShotBehaviour
 from agents.protocols import Refuse
 from institution.goals import GoalImplementation, resolve
 from institution.managers import Dispatch, Topic
-from institution.ontology import GoalProgress, GoalReport, LoadFunctional, Loaded, institution
+from institution.ontology import GoalProgress, GoalReport, Loaded, LoadFunctional, institution
 from institution.plans import GoalState, PlanError, SchemeRun
 
 

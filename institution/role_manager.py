@@ -19,8 +19,17 @@ from agents.protocols import Refuse
 from institution.authority import may_order
 from institution.managers import Dispatch, Topic
 from institution.ontology import (
-    MEMBER_SERVICE, AuthorityAnswer, AuthorityQuery, Distribution, DistributionQuery, Loaded, LoadStructural,
-    RolePlayed, RolesAnswer, RolesQuery, institution,
+    MEMBER_SERVICE,
+    AuthorityAnswer,
+    AuthorityQuery,
+    Distribution,
+    DistributionQuery,
+    Loaded,
+    LoadStructural,
+    RolePlayed,
+    RolesAnswer,
+    RolesQuery,
+    institution,
 )
 from institution.preferences import relabel
 from institution.roles import Infeasible, solve

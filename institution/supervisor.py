@@ -49,9 +49,24 @@ from control.tracking import Trajectory
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
 from institution.ontology import (
-    MEMBER_SERVICE, Authorisation, ConflictZone, CurrentContexts, Departure, Distribution, InstitutionReport,
-    LoadContextual, LoadFunctional, LoadStructural, ObligationOrder, PathGrant, PathRequest, ReportQuery,
-    SentObligation, TransitionRequest, Violation, institution,
+    MEMBER_SERVICE,
+    Authorisation,
+    ConflictZone,
+    CurrentContexts,
+    Departure,
+    Distribution,
+    InstitutionReport,
+    LoadContextual,
+    LoadFunctional,
+    LoadStructural,
+    ObligationOrder,
+    PathGrant,
+    PathRequest,
+    ReportQuery,
+    SentObligation,
+    TransitionRequest,
+    Violation,
+    institution,
 )
 from institution.scenes import joins_due
 from institution.spec.validate import validate

@@ -70,14 +70,6 @@ import numpy as np
 
 from agents.behaviours import CyclicBehaviour, OneShotBehaviour
 from agents.protocols import ProtocolError, request
-from robot.config import ConfigError, RobotConfig
-from world.models import Command, Mode, PlannedPath
-from robot.follower import FollowerDriver
-from robot.formation import FormationMember
-from robot.guard import guarded_speed
-from robot.reactive import ReactiveDriver
-from robot.tracking import Map, TrackingDriver
-from robot.transitions import Transitions, navigation_mode_of
 from control.planning import NoPath
 from institution.member import OrgMember
 from institution.ontology import (
@@ -87,8 +79,15 @@ from institution.ontology import (
     TransitionRequest,
 )
 from institution.spec.loader import load_spec
+from robot.config import ConfigError, RobotConfig
+from robot.follower import FollowerDriver
+from robot.formation import FormationMember
+from robot.guard import guarded_speed
+from robot.reactive import ReactiveDriver
+from robot.tracking import Map, TrackingDriver
+from robot.transitions import Transitions, navigation_mode_of
 from world import keys as wkeys
-from world.models import Perception
+from world.models import Command, Mode, Perception, PlannedPath
 
 #: Simulated seconds before a failed plan or a refused / unanswered path request is tried again.
 RETRY_S = 2.0

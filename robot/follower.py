@@ -37,11 +37,11 @@ import math
 
 import numpy as np
 
-from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from control.limit_cycle import cycle_radius, hindering, limit_cycle_field, obstacle_frame
 from control.potential import pursuit_command
 from control.selection import Situation
 from control.unicycle import heading_control, wrap_angle
+from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from world.models import Perception
 
 __all__ = ["FollowerDriver"]

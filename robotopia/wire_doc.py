@@ -15,8 +15,8 @@ from pathlib import Path
 
 from agents.acl import BusError, Message, NotUnderstoodContent
 from agents.directory import ServiceDescription
-from robot.formation import SlotDistances
 from institution.ontology import PathGrant, PathRequest
+from robot.formation import SlotDistances
 from world.models import FormationSlots
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "wire.md"

@@ -30,7 +30,15 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from control.geometry import point_segment_distance
 from world.models import (  # noqa: F401 (GoalPose, Pose, Trigger: re-exported)
-    Disc, GoalPose, Join, Name, Pose, Scenario, Trigger, Unexpected, Wall,
+    Disc,
+    GoalPose,
+    Join,
+    Name,
+    Pose,
+    Scenario,
+    Trigger,
+    Unexpected,
+    Wall,
 )
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from institution.ontology import InstitutionReport
 from scenarios.metrics import Metrics
 from scenarios.observer import AclCounter
-from institution.ontology import InstitutionReport
 
 
 def measured(metrics: Metrics, acl: AclCounter,

@@ -53,15 +53,15 @@ from agents import new_id
 from agents.commands import standalone
 from agents.processes import ProcessGroup, free_port, runs_dir
 from agents.protocols import ProtocolError
-from robot.config import RobotConfig
-from scenarios.robots import robot_configs, robot_map
-from scenarios.metrics import Metrics
-from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
-from scenarios.report import measured
 from agents.transport import Bus, ZenohOptions
 from institution.ontology import InstitutionReport
+from robot.config import RobotConfig
 from scenarios import Entry, load
+from scenarios.metrics import Metrics
 from scenarios.model import ScenarioError
+from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
+from scenarios.report import measured
+from scenarios.robots import robot_configs, robot_map
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -233,7 +233,8 @@ class _Run:
         try:
             group.spawn_router(router)
         except (RuntimeError, TimeoutError) as exc:
-            raise RuntimeError(f"the router could not listen on {router} (the run's entry point, listen): {exc}") from None
+            raise RuntimeError(f"the router could not listen on {router} (the run's entry point, listen): "
+                               f"{exc}") from None
         finally:
             self._write_pids()
         if self.on_listening is not None:
@@ -318,8 +319,9 @@ class _Run:
                 return []
             if time.monotonic() >= self.deadline:
                 report["reason"] = f"wall timeout: {self.timeout_s} s passed (sim {metrics.t:.2f} s), missing: " \
-                                   f"{metrics.missing()}" + ("" if not metrics.all_arrived else
-                                                              "; every robot arrived but the organisation has not finished")
+                                   f"{metrics.missing()}" + (
+                                       "" if not metrics.all_arrived
+                                       else "; every robot arrived but the organisation has not finished")
                 return []
 
     async def _take_events(self, timeout: float) -> None:

@@ -12,6 +12,7 @@ import pytest
 from agents import Agent, Bus, ZenohOptions, new_id
 from agents.processes import ProcessGroup, free_port
 
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Every test that uses the ``processes`` fixture starts processes: mark it (``make test-fast`` skips those).
     Modules that start processes otherwise say so with ``pytestmark = pytest.mark.process``."""

@@ -8,10 +8,21 @@ import json
 import pytest
 
 from agents import (
-    Agent, BusError, CyclicBehaviour, FSMBehaviour, FSMError, Message, OneShotBehaviour,
-    ParallelBehaviour, Performative, SequentialBehaviour, Template, TickerBehaviour, WakerBehaviour,
+    Agent,
+    BusError,
+    CyclicBehaviour,
+    FSMBehaviour,
+    FSMError,
+    Message,
+    OneShotBehaviour,
+    ParallelBehaviour,
+    Performative,
+    SequentialBehaviour,
+    Template,
+    TickerBehaviour,
+    WakerBehaviour,
+    keys,
 )
-from agents import keys
 
 
 class Record(OneShotBehaviour):

@@ -25,7 +25,8 @@ TRIES = 5
 
 
 def robotopia(*argv: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=60)
+    return subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True,
+                          text=True, timeout=60)
 
 
 async def start_container(processes, router: str, run_id: str, router_bus) -> None:

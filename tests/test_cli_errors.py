@@ -93,9 +93,12 @@ ROBOTOPIA = [
     (["sniff", "--run-id", "a/b"], "run id 'a/b' is not usable"),
     (["sniff", "--run-id", "x", "--connect", "tcp/"], "is not a Zenoh endpoint"),
     (["inject-obstacle", "--run-id", "a/b", "--x", "1", "--y", "1", "--radius", "1"], "run id 'a/b' is not usable"),
-    (["inject-obstacle", "--run-id", "x", "--x", "nan", "--y", "1", "--radius", "1"], "argument --x: 'nan' is not a finite"),
-    (["inject-obstacle", "--run-id", "x", "--x", "one", "--y", "1", "--radius", "1"], "argument --x: 'one' is not a number"),
-    (["inject-obstacle", "--run-id", "x", "--x", "1", "--y", "1", "--radius", "-0.5"], "argument --radius: must be positive"),
+    (["inject-obstacle", "--run-id", "x", "--x", "nan", "--y", "1", "--radius", "1"],
+     "argument --x: 'nan' is not a finite"),
+    (["inject-obstacle", "--run-id", "x", "--x", "one", "--y", "1", "--radius", "1"],
+     "argument --x: 'one' is not a number"),
+    (["inject-obstacle", "--run-id", "x", "--x", "1", "--y", "1", "--radius", "-0.5"],
+     "argument --radius: must be positive"),
     (["inject-obstacle", "--run-id", "x", "--x", "1", "--y", "1", "--radius", "1", "--id", "a/b",
       "--connect", "tcp/127.0.0.1:9"], "--id"),
     # list
@@ -204,12 +207,14 @@ def nothing_listening() -> str:
 
 @pytest.mark.process  # a subprocess, so that a command that would wait forever is bounded (sniff did)
 @pytest.mark.parametrize("mode", [None, "client", "peer"])
-@pytest.mark.parametrize("command", [["agents"], ["sniff"], ["inject-obstacle", "--x", "1", "--y", "0", "--radius", "0.3"]],
+@pytest.mark.parametrize("command", [["agents"], ["sniff"],
+                                     ["inject-obstacle", "--x", "1", "--y", "0", "--radius", "0.3"]],
                          ids=lambda c: c[0])
 def test_nothing_at_the_endpoint_is_said_with_exit_1(command, mode):
     endpoint = nothing_listening()
     argv = [*command, "--run-id", "x", "--connect", endpoint, "--timeout", "2"] + (["--mode", mode] if mode else [])
-    done = subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True, text=True, timeout=30)
+    done = subprocess.run([sys.executable, "launch.py", *argv], check=False, cwd=ROOT, capture_output=True,
+                          text=True, timeout=30)
     assert done.returncode == 1 and done.stdout == ""
     line = error_line(done.stderr)
     assert line.startswith("error: no Zenoh router answered at " + endpoint), line
@@ -220,8 +225,8 @@ def test_the_default_endpoint_is_named_when_nothing_answers_there():
     with socket.socket() as s:  # is anything on Zenoh's usual port? then this test cannot say
         if s.connect_ex(("127.0.0.1", 7447)) == 0:
             pytest.skip("something listens on 127.0.0.1:7447")
-    done = subprocess.run([sys.executable, "launch.py", "agents", "--run-id", "x"], check=False, cwd=ROOT, capture_output=True,
-                          text=True, timeout=30)
+    done = subprocess.run([sys.executable, "launch.py", "agents", "--run-id", "x"], check=False, cwd=ROOT,
+                          capture_output=True, text=True, timeout=30)
     assert done.returncode == 1 and "no Zenoh router answered at tcp/127.0.0.1:7447" in error_line(done.stderr)
 
 

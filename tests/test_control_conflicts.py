@@ -12,10 +12,10 @@ import pytest
 from control.conflicts import (
     SAFETY_RADIUS,
     authorise,
-    parked_on,
     brute_force_pairs,
     detect_conflicts,
     neighbour_pairs,
+    parked_on,
     resolve,
 )
 from control.planning import time_parameterise

@@ -3,7 +3,12 @@
 import numpy as np
 
 from control.potential import (
-    PotentialParams, attractive_force, field_command, potential, pursuit_command, repulsive_force,
+    PotentialParams,
+    attractive_force,
+    field_command,
+    potential,
+    pursuit_command,
+    repulsive_force,
 )
 from control.unicycle import UnicycleLimits, step
 

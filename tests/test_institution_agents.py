@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import asyncio
 from contextlib import AsyncExitStack
+from pathlib import Path
 
 import pytest
 
@@ -15,7 +14,13 @@ from institution.context_manager import ContextManager
 from institution.goal_manager import GoalManager
 from institution.member import OrgMember
 from institution.ontology import (
-    Distribution, DistributionQuery, GoalReport, InstitutionReport, LoadFunctional, RolesQuery, TransitionRequest,
+    Distribution,
+    DistributionQuery,
+    GoalReport,
+    InstitutionReport,
+    LoadFunctional,
+    RolesQuery,
+    TransitionRequest,
     institution,
 )
 from institution.role_manager import RoleManager

@@ -8,17 +8,21 @@ scene is final, and checks what the Supervisor enforced.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import json
 from collections import deque
+from pathlib import Path
 
 import pytest
 
 from agents import Agent, Performative
 from agents.protocols import Refused, request, subscribe
 from institution.ontology import (
-    Distribution, DistributionQuery, InstitutionReport, ObligationOrder, TransitionRequest, institution,
+    Distribution,
+    DistributionQuery,
+    InstitutionReport,
+    ObligationOrder,
+    TransitionRequest,
+    institution,
 )
 from institution.spec.loader import load_spec
 from institution.spec.model import Scene

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import pytest
-
-from pathlib import Path
-
 import asyncio
 import json
 import subprocess
 import sys
+from pathlib import Path
+
+import pytest
 
 from agents.presence import Presence
 from tests.test_world_process import Inbox, start_world

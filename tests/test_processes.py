@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import asyncio
 import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 

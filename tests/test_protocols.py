@@ -10,8 +10,17 @@ import pytest
 from agents import Agent, Message, Performative, Template
 from agents.examples import Bidder, Counter
 from agents.protocols import (
-    ContractNetResponder, Failed, NotUnderstood, ProtocolTimeout, Refuse, Refused, RequestResponder,
-    SubscribeResponder, contract_net, request, subscribe,
+    ContractNetResponder,
+    Failed,
+    NotUnderstood,
+    ProtocolTimeout,
+    Refuse,
+    Refused,
+    RequestResponder,
+    SubscribeResponder,
+    contract_net,
+    request,
+    subscribe,
 )
 
 

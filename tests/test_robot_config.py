@@ -16,10 +16,10 @@ from agents.acl import BusError
 from institution.spec.model import OrganisationSpec
 from robot import RobotAgent
 from robot.config import ConfigError, RobotConfig, RobotMap
-from scenarios.robots import robot_configs, robot_map
 from robot.formation import FormationConfig
 from scenarios import Entry, load
 from scenarios.model import Wall
+from scenarios.robots import robot_configs, robot_map
 from scenarios.run import write_robot_configs
 from tests.conftest import agent_options, wait_until
 from world import keys as wkeys

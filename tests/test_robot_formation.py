@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from agents import Agent
+from control.formation import slots as make_slots
 from robot.follower import FollowerDriver
 from robot.formation import FormationMember, Rounds, SlotDistances, allocate_stable
-from scenarios.robots import formation_config
 from robot.reactive import ReactiveDriver
-from control.formation import slots as make_slots
 from scenarios import load
+from scenarios.robots import formation_config
 from tests.conftest import wait_until
 from tests.measured import Measured
 from world import keys as wkeys

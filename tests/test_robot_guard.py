@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from robot.guard import GUARD_ROBOT_GAP, guarded_speed
 from control.conflicts import SAFETY_RADIUS
 from control.unicycle import step
+from robot.guard import GUARD_ROBOT_GAP, guarded_speed
 from world.models import Perception, SeenObstacle, SeenRobot, SeenWall
 
 R, DT = 0.25, 0.05

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.tracking import Map, TrackingDriver
 from control.geometry import Circle, path_clearance
 from control.planning import NoPath
+from robot.tracking import Map, TrackingDriver
 from tests.measured import Measured
 from world.core import DiscBody, World
 from world.models import Perception

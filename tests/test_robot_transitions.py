@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from robot.transitions import Transitions, navigation_mode_of
 from institution.spec.loader import load_spec
+from robot.transitions import Transitions, navigation_mode_of
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 

@@ -3,12 +3,11 @@ point that cannot be listened on ends the run with a reason naming it."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import json
 import socket
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 

@@ -4,12 +4,11 @@ robot switches to avoidance there, still reaches its goal, and nothing collides.
 
 from __future__ import annotations
 
-import pytest
-
 import json
 import math
 import queue
 
+import pytest
 import zenoh
 
 from agents.processes import free_port

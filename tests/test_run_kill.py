@@ -3,13 +3,13 @@ the robot; the institution notices the departure (presence); nothing of the run 
 
 from __future__ import annotations
 
-import pytest
-
 import asyncio
 import json
 import math
 import os
 import signal
+
+import pytest
 
 from agents.processes import free_port
 from agents.transport import Bus, ZenohOptions

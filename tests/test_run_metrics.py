@@ -7,20 +7,19 @@ the run's bus."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import asyncio
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from agents.processes import free_port
-from scenarios.metrics import Metrics
-from control.conflicts import SAFETY_RADIUS
 from agents.transport import Bus, ZenohOptions
+from control.conflicts import SAFETY_RADIUS
 from scenarios import load
+from scenarios.metrics import Metrics
 from scenarios.model import clearance
 from tests.test_run_support import RunInThread, left_alive
 from world import keys as wkeys

@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from agents.processes import ProcessGroup, free_port
-from scenarios.run import run_scenario
 from scenarios.catalogue import load
+from scenarios.run import run_scenario
 
 pytestmark = pytest.mark.process  # every test here starts processes
 

@@ -3,11 +3,10 @@ by arriving): the run ends, not completed, once the grace has passed, naming the
 
 from __future__ import annotations
 
-import pytest
-
+import json
 from pathlib import Path
 
-import json
+import pytest
 
 from agents.processes import free_port
 from scenarios.run import run_scenario

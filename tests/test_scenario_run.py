@@ -3,9 +3,9 @@ managers, three robot agents, every one its own process; the report is checked."
 
 from __future__ import annotations
 
-import pytest
-
 import json
+
+import pytest
 
 from robot import ReactiveDriver
 from scenarios.run import run_scenario

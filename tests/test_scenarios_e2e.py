@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from scenarios.run import run_scenario
 from control.conflicts import SAFETY_RADIUS
 from scenarios import load
+from scenarios.run import run_scenario
 
 pytestmark = pytest.mark.process  # every test here starts processes
 

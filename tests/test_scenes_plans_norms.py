@@ -8,7 +8,14 @@ from institution.norms import Obligation, changes, in_force, obligations
 from institution.plans import GoalState, PlanError, SchemeRun
 from institution.scenes import Contexts, IllegalTransition, joins_due
 from institution.spec.model import (
-    Context, ContextualSpec, Goal, Norm, Plan, Scene, Scheme, Transition,
+    Context,
+    ContextualSpec,
+    Goal,
+    Norm,
+    Plan,
+    Scene,
+    Scheme,
+    Transition,
 )
 
 

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import pytest
-
 import asyncio
 import json
 import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 import zenoh
 
 from agents import keys

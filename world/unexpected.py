@@ -16,10 +16,9 @@ something a robot could have avoided); ``t`` is when it did appear.
 
 from __future__ import annotations
 
-from typing import Literal
-
 import math
 from collections.abc import Iterable, Mapping
+from typing import Literal
 
 from world.models import Appeared, Unexpected
 

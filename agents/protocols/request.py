@@ -20,7 +20,14 @@ from typing import Any
 from agents.acl import Message, Performative, new_id
 from agents.behaviours import CyclicBehaviour
 from agents.protocols.common import (
-    Deadline, ProtocolTimeout, Refuse, expired, failure_reason, outcome_error, replies_to, reply_by,
+    Deadline,
+    ProtocolTimeout,
+    Refuse,
+    expired,
+    failure_reason,
+    outcome_error,
+    replies_to,
+    reply_by,
 )
 from agents.template import Template
 

@@ -5,9 +5,8 @@ from handle_message, replying to the sender address found in the meta data.
 
 import asyncio
 
-from mango import Agent, AgentAddress, activate, create_tcp_container, sender_addr
-
 from _common import HOST, Child, Responder, drive, free_port, main, queue_recv, signal_ready
+from mango import Agent, AgentAddress, activate, create_tcp_container, sender_addr
 
 
 class Peer(Agent):

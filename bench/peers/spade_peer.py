@@ -13,14 +13,13 @@ import attrs
 import loguru
 import pyjabber.server
 import spade
+from _common import HOST, BenchError, Child, Responder, drive, free_port, main, signal_ready
 from pyjabber import AppConfig
 from pyjabber.server import Server
 from pyjabber.server_parameters import Parameters
 from spade.agent import Agent
 from spade.behaviour import CyclicBehaviour, OneShotBehaviour
 from spade.message import Message
-
-from _common import HOST, BenchError, Child, Responder, drive, free_port, main, signal_ready
 
 # An IPv4-literal XMPP domain: slixmpp then connects to it directly, no DNS.
 A_JID, B_JID, PASSWORD = f"a@{HOST}", f"b@{HOST}", "bench"

@@ -9,7 +9,6 @@ import asyncio
 import json
 
 import zenoh
-
 from _common import HOST, Child, Responder, drive, free_port, main, queue_recv, signal_ready, wait_until
 
 A2B, B2A = "bench/peers/a2b", "bench/peers/b2a"

@@ -37,7 +37,8 @@ def parse_agents(text: str | None) -> list[str] | int | None:
         except ValueError as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
     if len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(f"agent names must be unique, got {sorted(n for n in set(names) if names.count(n) > 1)} more than once")
+        twice = sorted(n for n in set(names) if names.count(n) > 1)
+        raise argparse.ArgumentTypeError(f"agent names must be unique, got {twice} more than once")
     return names
 
 
@@ -82,7 +83,8 @@ def spec_problem(path: str, error: Exception) -> str:
         return f"{path}: {error}"
     first = problems[0]
     where = f"{first.file}:{first.line}" if first.line else first.file
-    more = f" (and {len(problems) - 1} more problem(s): robotopia validate {path} lists them)" if len(problems) > 1 else ""
+    more = "" if len(problems) == 1 else \
+        f" (and {len(problems) - 1} more problem(s): robotopia validate {path} lists them)"
     return f"{where}: {first.message}{more}"
 
 

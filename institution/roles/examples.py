@@ -19,9 +19,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from institution.spec.model import (
-    Cardinality, Compatibility, GroupSpec, RoleDef, RoleSlot, StructuralSpec, SubGroup,
+    Cardinality,
+    Compatibility,
+    GroupSpec,
+    RoleDef,
+    RoleSlot,
+    StructuralSpec,
+    SubGroup,
 )
-
 
 # -- builders: an organisation in a few lines -------------------------------------------------
 

@@ -59,17 +59,30 @@ an agent's footprint across instances matters); without, exactly as before.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from collections import defaultdict
 from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import replace
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from institution.roles.cover import (
-    Cover, Partial, Quotient, Vertex, incompatible_clique, quotient, solve_bounded_cover, solve_cover, witness,
+    Cover,
+    Partial,
+    Quotient,
+    Vertex,
+    incompatible_clique,
+    quotient,
+    solve_bounded_cover,
+    solve_cover,
+    witness,
 )
 from institution.roles.explain import (
-    Explanation, Infeasible, agent_bounds_unmet, describe_slots, spec_problems, too_few_agents,
+    Explanation,
+    Infeasible,
+    agent_bounds_unmet,
+    describe_slots,
+    spec_problems,
+    too_few_agents,
 )
 from institution.roles.structure import Reading, Structure, instantiate
 from institution.spec.model import StructuralSpec
