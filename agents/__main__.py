@@ -111,6 +111,13 @@ def main(argv: list[str] | None = None) -> int:
         what = "the router could not listen" if args.command == "router" else "could not join the bus"
         print(f"error: {what}: {exc.reason}", file=sys.stderr)
         return 1
+    except ExceptionGroup as failed:  # an agent's setup() or run raised: the traceback for the log, then why
+        for exc in failed.exceptions:
+            logging.getLogger("agents").error("an agent stopped on an error", exc_info=exc)
+        for exc in failed.exceptions:
+            print(f"error: {exc}" if isinstance(exc, ValueError) else f"error: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 130
     return 0

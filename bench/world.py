@@ -14,7 +14,7 @@ baseline (:class:`NaiveTick`): the plain-numpy "naive full tick" -- integrate
 every unicycle (exact arc, no clipping, no tracking), move the discs, then each
 robot's nearest obstacle (disc or wall, O(N M)) and nearest other robot (O(N^2),
 in row chunks so memory stays bounded at 10,000 robots). It does *less* than
-``World.step`` (no readings lists, contacts or metrics); ``ratio`` is our
+``World.step`` (no readings lists); ``ratio`` is our
 steps/s over the baseline's, measured back to back on the same machine.
 """
 

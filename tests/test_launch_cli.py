@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.test_cli_errors import INVALID_SPEC
+
 pytestmark = pytest.mark.process  # every test here starts processes
 
 ROOT = Path(__file__).resolve().parent.parent  # the repository
@@ -31,19 +33,7 @@ def test_validate_accepts_the_moise_examples_and_our_specs(spec):
 
 def test_validate_reports_every_problem_with_its_place(tmp_path):
     bad = tmp_path / "bad.xml"
-    bad.write_text("""<?xml version="1.0"?>
-<organisational-specification id="bad" os-version="0.8" xmlns="http://moise.sourceforge.net/os">
-  <structural-specification>
-    <role-definitions>
-      <role id="a"/>
-      <role id="a"/>
-    </role-definitions>
-    <group-specification id="g">
-      <roles><role id="ghost" min="3" max="1"/></roles>
-    </group-specification>
-  </structural-specification>
-</organisational-specification>
-""")
+    bad.write_text(INVALID_SPEC)
     done = launch("validate", str(bad))
     assert done.returncode == 2
     lines = [line for line in done.stderr.splitlines() if line.startswith(str(bad))]

@@ -177,9 +177,10 @@ def test_an_agents_config_may_be_a_file_and_a_bad_one_stops_it_naming_the_field(
                 "--connect", router, "--config", f"@{file}"]
 
     process = processes.spawn("robot-1", argv("robot-1", config))
-    assert process.wait(timeout=60) != 0
+    assert process.wait(timeout=60) == 1
     log = (tmp_path / "logs" / "robot-1.log").read_text()
-    assert "robot-1: invalid config: clearence: Extra inputs are not permitted" in log
+    # The last line says why, alone (the traceback above it is for the developer).
+    assert log.rstrip().splitlines()[-1] == "error: robot-1: invalid config: clearence: Extra inputs are not permitted"
     missing = processes.spawn("robot-2", argv("robot-2", tmp_path / "none.json"))
     assert missing.wait(timeout=60) == 2
     assert f"--config: cannot read {tmp_path / 'none.json'}" in (tmp_path / "logs" / "robot-2.log").read_text()
