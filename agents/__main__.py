@@ -112,11 +112,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {what}: {exc.reason}", file=sys.stderr)
         return 1
     except ExceptionGroup as failed:  # an agent's setup() or run raised: the traceback for the log, then why
-        for exc in failed.exceptions:
-            logging.getLogger("agents").error("an agent stopped on an error", exc_info=exc)
-        for exc in failed.exceptions:
-            print(f"error: {exc}" if isinstance(exc, ValueError) else f"error: {type(exc).__name__}: {exc}",
-                  file=sys.stderr)
+        for error in failed.exceptions:
+            logging.getLogger("agents").error("an agent stopped on an error", exc_info=error)
+        for error in failed.exceptions:
+            why = str(error) if isinstance(error, ValueError) else f"{type(error).__name__}: {error}"
+            print(f"error: {why}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130
