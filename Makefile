@@ -31,9 +31,9 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 
-# The quick loop while editing: the tests that start no process.
+# The quick loop while editing: the tests that start no process, on both cores (about 30 s here).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m 'not slow and not process'
+	$(BIN)/python -m pytest -q -n 2 -m 'not slow and not process'
 
 # The peers of the bus benchmark (mango-agents, SPADE) live in their own environment,
 # installed only for `make bench`, so that they never leak into the project's.
