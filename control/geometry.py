@@ -168,6 +168,16 @@ def _crossings(p: Array, a: Array, b: Array) -> NDArray[np.bool_]:
     return straddles & (px < x_cross)
 
 
+def inside_polygon(points: ArrayLike, polygon: ArrayLike) -> NDArray[np.bool_]:
+    """Whether each of ``points (..., 2)`` is inside the closed ``polygon (V, 2)`` (even-odd rule: a ray towards
+    +x crosses its edges an odd number of times) -> ``(...)``."""
+    q = np.asarray(points, dtype=float)
+    a = np.asarray(polygon, dtype=float).reshape(-1, 2)
+    flat = q.reshape(-1, 1, 2)
+    odd = np.count_nonzero(_crossings(flat, a, np.roll(a, -1, axis=0)), axis=1) % 2 == 1
+    return odd.reshape(q.shape[:-1])
+
+
 def _polygon_signed(d_edges: Array, p: Array, s: ObstacleSet) -> Array:
     """Per-polygon signed distance ``(P, M)`` from edge distances ``(P, E)``: ``-d`` inside a closed polygon."""
     d = np.minimum.reduceat(d_edges, s.starts, axis=1)

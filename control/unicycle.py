@@ -35,7 +35,7 @@ from typing import overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["UnicycleLimits", "wrap_angle", "clip_inputs", "step", "heading_control"]
+__all__ = ["UnicycleLimits", "bearing", "clip_inputs", "heading_control", "step", "wrap_angle"]
 
 #: Below this |omega dt / 2| the sinc is replaced by its Taylor expansion.
 SMALL_ANGLE = 1e-6
@@ -67,6 +67,12 @@ def wrap_angle(angle: ArrayLike) -> float | NDArray[np.float64]:
         return math.pi - (math.pi - angle) % (2.0 * math.pi)
     a = np.asarray(angle, dtype=float)
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def bearing(x: float, y: float, theta: float, target_x: float, target_y: float) -> float:
+    """Where ``(target_x, target_y)`` lies seen from the pose ``(x, y, theta)``, in ``(-pi, pi]``:
+    ``wrap(atan2(ty - y, tx - x) - theta)`` (0 straight ahead, positive to the left)."""
+    return wrap_angle(math.atan2(target_y - y, target_x - x) - theta)
 
 
 def clip_inputs(

@@ -40,7 +40,7 @@ import numpy as np
 from control.limit_cycle import cycle_radius, hindering, limit_cycle_field, obstacle_frame
 from control.potential import pursuit_command
 from control.selection import Situation
-from control.unicycle import heading_control, wrap_angle
+from control.unicycle import bearing, heading_control
 from robot.reactive import WALL_POINT_RADIUS, ReactiveDriver
 from world.models import Perception
 
@@ -95,7 +95,7 @@ class FollowerDriver(ReactiveDriver):
         gaps = [o.distance - self.radius for o in p.obstacles] + [w.distance - self.radius for w in p.walls]
         if gaps:
             k = int(np.argmin(gaps))
-            seen = Situation(obstacle_distance=gaps[k], obstacle_bearing=_bearing(pose, centres[k]),
+            seen = Situation(obstacle_distance=gaps[k], obstacle_bearing=bearing(p.x, p.y, p.theta, *centres[k]),
                               goal_distance=distance)
         else:
             seen = Situation(goal_distance=distance)
@@ -113,7 +113,7 @@ class FollowerDriver(ReactiveDriver):
             v, w = pursuit_command(pose, goal, vel, self.limits, k_att=self.k_att)
         else:
             v, w = heading_control(pose, heading, speed, self.limits)
-        return self._safe_speed(float(v), pose, p), float(w)
+        return self._safe_speed(float(v), p), float(w)
 
     def _robot_detour(self, pose: np.ndarray, p: Perception, goal: np.ndarray,
                       static_gap: float) -> float | None:
@@ -135,18 +135,15 @@ class FollowerDriver(ReactiveDriver):
         dx, dy = limit_cycle_field(pose[0] - c[0], pose[1] - c[1], rc, 1.0)
         return float(np.arctan2(dy, dx))
 
-    def _safe_speed(self, v: float, pose: np.ndarray, p: Perception) -> float:
+    def _safe_speed(self, v: float, p: Perception) -> float:
         """``v`` bounded so that the closing speed to every robot is at most ``f v_max`` (module docstring)."""
         band = self.robot_margin - self.safety_margin
         for r in p.robots:
             gap = r.distance - self.radius
-            closing = math.cos(_bearing(pose, (r.x, r.y)))
+            closing = math.cos(bearing(p.x, p.y, p.theta, r.x, r.y))
             if gap < self.robot_margin and closing > 0.0:
                 f = float(np.clip((gap - self.safety_margin) / band, 0.0, 1.0))
                 v = min(v, f * self.limits.v_max / closing)
         return v
 
-def _bearing(pose: np.ndarray, xy: tuple[float, float]) -> float:
-    """Bearing of ``xy`` in the robot frame, in ``(-pi, pi]``."""
-    return wrap_angle(math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - float(pose[2]))
 

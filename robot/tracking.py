@@ -30,7 +30,7 @@ from control.planning import NoPath, plan_navigation_function, time_parameterise
 from control.potential import pursuit_command
 from control.selection import ActionSelector, Selection, SelectionParams, Situation
 from control.tracking import KanayamaGains, Trajectory, kanayama
-from control.unicycle import UnicycleLimits, wrap_angle
+from control.unicycle import UnicycleLimits, bearing
 from world.models import Perception
 
 
@@ -176,7 +176,7 @@ class TrackingDriver:
             # robot that waits (for its start, for a plan) must be avoided too.
             coming = (o.vx * (p.x - o.x) + o.vy * (p.y - o.y)) > 0
             seen = Situation(obstacle_distance=o.distance - self.radius,
-                              obstacle_bearing=0.0 if coming else _bearing(p, o.x, o.y),
+                              obstacle_bearing=0.0 if coming else bearing(p.x, p.y, p.theta, o.x, o.y),
                               unexpected=True, goal_distance=seen.goal_distance)
         return self.selector.update("tracking", seen)
 
@@ -234,15 +234,11 @@ class TrackingDriver:
         return 0.0 if self.tau is None or self._last_t is None else self._last_t - self.tau
 
 
-def _bearing(p: Perception, x: float, y: float) -> float:
-    return wrap_angle(math.atan2(y - p.y, x - p.x) - p.theta)
-
-
 def _brake(p: Perception, radius: float, distance: float = 0.5) -> float:
     """Speed factor in ``[0, 1]``: 0 when another robot ahead is within 0.1 m (gap), 1 beyond ``distance``."""
     factor = 1.0
     for r in p.robots:
-        if abs(_bearing(p, r.x, r.y)) < math.pi / 2:
+        if abs(bearing(p.x, p.y, p.theta, r.x, r.y)) < math.pi / 2:
             gap = r.distance - radius
             factor = min(factor, float(np.clip((gap - 0.1) / (distance - 0.1), 0.0, 1.0)))
     return factor

@@ -28,7 +28,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from control.geometry import point_segment_distance
+from control.geometry import inside_polygon, point_segment_distance
 from world.models import (  # noqa: F401 (GoalPose, Pose, Trigger: re-exported)
     Disc,
     GoalPose,
@@ -104,12 +104,7 @@ class Polygon(BaseModel):
 
     def contains(self, x: float, y: float) -> bool:
         """Even-odd rule: is ``(x, y)`` inside the outline."""
-        inside = False
-        ring = self.points + self.points[:1]
-        for (x0, y0), (x1, y1) in zip(ring, ring[1:]):
-            if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
-                inside = not inside
-        return inside
+        return bool(inside_polygon((x, y), self.points))
 
 
 class Formation(BaseModel):

@@ -13,6 +13,7 @@ from bench.planner import maze, random_discs, u_trap
 from control.geometry import (
     Circle,
     Polygon,
+    inside_polygon,
     path_clearance,
     segment_clearance,
     signed_distance,
@@ -267,3 +268,16 @@ def test_wavefront_stopped_at_the_start_descends_like_the_full_field():
     assert np.count_nonzero(np.isfinite(stopped)) <= np.count_nonzero(np.isfinite(full))
     np.testing.assert_array_equal(descend(stopped, s), descend(full, s))
     assert stopped[s] == pytest.approx(full[s])
+
+
+def test_inside_polygon_is_the_even_odd_rule_and_agrees_with_the_signed_distance():
+    u_shape = np.array([[0, 0], [3, 0], [3, 3], [2, 3], [2, 1], [1, 1], [1, 3], [0, 3]], dtype=float)
+    assert inside_polygon((0.5, 2.0), u_shape) and inside_polygon((2.5, 2.0), u_shape)
+    assert not inside_polygon((1.5, 2.0), u_shape)  # in the notch
+    assert not inside_polygon((4.0, 1.0), u_shape)
+    points = np.random.default_rng(3).uniform(-1, 4, (200, 2))
+    inside = inside_polygon(points, u_shape)
+    assert inside.shape == (200,)
+    signed = signed_distance(points, [Polygon(u_shape)])
+    clear = np.abs(signed) > 1e-9  # on the outline the two may disagree
+    assert np.array_equal(inside[clear], signed[clear] < 0)

@@ -1,8 +1,10 @@
 """Properties of the unicycle model: exact step vs fine Euler, limits, wrapping."""
 
+import math
+
 import numpy as np
 
-from control.unicycle import UnicycleLimits, clip_inputs, step, wrap_angle
+from control.unicycle import UnicycleLimits, bearing, clip_inputs, step, wrap_angle
 
 
 def _euler(pose, v, omega, dt, n=20000):
@@ -68,3 +70,11 @@ def test_wrap_angle_of_a_float_is_a_float_equal_to_the_array_form():
     scalar = [wrap_angle(float(x)) for x in a]
     assert all(type(s) is float for s in scalar)
     assert scalar == wrap_angle(a).tolist()
+
+
+def test_bearing_is_in_the_robot_frame_and_wrapped():
+    assert bearing(0.0, 0.0, 0.0, 1.0, 0.0) == 0.0  # straight ahead
+    assert math.isclose(bearing(0.0, 0.0, 0.0, 0.0, 1.0), math.pi / 2)  # to the left
+    assert math.isclose(bearing(1.0, 1.0, math.pi / 2, 2.0, 1.0), -math.pi / 2)  # facing +y: +x is to the right
+    b = bearing(0.0, 0.0, 3.0, -1.0, -0.2)  # behind and a little to the right: wraps, stays in (-pi, pi]
+    assert -math.pi < b <= math.pi and math.isclose(b, wrap_angle(math.atan2(-0.2, -1.0) - 3.0))
