@@ -206,7 +206,7 @@ def nothing_listening() -> str:
 
 
 @pytest.mark.process  # a subprocess, so that a command that would wait forever is bounded (sniff did)
-@pytest.mark.parametrize("mode", [None, "client", "peer"])
+@pytest.mark.parametrize("mode", [None, "peer"])  # None: the default, client mode
 @pytest.mark.parametrize("command", [["agents"], ["sniff"],
                                      ["inject-obstacle", "--x", "1", "--y", "0", "--radius", "0.3"]],
                          ids=lambda c: c[0])
