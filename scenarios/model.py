@@ -44,6 +44,10 @@ from world.models import (  # noqa: F401 (GoalPose, Pose, Trigger: re-exported)
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 ScenarioMode = Literal["centralised", "distributed", "prp", "formation", "heterogeneous", "warehouse"]
+#: How the Supervisor coordinates supervised paths: ``fifo`` is the thesis' scheme (each path, in the order
+#: asked, slowed or delayed against those already authorised); ``mapf`` plans every robot jointly on a
+#: roadmap and releases each move once the robots planned to pass before it have left (docs/coordination.md).
+Coordination = Literal["fifo", "mapf"]
 #: Scenario modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
 FORMATION_MODES: frozenset[str] = frozenset({"formation", "heterogeneous"})
 Speed = Annotated[float, Field(gt=0)]
@@ -140,6 +144,7 @@ class ScenarioFile(BaseModel):
     description: str = ""  # what the thesis scenario shows
     organisation: str  # the specification XML, relative to this file
     mode: ScenarioMode  # what the run is (the organisation's kind), not a robot's navigation mode
+    coordination: Coordination = "mapf"
     bounds: Bounds
     border_walls: bool = True  # the map's edges are walls the robots perceive
     sensor_range: float = Field(default=2.0, gt=0)

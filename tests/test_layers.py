@@ -15,13 +15,14 @@ ROOT = Path(__file__).resolve().parent.parent  # the repository
 #: What each top-level package may import of the others (bottom up).
 ALLOWED: dict[str, set[str]] = {
     "control": set(),
+    "coordination": {"control"},
     "specs": set(),
     "agents": set(),
     "world": {"control", "agents"},
-    "institution": {"control", "agents", "world", "specs"},
-    "robot": {"control", "agents", "world", "institution"},
-    "scenarios": {"control", "agents", "world", "institution", "robot", "specs"},
-    "robotopia": {"control", "agents", "world", "institution", "robot", "scenarios", "specs"},
+    "institution": {"control", "coordination", "agents", "world", "specs"},
+    "robot": {"control", "coordination", "agents", "world", "institution"},
+    "scenarios": {"control", "coordination", "agents", "world", "institution", "robot", "specs"},
+    "robotopia": {"control", "coordination", "agents", "world", "institution", "robot", "scenarios", "specs"},
 }
 
 
