@@ -213,6 +213,69 @@ class PathGrant(BaseModel):
     blocked_by: list[ConflictZone] = Field(default_factory=list)
 
 
+@institution.content("move-request")
+class MoveRequest(BaseModel):
+    """Joint coordination (``coordination: mapf``): a robot asks which moves of the fleet's plan it may
+    drive now. ``t`` is the simulated time of its perception (the Supervisor answers from the world's
+    poses of that time); ``x``, ``y`` where it is; ``goal`` where it goes (None: it stays);
+    ``obstacles`` what it met that the map did not show (``[id, x, y, radius]``); ``rejoin`` true
+    when it left the plan (it avoided something) and needs a plan from where it is."""
+
+    t: float = Field(ge=0)
+    x: float
+    y: float
+    goal: tuple[float, float] | None = None
+    radius: float = Field(default=0.2, gt=0)
+    obstacles: list[tuple[str, float, float, float]] = Field(default_factory=list)
+    rejoin: bool = False
+
+
+@institution.content("move-release")
+class MoveRelease(BaseModel):
+    """The Supervisor's answer: drive to ``points`` in order (moves ``first``, ``first + 1`` ... of plan
+    ``plan``), or ``wait`` (for ``waiting_for``, ``reason`` says why), or ``done`` (at the goal, nothing
+    more to do until the plan changes)."""
+
+    status: Literal["go", "wait", "done"]
+    plan: int = Field(ge=0)
+    first: int = Field(default=0, ge=0)
+    points: list[tuple[float, float]] = Field(default_factory=list)
+    waiting_for: list[str] = Field(default_factory=list)
+    reason: str = ""
+
+
+class Wait(BaseModel):
+    """A robot held back when the report was made: by whom, since when (simulated time)."""
+
+    robot: str
+    waiting_for: list[str]
+    since: float
+
+
+class Solve(BaseModel):
+    """One solve of the joint problem."""
+
+    plan: int
+    t: float
+    robots: int
+    solved: bool
+    time_s: float
+    makespan: int  # plan steps
+    vertices: int
+    reason: str = ""
+
+
+class CoordinationReport(BaseModel):
+    """Joint coordination in the institution's report: every solve, who waits (``waiting``) and, if
+    they wait for each other round a cycle, that cycle (``deadlock``)."""
+
+    kind: Literal["fifo", "mapf"] = "fifo"
+    solves: list[Solve] = Field(default_factory=list)
+    releases: int = 0
+    waiting: list[Wait] = Field(default_factory=list)
+    deadlock: list[str] = Field(default_factory=list)
+
+
 class Authorisation(BaseModel):
     """One answered path request, as the Supervisor's report keeps it."""
 
@@ -245,6 +308,7 @@ class InstitutionReport(BaseModel):
     goals: dict[str, GoalProgress] = Field(default_factory=dict)  # scheme -> latest progress
     authorisations: list[Authorisation] = Field(default_factory=list)  # every path request answered, in order
     departures: list[Departure] = Field(default_factory=list)  # role players that left during the run
+    coordination: CoordinationReport = Field(default_factory=CoordinationReport)
     finished: bool = False
 
 

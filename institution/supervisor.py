@@ -25,6 +25,18 @@ the first of them to ask again goes (the wait-for graph of the refusals is broke
 Every answer is in the report's ``authorisations``; the conflicts found (the thesis' yellow zones)
 are published on ``world/conflicts`` for the recording and the picture.
 
+**Joint coordination** (``coordination: mapf`` in the config; the default for scenarios that do not
+ask for the thesis' FIFO): the Supervisor reads the robots' map (``map_file``), every member robot asks
+``move-request`` (where it is, its goal), and once all have (at most ``plan_wait`` wall seconds after
+the first) one plan for the whole fleet is solved on a roadmap of the map
+(:class:`coordination.coordinator.Coordinator`). Each robot then asks again at each stretch's end:
+the answer (``move-release``) releases the moves of its plan whose requirements hold at the time it
+asks, computed from the world's poses of exactly that simulated time: robots asking in any order at
+the same step get the same answers, so a lock-step run is the same on every run. An obstacle a robot
+met, a robot that left the plan to avoid something, a departure or a late member make it re-solve
+from where everyone stands. The report's ``coordination`` says every solve, who waits for whom and
+since when, and a cycle of waits if there is one.
+
 **Joins**: a context whose nested scenes are all final is left by its transition as soon as that
 is so (:func:`institution.scenes.joins_due`; e.g. ``allArrived`` once every robot has arrived): the
 Supervisor asks the ContextManager for it, so a run ends without anyone outside the institution.
@@ -46,6 +58,7 @@ from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, Refuse, request, subscribe
 from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
+from coordination.coordinator import Coordinator, Task
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
 from institution.ontology import (
@@ -59,13 +72,17 @@ from institution.ontology import (
     LoadContextual,
     LoadFunctional,
     LoadStructural,
+    MoveRelease,
+    MoveRequest,
     ObligationOrder,
     PathGrant,
     PathRequest,
     ReportQuery,
     SentObligation,
+    Solve,
     TransitionRequest,
     Violation,
+    Wait,
     institution,
 )
 from institution.scenes import joins_due
@@ -103,9 +120,16 @@ class Supervisor(Agent):
         self.standing: dict[str, tuple[float, float]] = {}  # robot -> where it is (world/poses)
         self.waiting: dict[str, set[str]] = {}  # robot refused -> the standing robots that were in its way
         self.sim_time: float | None = None  # of the latest world/poses
+        self._observed = asyncio.Event()  # set at every world/poses
+        self.coordinator = self._coordinator() if self.config.get("coordination", "fifo") == "mapf" else None
+        self.report.coordination.kind = "mapf" if self.coordinator else "fifo"
+        self._asked: set[str] = set()  # members that asked for the first joint plan
+        self._planned = asyncio.Event()
+        self.plan_wait = float(self.config.get("plan_wait", 10.0))
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
-        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise}))
+        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise,
+                                     MoveRequest: self.release}))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
         # Subscribers see every enforcement, but coalesced: with many robots the report is large and
         # obligations change several times a second; phases, departures and the end go at once.
@@ -113,13 +137,99 @@ class Supervisor(Agent):
         self.add_behaviour(_Stream(self, period=float(self.config.get("report_period", 0.5))))
         self.institute = self.add_behaviour(_Institute(self))
 
+    def _coordinator(self) -> Coordinator:
+        path = self.config.get("map_file")
+        if not path:
+            raise ValueError("joint coordination (coordination: mapf) needs the robots' map: "
+                             '--config \'{"map_file": "out/map.json", ...}\'')
+        world_map = json.loads(Path(path).read_text(encoding="utf-8"))
+        bounds = world_map.get("bounds") or (-50.0, -50.0, 50.0, 50.0)
+        discs = np.array([(d["x"], d["y"], d["radius"]) for d in world_map.get("discs", [])], float).reshape(-1, 3)
+        walls = np.array([(w["x0"], w["y0"], w["x1"], w["y1"]) for w in world_map.get("walls", [])],
+                         float).reshape(-1, 4)
+        # The plan keeps the safety radius between centres plus what tracking may lose on either side.
+        separation = float(self.config.get("separation", self.safety_radius + 0.1))
+        return Coordinator(tuple(bounds), discs, walls, separation=separation,
+                           seed=int(self.config.get("seed", 0)))
+
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
-        try:
-            poses = json.loads(batch[-1][1])
-            self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
-            self.sim_time = float(poses["t"])
-        except (ValueError, KeyError, TypeError):
-            pass  # the world reports malformed messages itself
+        for _key, payload in batch:  # each in turn: progress is judged at every step
+            try:
+                poses = json.loads(payload)
+                self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
+                self.sim_time = float(poses["t"])
+            except (ValueError, KeyError, TypeError):
+                continue  # the world reports malformed messages itself
+            if self.coordinator is not None:
+                self.coordinator.observe(self.sim_time, self.standing)
+        self._observed.set()
+
+    async def _caught_up(self, t: float, timeout: float = 5.0) -> None:
+        """Until the world's poses of simulated time ``t`` are in (a robot asks from its perception of
+        then; the world cannot go further while it waits for the answer)."""
+        deadline = asyncio.get_running_loop().time() + timeout
+        while self.sim_time is None or self.sim_time < t - 1e-9:
+            self._observed.clear()
+            left = deadline - asyncio.get_running_loop().time()
+            if left <= 0:
+                self.log.warning("answering a request of t=%.2f with poses of t=%s", t, self.sim_time)
+                return
+            try:
+                await asyncio.wait_for(self._observed.wait(), left)
+            except TimeoutError:
+                pass
+
+    def _members(self) -> set[str]:
+        return {p.agent for p in self.distribution.assignment if p.agent != self.name} if self.distribution else set()
+
+    async def release(self, content: MoveRequest, message: Message) -> MoveRelease:
+        """Joint coordination: the moves of the fleet's plan this robot may drive now."""
+        robot, c = message.sender, self.coordinator
+        if c is None:
+            raise Refuse("this run's coordination is fifo: send path-request")
+        if robot not in self._members():
+            raise Refuse(f"{robot} plays no role in the organisation: the Supervisor coordinates its members")
+        await self._caught_up(content.t)
+        for obstacle_id, x, y, radius in content.obstacles:
+            c.learn(obstacle_id, x, y, radius)
+        known = c.tasks.get(robot)
+        if known is None or known.goal != content.goal:
+            c.add(Task(robot, content.x, content.y, content.goal, content.radius))
+        if content.rejoin and c.planned:
+            c.replan_needed(f"{robot} left the plan at ({content.x:.2f}, {content.y:.2f})")
+        if not c.planned:
+            await self._first_plan(robot)
+        before = len(c.solves)
+        answer = c.release(robot)
+        if len(c.solves) > before:
+            self._solved()
+        self.report.coordination.releases += 1
+        return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
+                           waiting_for=list(answer.waiting_for), reason=answer.reason)
+
+    async def _first_plan(self, robot: str) -> None:
+        """The first plan waits for every member (bounded by ``plan_wait``): it is solved for all at once."""
+        self._asked.add(robot)
+        if not self._members() <= self._asked:
+            try:
+                await asyncio.wait_for(self._planned.wait(), self.plan_wait)
+                return
+            except TimeoutError:
+                if self.coordinator.planned:
+                    return
+                self.log.warning("planning without %s: no request within %.0f s",
+                                 sorted(self._members() - self._asked), self.plan_wait)
+        self.coordinator.plan()
+        self._solved()
+        self._planned.set()
+
+    def _solved(self) -> None:
+        last = self.coordinator.solves[-1]
+        self.report.coordination.solves.append(Solve(**vars(last)))
+        log = self.log.info if last.solved else self.log.warning
+        log("joint plan %d at t=%.2f: %d robots, %s in %.3f s (%d steps, %d vertices)%s", last.plan, last.t,
+            last.robots, "solved" if last.solved else "NOT solved", last.time_s, last.makespan, last.vertices,
+            f": {last.reason}" if last.reason else "")
 
     async def takedown(self) -> None:
         self._poses.undeclare()
@@ -127,7 +237,14 @@ class Supervisor(Agent):
             await asyncio.to_thread(self.processes.stop)
 
     async def answer_report(self, content: ReportQuery, message: Message) -> InstitutionReport:
+        self.refresh_coordination()
         return self.report
+
+    def refresh_coordination(self) -> None:
+        """Who waits for whom now, in the report."""
+        if self.coordinator is not None:
+            self.report.coordination.waiting = [Wait(**w) for w in self.coordinator.waits()]
+            self.report.coordination.deadlock = self.coordinator.cycle()
 
     async def authorise(self, content: PathRequest, message: Message) -> PathGrant:
         """FIFO supervision of one path: the largest safe speed against every authorised path."""
@@ -216,6 +333,8 @@ class Supervisor(Agent):
                                                     reason=f"{agent} left the run (its presence vanished)"))
         self.paths.pop(agent, None)
         self.waiting.pop(agent, None)
+        if self.coordinator is not None:
+            self.coordinator.leave(agent)
         await self.topic.notify(self.report)
 
     def start_managers(self) -> None:
@@ -331,6 +450,10 @@ class _Stream(TickerBehaviour):
         self.sup = supervisor
 
     async def run(self) -> None:
+        if self.sup.coordinator is not None:
+            before = self.sup.report.coordination.waiting
+            self.sup.refresh_coordination()
+            self.sup._report_changed |= before != self.sup.report.coordination.waiting
         if self.sup._report_changed:
             self.sup._report_changed = False
             await self.sup.topic.notify(self.sup.report)

@@ -40,6 +40,17 @@ t3 send the path to the Supervisor (``path-request``), t4 the speed granted (``p
 it with Kanayama's law. After ``oAN`` / ``replanned`` it plans again from where it is, the obstacle now
 on its map, and asks again (t7; ``replan: true``).
 
+**Joint coordination** (``coordination: mapf``, the default; :mod:`robot.coordinated` has its states,
+events and transitions in one table): in tracking mode the robot does not plan itself. It asks the
+Supervisor which moves of the fleet's joint plan it may drive (``move-request``), drives the vertices
+released (:class:`~robot.route.RouteDriver`: turn in place, straight legs, Kanayama), asks again on
+its last leg, stands and asks again when told to wait, and once its plan is done at its goal it has
+arrived, and stays parked, asking now and then: a re-solved plan may ask it to step aside and come
+back. An unexpected static obstacle on its route is the spec's ``blocked`` event (or, without one, a
+request to re-solve with the obstacle). A person walking at it while it stands makes it step aside
+(:mod:`robot.give_way`) and come back. None of the FIFO path's watchdogs (``stuck_after``,
+``held_for``, retries, parked keep-outs) is used there: the plan's order replaces them.
+
 **Collision guard.** Whatever controller drives, the speed it commands last passes
 :mod:`robot.guard` against what the robot perceives: it is lowered (never steered) so
 that the robot ends no closer than a few centimetres to a wall, an obstacle or a person (their
@@ -80,6 +91,7 @@ from institution.ontology import (
 )
 from institution.spec.loader import load_spec
 from robot.config import ConfigError, RobotConfig
+from robot.coordinated import Coordinated
 from robot.follower import FollowerDriver
 from robot.formation import FormationMember
 from robot.guard import guarded_speed
@@ -132,6 +144,7 @@ class RobotAgent(OrgMember):
         self.follower = FollowerDriver(radius, self.v_max, omega_max, **avoid) \
             if formation and not self.leader else None
         self.transitions = Transitions(load_spec(c.spec)) if c.spec else None
+        self.coordinated = Coordinated(self) if c.coordination == "mapf" else None
         self.navigation_mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
@@ -278,8 +291,14 @@ class RobotAgent(OrgMember):
         return True
 
     async def replan(self, p: Perception) -> None:
-        """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done."""
+        """ReplanningMode (mCalc, centralised t6): plan from here with what was met, then say it is done
+        (joint coordination: the Supervisor re-solves for everyone when it next asks)."""
         self.tracking.learn(p)
+        if self.coordinated is not None:
+            self.coordinated.left_plan()
+            self.replanned = True
+            await self.ask("cleared")
+            return
         if not await self._plan_from(p):
             return
         self.replanned = True
@@ -334,7 +353,9 @@ class RobotAgent(OrgMember):
 
     @property
     def supervised(self) -> bool:
-        """Driving a path the Supervisor authorised (tracking mode, a granted trajectory)."""
+        """Driving a path the Supervisor authorised (tracking mode, a granted trajectory or released moves)."""
+        if self.coordinated is not None:
+            return self.coordinated.supervised
         return self.navigation_mode == "tracking" and self.tracking.trajectory is not None
 
     def _held(self, p: Perception, v: float, safe: float) -> None:
@@ -345,6 +366,9 @@ class RobotAgent(OrgMember):
         self.held_for = self.held_for + dt if held else 0.0
 
     def _control(self, p: Perception) -> tuple[float, float]:
+        if self.coordinated is not None and not self.deliberating and \
+                (self.navigation_mode in ("tracking", "stop") or self.arrived):
+            return self.coordinated.control(p)
         if self.arrived or self.navigation_mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
@@ -442,6 +466,8 @@ class RobotAgent(OrgMember):
             self.tracking.learn(p)
             self.avoiding = False
             self.plan = None
+            if self.coordinated is not None:
+                self.coordinated.left_plan()
             self.deliberate(lambda: self.ask("cleared"))
             return 0.0, 0.0
         if self.reactive.arrived:

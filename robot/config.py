@@ -9,7 +9,7 @@ pass Linux's 128 KiB limit on one argument, ``MAX_ARG_STRLEN``).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -80,6 +80,8 @@ class RobotConfig(BaseModel):
     formation: FormationConfig | None = Field(default=None, description="its formation; None: none")
     # -- the clock
     lockstep: bool = Field(default=True, description="hold the world's clock while deliberating")
+    coordination: Literal["fifo", "mapf"] = Field(default="fifo", description="how the Supervisor coordinates: "
+                                                  "fifo (path-request, the thesis') or mapf (move-request)")
     hold: Positive = Field(default=1.5, description="hold the clock at most this long per step [wall s]")
     startup_hold: float = Field(default=30.0, ge=0, description="hold it this long at most for the first "
                                                                  "mission [wall s]")

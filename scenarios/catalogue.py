@@ -35,6 +35,7 @@ class Entry:
     scenario: ScenarioFile
     spec: OrganisationSpec
     warnings: list[str] = field(default_factory=list)
+    idle: list[str] = field(default_factory=list)  # robots the organisation gives no role (run refuses them)
 
     @property
     def name(self) -> str:
@@ -49,14 +50,16 @@ def load_file(path: str | Path) -> Entry:
     if scenario.name != path.stem:
         problems.append(Problem("name", f"{scenario.name!r} differs from the file's name {path.stem!r}: "
                                         "rename one (run NAME finds the file by its name)"))
-    spec, more, warnings = check_organisation(scenario, path)
+    idle: list[str] = []
+    spec, more, warnings = check_organisation(scenario, path, idle)
     problems += more
     if problems or spec is None:
         raise ScenarioError(str(path), problems)
-    return Entry(path=path, scenario=scenario, spec=spec, warnings=warnings)
+    return Entry(path=path, scenario=scenario, spec=spec, warnings=warnings, idle=idle)
 
 
-def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec | None, list[Problem], list[str]]:
+def check_organisation(s: ScenarioFile, source: Path, idle: list[str] | None = None
+                       ) -> tuple[OrganisationSpec | None, list[Problem], list[str]]:
     """The specification, the problems that forbid running the scenario with it, and warnings."""
     where = "organisation"
     spec_path = s.organisation_path(source)
@@ -85,10 +88,12 @@ def check_organisation(s: ScenarioFile, source: Path) -> tuple[OrganisationSpec 
     else:
         problems += _check_assignment(s, spec, assignment)
         playing = {a.agent for a in assignment.assignment}
-        idle = [name for name in robots if name not in playing]
-        if idle:
-            warnings.append(f"{len(idle)} robot(s) play no role in {s.organisation!r} and would stand still: "
-                            f"{_shorten(idle)}")
+        standing = [name for name in robots if name not in playing]
+        if idle is not None:
+            idle += standing
+        if standing:
+            warnings.append(f"{len(standing)} robot(s) play no role in {s.organisation!r} and would stand still: "
+                            f"{_shorten(standing)}")
     transitions = {t.id for scene in all_scenes(spec.contextual.scenes) for t in scene.transitions}
     for robot, ids in s.expected.transitions.items():
         for k, tid in enumerate(ids):

@@ -39,7 +39,7 @@ def measured(metrics: Metrics, acl: AclCounter,
 def institution_fields(report: InstitutionReport | None) -> dict[str, Any]:
     if report is None:
         return {"institution": None, "transitions": [], "distribution": [], "obligations": [], "violations": [],
-                "departures": []}
+                "departures": [], "coordination": None}
     dump = report.model_dump(mode="json")
     return {
         "institution": dump,
@@ -49,7 +49,29 @@ def institution_fields(report: InstitutionReport | None) -> dict[str, Any]:
         "obligations": dump["obligations_sent"],
         "violations": dump["violations"],
         "departures": dump["departures"],
+        "coordination": dump["coordination"],
     }
+
+
+def coordination_why(report: InstitutionReport | None) -> str:
+    """Why robots stand, from the Supervisor's joint coordination: a cycle of waits, who waits for whom
+    and since when, a plan that could not be solved. Empty when there is nothing to say."""
+    if report is None or report.coordination.kind != "mapf":
+        return ""
+    c, parts = report.coordination, []
+    if c.deadlock:
+        parts.append("deadlock: " + " -> ".join(c.deadlock + c.deadlock[:1]) + " (each waits for the next)")
+    failed = [s for s in c.solves if not s.solved]
+    if c.solves and not c.solves[-1].solved:
+        parts.append(f"the last joint plan ({c.solves[-1].plan}, t={c.solves[-1].t:.2f}) was not solved: "
+                     f"{c.solves[-1].reason}")
+    elif failed:
+        parts.append(f"{len(failed)} joint plan(s) not solved (first: {failed[0].reason})")
+    waits = [w for w in c.waiting if w.waiting_for]
+    if waits:
+        parts.append("waiting: " + "; ".join(f"{w.robot} for {', '.join(w.waiting_for)} since t={w.since:.2f}"
+                                             for w in waits[:10]) + (" ..." if len(waits) > 10 else ""))
+    return "; ".join(parts)
 
 
 def robot_fields(report: InstitutionReport | None, robot: str) -> dict[str, Any]:

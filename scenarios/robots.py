@@ -62,7 +62,9 @@ def robot_configs(entry: Entry, organisation: OrganisationSpec | None = None, ru
             start=r.start, goal=r.goal, radius=r.radius, v_max=r.v_max or s.v_max or 1.0,
             omega_max=r.omega_max or s.omega_max or 2.0, goal_tolerance=s.expected.goal_tolerance,
             wants=[role] if role in playable else [], spec=spec, map=world_map, map_file=where,
-            lockstep=lockstep, planner_resolution=resolution,
+            lockstep=lockstep, planner_resolution=resolution, coordination=s.coordination,
+            # Joint coordination: the clock is held for the Supervisor's answer, the first plan included.
+            **({"hold": 30.0} if s.coordination == "mapf" else {}),
             formation=formation_of(s, r.name))  # None outside a formation
     return configs
 

@@ -60,7 +60,7 @@ from scenarios import Entry, load
 from scenarios.metrics import Metrics
 from scenarios.model import ScenarioError
 from scenarios.observer import SUPERVISOR, AclCounter, InstitutionWatch, RunObserver
-from scenarios.report import measured
+from scenarios.report import coordination_why, measured
 from scenarios.robots import robot_configs, robot_map
 
 MANAGERS = ("context-manager", "role-manager", "goal-manager")
@@ -70,6 +70,8 @@ DEFAULT_TIMEOUT_S = 180.0
 DEPARTURE_WAIT_S = 5.0
 #: Bound on the questions asked at the end of a run (Supervisor report, ContextManager contexts).
 QUERY_TIMEOUT_S = 3.0
+#: Lock-step under joint coordination: wall seconds a step waits for a robot's command (see _world_flags).
+LOCKSTEP_DEADLINE = 60.0
 
 
 def run_scenario(name_or_path: str | Path | Entry, *, out_dir: str | Path, run_id: str | None = None,
@@ -252,7 +254,9 @@ class _Run:
                                       "--scenario", str(world_file), "--dt", str(self.dt), *self._world_flags()])
                 group.spawn_agent(SUPERVISOR, "institution.supervisor:Supervisor", run_id, options,
                                   json.dumps({"spec": str(spec_file), "connect": [router], "timeout": 60,
-                                              "log_dir": str(out / "logs" / "managers")}))
+                                              "log_dir": str(out / "logs" / "managers"),
+                                              "coordination": s.coordination,
+                                              "map_file": str((out / "map.json").resolve())}))
                 self._write_pids()
                 await me.presence.wait_for("world", timeout=min(30, self._remaining()))
                 for name, config in configs.items():
@@ -274,7 +278,11 @@ class _Run:
             bus.close()
 
     def _world_flags(self) -> list[str]:
-        clock = ["--lockstep", "--deadline", "2"] if self.realtime is None else ["--realtime", str(self.realtime)]
+        # Joint coordination holds the clock while the Supervisor answers, however long a loaded machine takes
+        # (a lock-step run must be the same on every run); a robot that stops answering stops being waited
+        # for when its presence goes.
+        deadline = "2" if self.entry.scenario.coordination == "fifo" else str(LOCKSTEP_DEADLINE)
+        clock = ["--lockstep", "--deadline", deadline] if self.realtime is None else ["--realtime", str(self.realtime)]
         if self.viewer:
             sink = ["--viewer"]
         elif self.rerun_url:
@@ -376,6 +384,9 @@ class _Run:
         if dead:
             self.report["completed"] = False
             self.report["reason"] = self._death_reason(dead, dead_robots)
+        why = coordination_why(self.watch.report)
+        if not self.report["completed"] and why:
+            self.report["reason"] = f"{self.report['reason']}; {why}" if self.report["reason"] else why
 
     def _death_reason(self, dead: list[str], dead_robots: list[str]) -> str:
         parts = []
@@ -480,6 +491,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         entry = load(args.scenario)
     except ScenarioError as exc:
         say(f"error: {exc}")
+        return 2
+    if entry.idle:
+        say(f"error: {entry.path}: robots: {len(entry.idle)} robot(s) would play no role in {entry.scenario.organisation!r} "
+            f"and stand still ({', '.join(entry.idle[:5])}{' ...' if len(entry.idle) > 5 else ''}): give them roles "
+            "the organisation defines (robots[].role) or an organisation with a role for each")
         return 2
     run_id = args.run_id or f"{entry.name}-{new_id()[:8]}"
     out = Path(args.out) if args.out else runs_dir(run_id)

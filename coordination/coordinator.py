@@ -1,0 +1,291 @@
+"""The Supervisor's side of joint coordination: one plan for the fleet, each move released in order.
+
+A :class:`Coordinator` holds what the Supervisor knows of the fleet and of the map, and answers three
+things, all pure functions of what it was told (no clocks, no I/O), so that a lock-step run decides
+the same on every run:
+
+1. **Tasks.** Each member says once where it is and where it goes (:class:`Task`). Once every member
+   expected has, :meth:`Coordinator.plan` builds the roadmap (:func:`coordination.roadmap.build_roadmap`,
+   every start and goal a vertex) and solves the joint problem (:func:`coordination.mapf.solve`).
+2. **Progress.** The world's poses, in simulated-time order (:meth:`Coordinator.observe`): a robot
+   has done its next move once its centre is within ``reach`` of that move's vertex. Its *progress*
+   is the plan step before its next move not yet done (waits count as done).
+3. **Releases.** A robot asks for its next moves (:meth:`Coordinator.release`): the moves whose
+   requirements (:func:`coordination.dependencies.dependencies`: "robot *i* has progressed to step
+   *m*") hold now are released, at most ``horizon`` ahead of what it has done. Requirements always
+   point to earlier plan steps, so nobody waits for ever on a robot that keeps going; and a robot
+   late or early never meets another closer than the plan's separation (the proof is in
+   :mod:`coordination.dependencies`).
+
+**Re-solving.** Something the plan did not foresee (:meth:`Coordinator.replan_needed`: a robot left the
+roadmap to avoid an obstacle, an obstacle appeared, a robot died or joined late) stops further
+releases; once every released move is done (or ``settle`` simulated seconds have passed), the next
+release re-solves from where everyone stands, with what is now known (obstacles learned, robots
+that left as static discs), and numbers the new plan.
+
+**Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
+since when, so that a run which does not complete can say who waited for whom.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from coordination.dependencies import dependencies
+from coordination.mapf import solve
+from coordination.roadmap import build_roadmap
+
+Status = Literal["go", "wait", "done"]
+
+
+@dataclass(frozen=True)
+class Task:
+    """A member of the fleet: where it stands when it asks, where it goes (None: stays), its radius [m]."""
+
+    name: str
+    x: float
+    y: float
+    goal: tuple[float, float] | None
+    radius: float = 0.2
+
+
+@dataclass(frozen=True)
+class Release:
+    """The answer to a robot: the vertices it may drive to, in order, numbered from ``first`` (the index
+    of the first of them among the plan's moves for it), in plan ``plan``; ``waiting_for`` the robots
+    whose progress holds back its next move (when ``status`` is ``wait``), ``reason`` why, in words."""
+
+    status: Status
+    plan: int
+    first: int = 0
+    points: tuple[tuple[float, float], ...] = ()
+    waiting_for: tuple[str, ...] = ()
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Solved:
+    """One solve of the joint problem, for the report."""
+
+    plan: int
+    t: float
+    robots: int
+    solved: bool
+    time_s: float
+    makespan: int  # plan steps
+    vertices: int
+    reason: str = ""
+
+
+@dataclass
+class _Agent:
+    moves: list[int]  # the plan steps at which it moves
+    targets: list[tuple[float, float]]  # the vertex each move goes to
+    requirements: list[dict[int, int]]  # per move: {other agent index: progress it must have reached}
+    done: int = 0  # moves done
+    released: int = 0  # moves released (>= done)
+
+
+@dataclass
+class _Wait:
+    since: float
+    on: tuple[str, ...]
+
+
+@dataclass
+class Coordinator:
+    """See the module's docstring. ``separation`` [m] is what the plan keeps between robot centres
+    (the safety radius plus a margin for tracking errors); ``discs`` ``(K, 3)`` and ``walls``
+    ``(M, 4)`` the known map."""
+
+    bounds: tuple[float, float, float, float]
+    discs: np.ndarray
+    walls: np.ndarray
+    separation: float = 0.8
+    clearance: float = 0.05
+    spacing: float | None = None
+    reach: float = 0.15
+    horizon: int = 4
+    settle: float = 10.0
+    time_limit: float = 10.0
+    seed: int = 0
+    tasks: dict[str, Task] = field(default_factory=dict)
+    where: dict[str, tuple[float, float]] = field(default_factory=dict)  # latest observed centres
+    learned: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # obstacles met: id -> x, y, r
+    gone: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # robots that left: where they stay
+    solves: list[Solved] = field(default_factory=list)
+    plan_id: int = 0
+    t: float = 0.0  # of the latest observation
+    _names: list[str] = field(default_factory=list)
+    _agents: list[_Agent] = field(default_factory=list)
+    _pending: tuple[float, str] | None = None  # (t, why) a re-solve is due since
+    _waits: dict[str, _Wait] = field(default_factory=dict)
+
+    # -- what the Supervisor is told ---------------------------------------------------------------
+
+    def add(self, task: Task) -> None:
+        """A member's task (again: its goal may have changed); after the first plan, a re-solve is due."""
+        known = self.tasks.get(task.name)
+        self.tasks[task.name] = task
+        self.where.setdefault(task.name, (task.x, task.y))
+        if self.planned and (known is None or known.goal != task.goal or task.name not in self._names):
+            self.replan_needed(f"{task.name} {'joined' if known is None else 'has a new goal'}")
+
+    def learn(self, obstacle_id: str, x: float, y: float, radius: float) -> bool:
+        """An obstacle off the map; True if it is new (a re-solve is due)."""
+        new = obstacle_id not in self.learned
+        self.learned[obstacle_id] = (x, y, radius)
+        if new and self.planned:
+            self.replan_needed(f"obstacle {obstacle_id} at ({x:.2f}, {y:.2f})")
+        return new
+
+    def leave(self, name: str) -> None:
+        """A robot left the run (its body stays where it stopped): a static obstacle from now on."""
+        xy = self.where.get(name)
+        self.tasks.pop(name, None)
+        if xy is not None:
+            self.gone[name] = (xy[0], xy[1], self.separation)
+        if self.planned and name in self._names:
+            self.replan_needed(f"{name} left the run")
+
+    def replan_needed(self, why: str) -> None:
+        if self._pending is None:
+            self._pending = (self.t, why)
+
+    def observe(self, t: float, where: Mapping[str, tuple[float, float]]) -> None:
+        """Poses at simulated time ``t`` (in order): who has done its next move."""
+        self.t = t
+        self.where.update(where)
+        for k, agent in enumerate(self._agents):
+            xy = where.get(self._names[k])
+            while xy is not None and agent.done < agent.released:
+                tx, ty = agent.targets[agent.done]
+                if math.hypot(xy[0] - tx, xy[1] - ty) > self.reach:
+                    break
+                agent.done += 1
+
+    # -- planning ------------------------------------------------------------------------------------
+
+    @property
+    def planned(self) -> bool:
+        return self.plan_id > 0
+
+    def plan(self) -> Solved:
+        """Solve the joint problem from where every member stands now (see the module's docstring)."""
+        names = sorted(self.tasks)
+        starts = np.array([self.where.get(n, (self.tasks[n].x, self.tasks[n].y)) for n in names], float)
+        goals = np.array([self.tasks[n].goal if self.tasks[n].goal is not None else tuple(starts[k])
+                          for k, n in enumerate(names)], float).reshape(-1, 2)
+        radius = max((self.tasks[n].radius for n in names), default=0.2)
+        discs = [tuple(d) for d in np.asarray(self.discs, float).reshape(-1, 3)]
+        discs += list(self.learned.values())
+        # Robots out of the plan: no vertex closer than the separation to where they stand.
+        discs += [(x, y, max(r - radius - self.clearance, 0.01)) for x, y, r in self.gone.values()]
+        self.plan_id += 1
+        self._pending = None
+        self._waits.clear()
+        reason = ""
+        try:
+            roadmap, ids = build_roadmap(self.bounds, np.array(discs, float).reshape(-1, 3),
+                                         np.asarray(self.walls, float).reshape(-1, 4), radius,
+                                         clearance=self.clearance, separation=self.separation,
+                                         spacing=self.spacing, terminals=np.vstack([starts, goals]))
+        except ValueError as exc:
+            solved = Solved(self.plan_id, self.t, len(names), False, 0.0, 0, 0, f"no roadmap: {exc}")
+            self._set([], [])
+            self.solves.append(solved)
+            return solved
+        n = len(names)
+        solution = solve(roadmap, ids[:n], ids[n:], time_limit=self.time_limit, seed=self.seed)
+        if not solution.solved:
+            reason = f"no joint plan for {n} robots within {self.time_limit:.0f} s"
+            self._set([], [])
+        else:
+            paths = np.asarray(solution.paths)
+            self._set(names, self._agents_of(roadmap.xy, paths, dependencies(roadmap, paths)))
+        solved = Solved(self.plan_id, self.t, n, bool(solution.solved), float(solution.time_s),
+                        int(np.asarray(solution.paths).shape[1] - 1) if solution.solved else 0,
+                        int(len(roadmap.xy)), reason)
+        self.solves.append(solved)
+        return solved
+
+    @staticmethod
+    def _agents_of(xy: np.ndarray, paths: np.ndarray, deps: Sequence[Sequence[tuple[int, dict[int, int]]]]
+                   ) -> list[_Agent]:
+        agents = []
+        for j, path in enumerate(paths):
+            moves = [int(step) for step, _ in deps[j]]
+            agents.append(_Agent(moves=moves, targets=[(float(xy[path[s], 0]), float(xy[path[s], 1])) for s in moves],
+                                 requirements=[dict(req) for _, req in deps[j]]))
+        return agents
+
+    def _set(self, names: list[str], agents: list[_Agent]) -> None:
+        self._names, self._agents = names, agents
+
+    def _progress(self, k: int) -> float:
+        agent = self._agents[k]
+        return math.inf if agent.done >= len(agent.moves) else agent.moves[agent.done] - 1
+
+    def _settled(self) -> bool:
+        return all(a.done >= a.released for a in self._agents)
+
+    # -- releases --------------------------------------------------------------------------------------
+
+    def release(self, name: str) -> Release:
+        """What ``name`` may do now (see the module's docstring)."""
+        if self._pending is not None and (self._settled() or self.t - self._pending[0] >= self.settle):
+            self.plan()
+        if name not in self._names:
+            return self._wait(name, (), "not in the joint plan yet" if self.planned else "waiting for the plan")
+        k = self._names.index(name)
+        agent = self._agents[k]
+        if agent.done >= len(agent.moves):
+            self._waits.pop(name, None)
+            return Release("done", self.plan_id, len(agent.moves))
+        blockers: tuple[str, ...] = ()
+        if self._pending is None:
+            while agent.released < len(agent.moves) and agent.released - agent.done < self.horizon:
+                unmet = [i for i, m in agent.requirements[agent.released].items() if self._progress(i) < m]
+                if unmet:
+                    blockers = tuple(sorted(self._names[i] for i in unmet))
+                    break
+                agent.released += 1
+        if agent.released > agent.done:
+            self._waits.pop(name, None)
+            return Release("go", self.plan_id, agent.done, tuple(agent.targets[agent.done:agent.released]))
+        if self._pending is not None:
+            return self._wait(name, (), f"re-solving: {self._pending[1]}")
+        return self._wait(name, blockers, "waiting for " + ", ".join(blockers) + " to pass")
+
+    def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:
+        known = self._waits.get(name)
+        if known is None or known.on != on:
+            self._waits[name] = _Wait(self.t, on)
+        return Release("wait", self.plan_id, reason=reason, waiting_for=on)
+
+    def waits(self) -> list[dict]:
+        """Who is held back, by whom, since when (simulated time), longest first."""
+        rows = [{"robot": name, "waiting_for": list(w.on), "since": round(w.since, 3)}
+                for name, w in self._waits.items()]
+        return sorted(rows, key=lambda r: (r["since"], r["robot"]))
+
+    def cycle(self) -> list[str]:
+        """A cycle in the wait-for graph, if any (robots each waiting for the next): a deadlock."""
+        graph = {name: set(w.on) for name, w in self._waits.items()}
+        for start in sorted(graph):
+            path, seen = [start], {start}
+            while True:
+                nxt = sorted(graph.get(path[-1], ()))
+                nxt = [n for n in nxt if n in graph]
+                if not nxt:
+                    break
+                if nxt[0] in seen:
+                    return path[path.index(nxt[0]):]
+                path.append(nxt[0])
+                seen.add(nxt[0])
+        return []

@@ -1,0 +1,258 @@
+"""A robot under joint coordination: its states, the events that move it between them, and what it does.
+
+This is the whole behaviour of a robot whose Supervisor coordinates the fleet jointly
+(``coordination: mapf``) while its missions put it in tracking mode (and once it has arrived). The
+organisation still decides the mode: an obstacle on its route is the spec's ``blocked`` event (aON,
+obstacleN ...), which takes it out of here into reactive avoidance or re-planning; back in tracking
+mode (oAN, replanned) it comes back here and asks to rejoin the plan.
+
+=============  ==============================  =============  =========================================
+state          event                           next state     what it does
+=============  ==============================  =============  =========================================
+``asking``     ``go`` (moves released)         ``driving``    drives them (:class:`RouteDriver`)
+``asking``     ``wait``                        ``holding``    stands; asks again ``poll`` s later
+``asking``     ``done`` (at its goal)          ``parked``     arrives (the spec's transition), once
+``driving``    ``last-leg``                    ``asking``     asks for what follows, driving on
+``driving``    ``end`` (all released reached)  ``holding``    stands; asks at once
+``driving``    ``obstacle`` on its route       ``blocked``    the spec's ``blocked``; or re-solve
+``holding``    ``poll``                        ``asking``
+``parked``     ``poll`` (``parked_poll`` s)    ``asking``     a re-solved plan may move it aside
+``holding``    ``person`` walking at it        ``giving-way``  steps aside (:mod:`robot.give_way`)
+``parked``     ``person``                      ``giving-way``
+``giving-way`` ``clear``                       ``returning``  back to where it stood
+``returning``  ``back``                        ``holding``
+``returning``  ``person``                      ``giving-way``
+``blocked``    ``rejoin`` (tracking again)     ``asking``     asks with ``rejoin``: a plan from here
+=============  ==============================  =============  =========================================
+
+Every ask carries the simulated time of the perception it answers, and is answered from the world's
+poses of that time: a lock-step run takes the same path through this table on every run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from agents.protocols import ProtocolError, request
+from control.geometry import point_segment_distance
+from institution.ontology import MoveRelease, MoveRequest
+from robot.give_way import step_aside, threat
+from robot.route import RouteDriver
+from world.models import Perception
+
+if TYPE_CHECKING:
+    from robot.agent import RobotAgent
+
+#: (state, event) -> next state: the table of the module's docstring, checked at every change.
+TRANSITIONS: dict[tuple[str, str], str] = {
+    ("asking", "go"): "driving",
+    ("asking", "wait"): "holding",
+    ("asking", "done"): "parked",
+    ("driving", "last-leg"): "asking",
+    ("driving", "end"): "holding",
+    ("driving", "obstacle"): "blocked",
+    ("holding", "poll"): "asking",
+    ("parked", "poll"): "asking",
+    ("holding", "person"): "giving-way",
+    ("parked", "person"): "giving-way",
+    ("giving-way", "clear"): "returning",
+    ("returning", "back"): "holding",
+    ("returning", "person"): "giving-way",
+    ("blocked", "rejoin"): "asking",
+}
+
+
+class Coordinated:
+    """The robot's side of joint coordination (see the module's docstring); ``robot`` is the agent."""
+
+    def __init__(self, robot: RobotAgent, *, poll: float = 0.25, parked_poll: float = 1.0):
+        self.robot = robot
+        c = robot.robot_config
+        self.route = RouteDriver(c.v_max, c.omega_max)
+        self.back = RouteDriver(c.v_max, c.omega_max)  # the way back after giving way
+        self.state = "holding"
+        self.poll, self.parked_poll = poll, parked_poll
+        self.next_ask = -math.inf  # simulated time of the next poll
+        self.driving_on = False  # asking while driving (on its last leg)
+        self.rejoin = False
+        self.sent: set[str] = set()  # obstacles already told to the Supervisor
+        self.said: set[str] = set()  # reasons to wait already logged (each once)
+        self.standing_at: tuple[float, float] | None = None
+        self._t: float | None = None
+        self.last: MoveRelease | None = None
+
+    # -- the table -----------------------------------------------------------------------------
+
+    def on(self, event: str) -> None:
+        nxt = TRANSITIONS.get((self.state, event))
+        if nxt is None:
+            raise RuntimeError(f"{self.robot.name}: no transition from {self.state!r} on {event!r}")
+        self.state = nxt
+
+    @property
+    def supervised(self) -> bool:
+        """On released legs of the joint plan (what the collision guard keeps the safety radius on)."""
+        return self.state == "driving" or (self.state == "asking" and self.driving_on)
+
+    def left_plan(self) -> None:
+        """It avoided or re-planned (it left its legs): the next ask asks for a plan from where it is."""
+        self.rejoin = True
+        self.state = "blocked"
+
+    # -- one control period --------------------------------------------------------------------
+
+    def control(self, p: Perception) -> tuple[float, float]:
+        robot = self.robot
+        dt = 0.0 if self._t is None else max(p.t - self._t, 0.0)
+        self._t = p.t
+        if self.state == "blocked":
+            self.on("rejoin")
+            self.next_ask = p.t
+        if self.state in ("holding", "parked") or (self.state == "asking" and not self.driving_on):
+            person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
+            if person is not None and self.state != "asking":
+                self.standing_at = self.standing_at or (p.x, p.y)
+                self.on("person")
+        if self.state == "giving-way":
+            return self._give_way(p, dt)
+        if self.state == "returning":
+            return self._return(p, dt)
+        if self.state in ("holding", "parked"):
+            self.standing_at = (p.x, p.y)
+            robot.controller = "stop" if self.state == "parked" else "waiting"
+            # Asks only with a mission to track (or once arrived): before its first, it only gives way.
+            if p.t >= self.next_ask and (robot.navigation_mode == "tracking" or robot.arrived):
+                self.on("poll")
+                self._ask(p, driving=False)
+            return 0.0, 0.0
+        if self.state == "asking" and not self.driving_on:
+            return 0.0, 0.0
+        # driving (or asking for more while driving its last leg)
+        if self._obstacle_on_route(p):
+            return self._blocked(p)
+        v, omega = self.route.command((p.x, p.y, p.theta), dt)
+        robot.controller = "tracking"
+        if self.state == "driving" and self.route.at_end:
+            self.on("end")
+            self.next_ask = p.t
+            return 0.0, 0.0
+        if self.state == "driving" and self.route.last_leg and self.last is not None and self.last.status == "go":
+            self.on("last-leg")
+            self._ask(p, driving=True)
+        return v, omega
+
+    def _ask(self, p: Perception, driving: bool) -> None:
+        self.driving_on = driving
+        self.robot.deliberate(lambda: self._request(p))
+
+    async def _request(self, p: Perception) -> None:
+        robot = self.robot
+        c = robot.robot_config
+        unknown = [o for o in p.obstacles if not robot.tracking.map.knows(o.id) and not (o.vx or o.vy)]
+        new = [o for o in unknown if o.id not in self.sent]
+        goal = None if c.goal is None else (c.goal.x, c.goal.y)
+        try:
+            answer = await request(robot, robot.supervisor, MoveRequest(
+                t=p.t, x=p.x, y=p.y, goal=goal, radius=c.radius, rejoin=self.rejoin,
+                obstacles=[(o.id, o.x, o.y, o.radius) for o in new]), timeout=c.hold)
+        except ProtocolError as exc:
+            self._say(f"move-request: {exc}", error=True)
+            self._settle("wait", p)
+            return
+        release: MoveRelease = answer.content
+        self.sent.update(o.id for o in new)
+        self.last = release
+        if release.plan != self.route.plan:
+            self.route.start(release.plan, (p.x, p.y))
+        if release.status == "go":
+            self.rejoin = False
+            self.route.extend(release.plan, release.first, release.points)
+        elif release.status == "wait":
+            self._say(release.reason)
+        self._settle(release.status, p)
+
+    def _settle(self, status: str, p: Perception) -> None:
+        """The answer's event, from ``asking``."""
+        driving, self.driving_on = self.driving_on, False
+        if self.state != "asking":
+            return
+        if status == "go" or (driving and not self.route.at_end):
+            self.on("go")
+            return
+        if status == "done":
+            self.on("done")
+            self.next_ask = p.t + self.parked_poll
+            robot = self.robot
+            at_goal = robot.tracking.goal_distance((p.x, p.y, p.theta)) <= robot.tracking.goal_tolerance
+            if at_goal and not robot.arrived:
+                robot._arrived()
+            elif not at_goal:
+                self._say("its plan ends away from its goal: the goal cannot be reached", error=True)
+            return
+        self.on("wait")
+        self.next_ask = p.t + self.poll
+
+    def _say(self, reason: str, error: bool = False) -> None:
+        """Each reason once (a robot that waits long asks many times)."""
+        if not reason or reason in self.said:
+            return
+        self.said.add(reason)
+        if error:
+            self.robot.report_error("coordination", reason)
+        else:
+            self.robot.log.info("waiting: %s", reason)
+
+    # -- what the plan did not foresee -----------------------------------------------------------------
+
+    def _obstacle_on_route(self, p: Perception) -> bool:
+        """An unexpected static obstacle within reach of the legs still to drive."""
+        robot = self.robot
+        legs = [(p.x, p.y)] + self.route.points[self.route.leg:]
+        if len(legs) < 2:
+            return False
+        a, b = legs[:-1], legs[1:]
+        for o in p.obstacles:
+            if o.vx or o.vy or robot.tracking.map.knows(o.id):
+                continue
+            gap = min(float(point_segment_distance((o.x, o.y), s, e)) for s, e in zip(a, b))
+            if gap < o.radius + robot.tracking.radius + 0.1:
+                return True
+        return False
+
+    def _blocked(self, p: Perception) -> tuple[float, float]:
+        robot = self.robot
+        self.on("obstacle")
+        self.rejoin = True
+        robot.tracking.learn(p)
+        spec_has_it = robot.transitions is not None and \
+            robot.transitions.choose("blocked", robot.norms, robot.roles, robot.leader) is not None
+        if spec_has_it:  # the organisation decides what comes next (reactive avoidance, re-planning)
+            robot.deliberate(lambda: robot.ask("blocked"))
+        robot.controller = "avoidance"
+        return 0.0, 0.0
+
+    def _give_way(self, p: Perception, dt: float) -> tuple[float, float]:
+        robot = self.robot
+        person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
+        robot.controller = "giving-way"
+        if person is None:
+            self.on("clear")
+            self.back.start(-1, (p.x, p.y))
+            self.back.extend(-1, 0, [self.standing_at or (p.x, p.y)])
+            return self._return(p, dt)
+        return step_aside(p.x, p.y, p.theta, person, robot.v_max, robot.robot_config.omega_max)
+
+    def _return(self, p: Perception, dt: float) -> tuple[float, float]:
+        robot = self.robot
+        person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
+        if person is not None:
+            self.on("person")
+            return self._give_way(p, dt)
+        v, omega = self.back.command((p.x, p.y, p.theta), dt)
+        robot.controller = "giving-way"
+        if self.back.at_end:
+            self.on("back")
+            self.next_ask = p.t
+            self.standing_at = None
+        return v, omega

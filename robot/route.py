@@ -1,0 +1,150 @@
+"""Driving a route of released vertices (joint coordination): turn in place, then straight along each leg.
+
+The Supervisor releases a robot's moves a few at a time (:class:`coordination.coordinator.Coordinator`);
+the plan keeps its separation only if the robot stays on the straight legs between those vertices. So
+the reference never cuts a corner: at a vertex where the route turns it stops, the robot turns in
+place towards the next leg (``omega = clip(K_turn e_theta)``), and the reference leaves along the leg
+again. Legs in line are driven through without stopping.
+
+Along a leg the reference moves at
+
+    v_r = min(v_max, sqrt(2 a d_stop)),      d_stop: distance to the next stop (a turn or the route's end),
+
+(it brakes at ``a`` to stand at each stop) but never more than ``lead`` ahead of the robot's own
+progress along the leg (a robot the collision guard slowed is waited for, not chased), and the robot
+tracks it with Kanayama's law (:func:`control.tracking.kanayama`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from control.tracking import KanayamaGains, kanayama
+from control.unicycle import UnicycleLimits, wrap_angle
+
+#: A change of heading below this between two legs is driven through [rad].
+IN_LINE = math.radians(4.0)
+
+
+class RouteDriver:
+    """See the module's docstring. ``points`` are the vertices released so far, in order, from
+    ``origin`` (where the route starts); :meth:`extend` adds the next ones."""
+
+    def __init__(self, v_max: float, omega_max: float, *, accel: float = 1.0, lead: float = 0.25,
+                 reached: float = 0.05, turn_tolerance: float = 0.08, k_turn: float = 3.0,
+                 gains: KanayamaGains = KanayamaGains(k_x=2.0, k_y=6.0, k_theta=3.0)):
+        self.v_max, self.omega_max, self.accel, self.lead = v_max, omega_max, accel, lead
+        self.reached, self.turn_tolerance, self.k_turn, self.gains = reached, turn_tolerance, k_turn, gains
+        self.limits = UnicycleLimits(v_max=v_max, omega_max=omega_max)
+        self.plan = -1
+        self.points: list[tuple[float, float]] = []
+        self.first = 0  # the move index of points[0] in the plan
+        self.leg = 0  # driving from points[leg - 1] (or origin) to points[leg]
+        self.s_ref = 0.0  # the reference's arc length along the current leg
+        self.v_ref = 0.0
+        self.origin: tuple[float, float] = (0.0, 0.0)
+        self.turning = True
+        self.controller = "waiting"
+
+    def start(self, plan: int, origin: tuple[float, float]) -> None:
+        """A new plan, from ``origin``: nothing released yet."""
+        self.plan, self.origin, self.points, self.first, self.leg = plan, origin, [], 0, 0
+        self.s_ref, self.v_ref, self.turning = 0.0, 0.0, True
+
+    def extend(self, plan: int, first: int, points: list[tuple[float, float]]) -> None:
+        """The vertices of moves ``first``, ``first + 1`` ... of ``plan``; those already known are kept."""
+        if plan != self.plan:
+            raise ValueError(f"route of plan {self.plan} extended with plan {plan}: start() the new plan first")
+        if not self.points:
+            self.first = first
+        known = self.first + len(self.points)
+        self.points += [tuple(map(float, xy)) for k, xy in enumerate(points, start=first) if k >= known]  # type: ignore[misc]
+
+    @property
+    def done(self) -> int:
+        """Moves of the plan done (the leg it is on is not)."""
+        return self.first + self.leg
+
+    @property
+    def released(self) -> int:
+        return self.first + len(self.points)
+
+    @property
+    def at_end(self) -> bool:
+        """Every released vertex reached: it stands at the last one."""
+        return self.leg >= len(self.points)
+
+    @property
+    def last_leg(self) -> bool:
+        return self.leg >= len(self.points) - 1
+
+    def _from(self, leg: int) -> tuple[float, float]:
+        return self.points[leg - 1] if leg > 0 else self.origin
+
+    def _stop_distance(self, leg: int, s: float) -> float:
+        """From arc length ``s`` on ``leg`` to the next place the route stops (a turn or its end)."""
+        a, b = self._from(leg), self.points[leg]
+        d = math.dist(a, b) - s
+        while leg + 1 < len(self.points):
+            nxt = self.points[leg + 1]
+            turn = abs(wrap_angle(math.atan2(nxt[1] - b[1], nxt[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0])))
+            if turn > IN_LINE:
+                break
+            d += math.dist(b, nxt)
+            leg, a, b = leg + 1, b, nxt
+        return max(d, 0.0)
+
+    def command(self, pose: tuple[float, float, float], dt: float) -> tuple[float, float]:
+        """``(v, omega)`` for the robot at ``pose`` (x, y, theta) for the next ``dt`` seconds."""
+        x, y, theta = pose
+        while not self.at_end:
+            a, b = self._from(self.leg), self.points[self.leg]
+            length = math.dist(a, b)
+            if length < 1e-9 or (math.hypot(b[0] - x, b[1] - y) <= self.reached and self.s_ref >= length - 1e-9):
+                self._next_leg()
+                continue
+            break
+        if self.at_end:
+            self.controller = "waiting"
+            self.v_ref = 0.0
+            return 0.0, 0.0
+        a, b = self._from(self.leg), self.points[self.leg]
+        length = math.dist(a, b)
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        if self.turning:
+            error = wrap_angle(heading - theta)
+            if abs(error) > self.turn_tolerance:
+                self.controller = "turning"
+                return 0.0, float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
+            self.turning = False
+        # The robot's own progress along the leg: the reference waits for it.
+        ux, uy = math.cos(heading), math.sin(heading)
+        s_robot = (x - a[0]) * ux + (y - a[1]) * uy
+        self.v_ref = min(self.v_max, self.v_ref + self.accel * dt,
+                         math.sqrt(2 * self.accel * self._stop_distance(self.leg, self.s_ref)))
+        self.s_ref = min(self.s_ref + self.v_ref * dt, s_robot + self.lead)
+        if self.s_ref >= length and self.leg + 1 < len(self.points) and self._in_line(self.leg):
+            self.s_ref -= length  # through the vertex onto the next leg in line
+            self.leg += 1
+            return self.command(pose, 0.0)
+        self.s_ref = min(self.s_ref, length)
+        ref = (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy, heading)
+        v_r = self.v_ref if self.s_ref < length else 0.0
+        v, omega = kanayama(np.array([x, y, theta]), np.array(ref), v_r, 0.0, self.gains, self.limits)
+        self.controller = "tracking"
+        return max(float(v), 0.0), float(omega)
+
+    def _in_line(self, leg: int) -> bool:
+        a, b, c = self._from(leg), self.points[leg], self.points[leg + 1]
+        turn = wrap_angle(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0]))
+        return abs(turn) <= IN_LINE
+
+    def _next_leg(self) -> None:
+        in_line = self.leg + 1 < len(self.points) and self._in_line(self.leg)
+        self.leg += 1
+        self.s_ref = 0.0
+        self.turning = not in_line
+        if not in_line:
+            self.v_ref = 0.0
