@@ -1,0 +1,166 @@
+"""The geometric conflict rule between two robots' moves of one plan step: the single definition that the
+solver (:mod:`coordination.mapf`), the validator (:mod:`coordination.execution`) and the dependency builder
+(:mod:`coordination.dependencies`) share.
+
+At step ``t`` robot ``i`` moves along the closed segment ``s_i = [x_i(t-1), x_i(t)]`` (a wait is the
+degenerate segment, a point).  With ``d`` the Euclidean distance between closed sets and ``D`` the
+separation, the moves of ``i`` and ``j`` are compatible iff
+
+* ``x_i(t) != x_j(t)`` and ``|x_i(t) - x_j(t)| >= D`` (vertex rule), and
+* a **swap** (``x_i(t) = x_j(t-1)`` and ``x_j(t) = x_i(t-1)``, one of them moving) never is;
+* ``j`` **follows** ``i`` (``x_j(t) = x_i(t-1) != x_i(t)``, not a swap):
+  ``d(s_j, x_i(t)) >= D`` and ``d(s_i, x_j(t-1)) >= D`` -- execution starts ``j`` only once ``i`` has
+  arrived, so ``j``'s sweep meets only ``i``'s arrival point and ``i``'s sweep only ``j``'s start;
+  symmetrically when ``i`` follows ``j``;
+* otherwise ``d(s_i, s_j) >= D``: the full sweeps, since execution may run them at any relative timing.
+
+Vertex ids stand for points: two distinct vertices are distinct points (the roadmap merges terminals
+closer than 1e-6), so ``x_i(t) = x_j(t)`` is tested on ids.
+"""
+
+from __future__ import annotations
+
+from math import hypot
+
+import numpy as np
+from numpy.typing import NDArray
+
+from control.geometry import Array, _segment_segment_distance, point_segment_distance
+
+
+def point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """``d(p, [a, b])``, scalar (the solver's inner loop: plain floats beat numpy on one pair)."""
+    dx, dy = bx - ax, by - ay
+    den = dx * dx + dy * dy
+    if den == 0.0:
+        return hypot(px - ax, py - ay)
+    u = ((px - ax) * dx + (py - ay) * dy) / den
+    u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+    return hypot(px - ax - u * dx, py - ay - u * dy)
+
+
+def segment_segment(a: tuple[float, float], b: tuple[float, float], c: tuple[float, float],
+                    e: tuple[float, float]) -> float:
+    """``d([a, b], [c, e])``, scalar: 0 if they properly cross, else the least endpoint-to-segment distance."""
+    ax, ay = a
+    bx, by = b
+    cx, cy = c
+    ex, ey = e
+    d1 = (ex - cx) * (ay - cy) - (ey - cy) * (ax - cx)
+    d2 = (ex - cx) * (by - cy) - (ey - cy) * (bx - cx)
+    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d4 = (bx - ax) * (ey - ay) - (by - ay) * (ex - ax)
+    if d1 * d2 < 0.0 and d3 * d4 < 0.0:
+        return 0.0
+    return min(
+        point_segment(ax, ay, cx, cy, ex, ey),
+        point_segment(bx, by, cx, cy, ex, ey),
+        point_segment(cx, cy, ax, ay, bx, by),
+        point_segment(ex, ey, ax, ay, bx, by),
+    )
+
+
+def segment_distances(p0: Array, p1: Array, q0: Array, q1: Array) -> Array:
+    """All distances between segments ``[p0, p1] (S, 2)`` and ``[q0, q1] (E, 2)`` -> ``(S, E)`` (degenerate
+    segments are points); :mod:`control.geometry`'s exact segment distance."""
+    return _segment_segment_distance(np.asarray(p0, float), np.asarray(p1, float),
+                                     np.asarray(q0, float), np.asarray(q1, float))
+
+
+def points_to_segment(points: Array, a: Array, b: Array) -> Array:
+    """``d(points (P, 2), [a, b])`` -> ``(P,)``."""
+    return np.asarray(point_segment_distance(points, a, b), dtype=float)
+
+
+class ConflictRule:
+    """The rule on one roadmap, with what the solver's inner loop needs precomputed (lazily, per move).
+
+    * :meth:`conflict` -- the rule above for moves ``(u1 -> v1)`` and ``(u2 -> v2)`` (memoised);
+    * :meth:`blocking` -- the vertices ``w`` with ``d(x_w, [x_u, x_v]) < D``: a robot standing there
+      cannot stay while ``u -> v`` is executed (``u`` itself excluded);
+    * :meth:`nearby` -- the vertices within ``D + L/2`` of the segment, ``L`` the longest roadmap edge:
+      a robot whose move comes within ``D`` of ``u -> v`` has its start or its end there (every point of
+      a segment of length ``l <= L`` is within ``l/2`` of an end).
+    """
+
+    def __init__(self, xy: Array, separation: float, longest_edge: float) -> None:
+        from scipy.spatial import cKDTree
+
+        self.xy = np.asarray(xy, dtype=float)
+        self.pts: list[tuple[float, float]] = [(float(x), float(y)) for x, y in self.xy]
+        self.D = float(separation)
+        self.reach = self.D + 0.5 * float(longest_edge)
+        self._tree = cKDTree(self.xy)
+        self._conflict: dict[tuple[int, int, int, int], bool] = {}
+        self._near: dict[tuple[int, int], tuple[list[int], list[int]]] = {}
+
+    def _around(self, u: int, v: int) -> tuple[list[int], list[int]]:
+        key = (u, v) if u <= v else (v, u)
+        hit = self._near.get(key)
+        if hit is None:
+            a, b = self.xy[u], self.xy[v]
+            half = 0.5 * float(np.hypot(*(b - a)))
+            cand = np.asarray(self._tree.query_ball_point(0.5 * (a + b), half + self.reach), dtype=np.int64)
+            d = points_to_segment(self.xy[cand], a, b) if len(cand) else np.zeros(0)
+            near = sorted(int(w) for w in cand[d < self.reach])
+            block = sorted(int(w) for w in cand[d < self.D])
+            hit = (near, block)
+            self._near[key] = hit
+        return hit
+
+    def nearby(self, u: int, v: int) -> list[int]:
+        """Vertices whose robots may conflict with the move ``u -> v`` (see the class docstring)."""
+        return self._around(u, v)[0]
+
+    def blocking(self, u: int, v: int) -> list[int]:
+        """Vertices ``w != u`` whose point is closer than ``D`` to ``[x_u, x_v]`` (``v`` included if ``v != u``)."""
+        return [w for w in self._around(u, v)[1] if w != u]
+
+    def conflict(self, u1: int, v1: int, u2: int, v2: int) -> bool:
+        """Whether the moves ``u1 -> v1`` and ``u2 -> v2`` of two robots at one step conflict."""
+        key = (u1, v1, u2, v2)
+        hit = self._conflict.get(key)
+        if hit is None:
+            hit = moves_conflict(self.pts, self.D, u1, v1, u2, v2)
+            self._conflict[key] = hit
+            self._conflict[(u2, v2, u1, v1)] = hit
+        return hit
+
+
+def moves_conflict(pts: list[tuple[float, float]], D: float, u1: int, v1: int, u2: int, v2: int) -> bool:
+    """The conflict rule of the module docstring, on points ``pts`` indexed by vertex id."""
+    if v1 == v2:
+        return True
+    p_u1, p_v1, p_u2, p_v2 = pts[u1], pts[v1], pts[u2], pts[v2]
+    if hypot(p_v1[0] - p_v2[0], p_v1[1] - p_v2[1]) < D:
+        return True
+    j_follows = v2 == u1 and u1 != v1
+    i_follows = v1 == u2 and u2 != v2
+    if j_follows and i_follows:  # a swap
+        return True
+    if j_follows:
+        return (point_segment(*p_v1, *p_u2, *p_v2) < D) or (point_segment(*p_u2, *p_u1, *p_v1) < D)
+    if i_follows:
+        return (point_segment(*p_v2, *p_u1, *p_v1) < D) or (point_segment(*p_u1, *p_u2, *p_v2) < D)
+    return segment_segment(p_u1, p_v1, p_u2, p_v2) < D
+
+
+def follow_cycle(cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[int] | None:
+    """Agents of a cycle of follows in one step (``a`` enters the vertex ``b`` leaves, ``b`` the one ``c``
+    leaves, ..., back to ``a``): a rotation, which the follow rule's execution (start only after the one
+    ahead has arrived) would deadlock.  ``None`` if there is none.  ``O(N)``."""
+    leaving = {int(u): k for k, (u, v) in enumerate(zip(cur, nxt)) if u != v}
+    ahead = [leaving.get(int(v), -1) if u != v else -1 for u, v in zip(cur, nxt)]
+    state = [0] * len(ahead)  # 0 new, 1 on the current walk, 2 done
+    for s in range(len(ahead)):
+        walk = []
+        k = s
+        while k != -1 and state[k] == 0:
+            state[k] = 1
+            walk.append(k)
+            k = ahead[k]
+        if k != -1 and state[k] == 1:
+            return walk[walk.index(k):]
+        for w in walk:
+            state[w] = 2
+    return None
