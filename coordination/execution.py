@@ -1,0 +1,117 @@
+"""Checking a plan: the validator (edges, the conflict rule at every step, no rotation, goals) and an
+asynchronous executor that runs the plan in continuous time at random speeds with random pauses,
+releasing each move only when its dependencies (:mod:`coordination.dependencies`) are met, and measures the
+closest approach of any two robot centres."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import pdist
+
+from coordination.conflicts import follow_cycle, moves_conflict
+from coordination.dependencies import Dependencies
+from coordination.roadmap import Roadmap
+
+
+def validate(roadmap: Roadmap, paths: NDArray[np.int64], goals: Sequence[int] | None = None) -> list[str]:
+    """What is wrong with ``paths (N, T+1)``; empty when valid."""
+    P = np.asarray(paths, dtype=np.int64)
+    errors: list[str] = []
+    N, T1 = P.shape
+    D = roadmap.separation
+    pts = [(float(x), float(y)) for x, y in roadmap.xy]
+    for a in range(N):
+        for t in range(1, T1):
+            u, v = int(P[a, t - 1]), int(P[a, t])
+            if u != v and not roadmap.has_edge(u, v):
+                errors.append(f"agent {a} step {t}: {u} -> {v} is not an edge")
+    X = roadmap.xy[P]
+    for i, j in cKDTree(X[:, 0]).query_pairs(float(np.nextafter(D, 0.0))):
+        errors.append(f"agents {i} and {j} start closer than {D}")
+    reach = D + roadmap.longest_edge
+    for t in range(1, T1):
+        mid = 0.5 * (X[:, t - 1] + X[:, t])
+        for i, j in sorted(cKDTree(mid).query_pairs(reach)):
+            if moves_conflict(pts, D, int(P[i, t - 1]), int(P[i, t]), int(P[j, t - 1]), int(P[j, t])):
+                errors.append(f"agents {i} and {j} conflict at step {t}")
+        cyc = follow_cycle(P[:, t - 1], P[:, t])
+        if cyc is not None:
+            errors.append(f"agents {cyc} rotate at step {t}")
+    if goals is not None:
+        for k in np.flatnonzero(P[:, -1] != np.asarray(goals, dtype=np.int64)):
+            errors.append(f"agent {k} ends at {P[k, -1]}, not at its goal {goals[int(k)]}")
+    return errors
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    min_distance: float  # least centre distance over the sampled times
+    completed: bool  # every robot reached the end of its path (False: stalled or out of time)
+    steps: int  # simulation ticks
+    time: float  # simulated seconds
+
+
+def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng: np.random.Generator,
+            dt: float = 0.02, speed: float = 1.0, pause_rate: float = 0.5,
+            max_time: float | None = None) -> ExecutionResult:
+    """Run the plan asynchronously: each move, once released by its requirements, is driven at its own random
+    speed in ``[0.2, 1.5]·speed`` with random pauses (``pause_rate`` per second, up to 2 s each) and
+    random start delays; centre distances are sampled every ``dt``."""
+    P = np.asarray(paths, dtype=np.int64)
+    N, T1 = P.shape
+    T = T1 - 1
+    xy = roadmap.xy
+    moves = [[(k, req, xy[P[j, k - 1]], xy[P[j, k]]) for k, req in deps[j]] for j in range(N)]
+    nxt = np.zeros(N, dtype=np.int64)  # index of the first move not completed
+    along = np.full(N, -1.0)  # metres done along the current move; -1 resting
+    vel = np.zeros(N)
+    hold = np.asarray(rng.uniform(0.0, 1.0, N), dtype=float)  # a pause or start delay still to elapse (s)
+    pos = xy[P[:, 0]].astype(float).copy()
+    if max_time is None:
+        max_time = 20.0 + 4.0 * T * roadmap.longest_edge / (0.2 * speed)
+    min_d = float(pdist(pos).min()) if N > 1 else np.inf
+    ticks = 0
+    t = 0.0
+    while t < max_time:
+        done = nxt >= np.array([len(m) for m in moves])
+        if done.all():
+            return ExecutionResult(min_d, True, ticks, t)
+        progress = np.array([moves[j][nxt[j]][0] - 1 if not done[j] else T for j in range(N)])
+        active = False
+        for j in range(N):
+            if done[j]:
+                continue
+            if hold[j] > 0.0:
+                hold[j] -= dt
+                active = True
+                continue
+            _, req, a, b = moves[j][nxt[j]]
+            if along[j] < 0.0:
+                if all(progress[i] >= m for i, m in req.items()):
+                    along[j] = 0.0
+                    vel[j] = speed * rng.uniform(0.2, 1.5)
+                else:
+                    continue
+            active = True
+            length = float(np.hypot(*(b - a)))
+            along[j] = min(length, along[j] + vel[j] * dt)
+            pos[j] = a + (b - a) * (along[j] / length if length > 0 else 1.0)
+            if along[j] >= length:
+                along[j] = -1.0
+                nxt[j] += 1
+                if rng.random() < 0.3:
+                    hold[j] = rng.uniform(0.0, 1.0)
+            elif rng.random() < pause_rate * dt:
+                hold[j] = rng.uniform(0.0, 2.0)
+        if N > 1:
+            min_d = min(min_d, float(pdist(pos).min()))
+        ticks += 1
+        t += dt
+        if not active:
+            return ExecutionResult(min_d, False, ticks, t)
+    return ExecutionResult(min_d, False, ticks, t)
