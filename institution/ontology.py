@@ -242,6 +242,7 @@ class MoveRelease(BaseModel):
     points: list[tuple[float, float]] = Field(default_factory=list)
     waiting_for: list[str] = Field(default_factory=list)
     reason: str = ""
+    again: bool = False  # ask again at once, holding the clock (the first plan waits for every member)
 
 
 class Wait(BaseModel):

@@ -124,7 +124,7 @@ class Supervisor(Agent):
         self.coordinator = self._coordinator() if self.config.get("coordination", "fifo") == "mapf" else None
         self.report.coordination.kind = "mapf" if self.coordinator else "fifo"
         self._asked: set[str] = set()  # members that asked for the first joint plan
-        self._planned = asyncio.Event()
+        self._first_ask: float | None = None
         self.plan_wait = float(self.config.get("plan_wait", 10.0))
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
@@ -197,8 +197,11 @@ class Supervisor(Agent):
             c.add(Task(robot, content.x, content.y, content.goal, content.radius))
         if content.rejoin and c.planned:
             c.replan_needed(f"{robot} left the plan at ({content.x:.2f}, {content.y:.2f})")
-        if not c.planned:
-            await self._first_plan(robot)
+        if not c.planned and not self._first_plan(robot):
+            # Everyone's first plan is solved at once: the robots hold the clock and ask again at once.
+            missing = sorted(self._members() - self._asked)
+            return MoveRelease(status="wait", plan=0, again=True, waiting_for=missing,
+                               reason=f"the first plan waits for {len(missing)} member(s) to ask")
         before = len(c.solves)
         answer = c.release(robot)
         if len(c.solves) > before:
@@ -207,21 +210,20 @@ class Supervisor(Agent):
         return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
                            waiting_for=list(answer.waiting_for), reason=answer.reason)
 
-    async def _first_plan(self, robot: str) -> None:
-        """The first plan waits for every member (bounded by ``plan_wait``): it is solved for all at once."""
+    def _first_plan(self, robot: str) -> bool:
+        """The first plan waits for every member (at most ``plan_wait`` wall seconds after the first asked):
+        it is solved for all at once. True once it is."""
         self._asked.add(robot)
+        now = asyncio.get_running_loop().time()
+        self._first_ask = getattr(self, "_first_ask", None) or now
         if not self._members() <= self._asked:
-            try:
-                await asyncio.wait_for(self._planned.wait(), self.plan_wait)
-                return
-            except TimeoutError:
-                if self.coordinator.planned:
-                    return
-                self.log.warning("planning without %s: no request within %.0f s",
-                                 sorted(self._members() - self._asked), self.plan_wait)
+            if now - self._first_ask < self.plan_wait:
+                return False
+            self.log.warning("planning without %s: no request within %.0f s",
+                             sorted(self._members() - self._asked), self.plan_wait)
         self.coordinator.plan()
         self._solved()
-        self._planned.set()
+        return True
 
     def _solved(self) -> None:
         last = self.coordinator.solves[-1]

@@ -66,9 +66,9 @@ each with exactly one command ``{"v", "omega", "step"}`` on ``world/cmd/<robot>`
 for up to ``hold`` wall seconds (1.5, under the world's deadline), so simulated time does not run
 while the organisation talks — the thesis' robots stop and wait for the supervisor. Likewise before
 its first mission (the institution is still starting), for at most ``startup_hold``. Without
-``lockstep`` it answers zero at once instead. It sends one step-less zero command in ``setup()``
-(once the world is present, before its own presence), so the step the world waits for when it goes
-live is already answered.
+``lockstep`` it answers zero at once instead. When it goes live the world sends it the perception of
+the current step, and waits for its answer to it like any other (a robot that starts late joins at a
+well-defined step); without lock-step it sends one step-less zero command in ``setup()`` instead.
 """
 
 from __future__ import annotations
@@ -171,10 +171,10 @@ class RobotAgent(OrgMember):
             wkeys.perception(self.run_id, self.name),
             lambda batch: [self._perceptions.put_nowait(payload) for _key, payload in batch])
         self.add_behaviour(_Drive(self))
-        # The world's presence means it is subscribed to the commands: only then can the step-less command
-        # (the answer to the step the world waits for when this robot goes live) be heard.
+        # The world's presence means it is subscribed to the commands: only then can a command be heard.
         await self.presence.wait_for(self.world, timeout=c.world_timeout)
-        self._command(0.0, 0.0, None)
+        if not self.lockstep:  # in lock-step the world sends it the current step's perception when it goes live
+            self._command(0.0, 0.0, None)
         self._publish_controller()
 
     async def takedown(self) -> None:
@@ -521,7 +521,7 @@ class _Drive(CyclicBehaviour):
         p = Perception.model_validate_json(payload)
         if p.step <= robot.answered:
             return
-        if robot.lockstep and not robot.missions and not robot.arrived and robot.waiting_for_first_mission():
+        if robot.lockstep and not robot.arrived and robot.waiting_for_first_mission():
             try:  # the organisation is not ready yet: do not let the clock run (bounded, see startup_hold)
                 await asyncio.wait_for(robot._missions_changed.wait(), timeout=robot.hold)
             except TimeoutError:

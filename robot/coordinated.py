@@ -31,6 +31,7 @@ poses of that time: a lock-step run takes the same path through this table on ev
 
 from __future__ import annotations
 
+import asyncio
 import math
 from typing import TYPE_CHECKING
 
@@ -152,15 +153,20 @@ class Coordinated:
         unknown = [o for o in p.obstacles if not robot.tracking.map.knows(o.id) and not (o.vx or o.vy)]
         new = [o for o in unknown if o.id not in self.sent]
         goal = None if c.goal is None else (c.goal.x, c.goal.y)
+        ask = MoveRequest(t=p.t, x=p.x, y=p.y, goal=goal, radius=c.radius, rejoin=self.rejoin,
+                          obstacles=[(o.id, o.x, o.y, o.radius) for o in new])
+        deadline = asyncio.get_running_loop().time() + c.hold
         try:
-            answer = await request(robot, robot.supervisor, MoveRequest(
-                t=p.t, x=p.x, y=p.y, goal=goal, radius=c.radius, rejoin=self.rejoin,
-                obstacles=[(o.id, o.x, o.y, o.radius) for o in new]), timeout=c.hold)
+            while True:
+                release: MoveRelease = (await request(robot, robot.supervisor, ask, timeout=c.hold)).content
+                if not release.again or asyncio.get_running_loop().time() > deadline:
+                    break
+                self._say(release.reason)
+                await asyncio.sleep(0.05)  # the clock is held: the answer is the same whenever it comes
         except ProtocolError as exc:
             self._say(f"move-request: {exc}", error=True)
             self._settle("wait", p)
             return
-        release: MoveRelease = answer.content
         self.sent.update(o.id for o in new)
         self.last = release
         if release.plan != self.route.plan:

@@ -225,10 +225,22 @@ class WorldProcess:
             name = keys.last_chunk(key)
             if alive:
                 self.live.add(name)
+                self._greet(name)
             else:
                 self.live.discard(name)
                 self.commands.pop(name, None)  # a robot that is gone stops where it is
         self._changed.set()
+
+    def _greet(self, name: str) -> None:
+        """A robot that goes live gets the perception of the current step at once (it subscribed before its
+        presence): in lock-step the world now waits for its answer to that step, which it can give."""
+        world = self.world
+        i = world._index.get(name)
+        if i is None or not self.settings.perception:
+            return
+        if world.sensing is None:
+            world.sensing = world.sense()
+        self.bus.put(wkeys.perception(self.run_id, name), perception_json(world, i))
 
     # -- the loop ------------------------------------------------------------------
 
