@@ -8,10 +8,14 @@ separation, the moves of ``i`` and ``j`` are compatible iff
 
 * ``x_i(t) != x_j(t)`` and ``|x_i(t) - x_j(t)| >= D`` (vertex rule), and
 * a **swap** (``x_i(t) = x_j(t-1)`` and ``x_j(t) = x_i(t-1)``, one of them moving) never is;
-* ``j`` **follows** ``i`` (``x_j(t) = x_i(t-1) != x_i(t)``, not a swap):
-  ``d(s_j, x_i(t)) >= D`` and ``d(s_i, x_j(t-1)) >= D`` -- execution starts ``j`` only once ``i`` has
-  arrived, so ``j``'s sweep meets only ``i``'s arrival point and ``i``'s sweep only ``j``'s start;
-  symmetrically when ``i`` follows ``j``;
+* ``j`` **follows** ``i`` when ``i`` moves and ``j``'s sweep comes within ``D`` of where ``i`` leaves,
+  ``d(s_j, x_i(t-1)) < D`` (entering the vertex ``i`` leaves, ``x_j(t) = x_i(t-1)``, is the plain case; a
+  terminal off the grid line is the other).  If each follows the other (a swap, or as good as one) they
+  conflict; if only ``j`` follows ``i``: compatible iff ``d(s_j, x_i(t)) >= D`` (and ``d(s_i, x_j(t-1)) >= D``,
+  which is that ``i`` does not follow ``j``) -- execution starts ``j`` only once ``i`` has arrived, so
+  ``j``'s sweep meets only ``i``'s arrival point and ``i``'s sweep only ``j``'s start; symmetrically when
+  ``i`` follows ``j``.  (This generalises "follow = entering the vertex left": a robot next to a one-lane
+  aisle's grid line would otherwise block it for good.)
 * otherwise ``d(s_i, s_j) >= D``: the full sweeps, since execution may run them at any relative timing.
 
 Vertex ids stand for points: two distinct vertices are distinct points (the roadmap merges terminals
@@ -134,33 +138,61 @@ def moves_conflict(pts: list[tuple[float, float]], D: float, u1: int, v1: int, u
     p_u1, p_v1, p_u2, p_v2 = pts[u1], pts[v1], pts[u2], pts[v2]
     if hypot(p_v1[0] - p_v2[0], p_v1[1] - p_v2[1]) < D:
         return True
-    j_follows = v2 == u1 and u1 != v1
-    i_follows = v1 == u2 and u2 != v2
-    if j_follows and i_follows:  # a swap
+    j_follows = u1 != v1 and point_segment(*p_u1, *p_u2, *p_v2) < D
+    i_follows = u2 != v2 and point_segment(*p_u2, *p_u1, *p_v1) < D
+    if j_follows and i_follows:  # a swap, or as good as one
         return True
     if j_follows:
-        return (point_segment(*p_v1, *p_u2, *p_v2) < D) or (point_segment(*p_u2, *p_u1, *p_v1) < D)
+        return point_segment(*p_v1, *p_u2, *p_v2) < D
     if i_follows:
-        return (point_segment(*p_v2, *p_u1, *p_v1) < D) or (point_segment(*p_u1, *p_u2, *p_v2) < D)
+        return point_segment(*p_v2, *p_u1, *p_v1) < D
     return segment_segment(p_u1, p_v1, p_u2, p_v2) < D
 
 
-def follow_cycle(cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[int] | None:
-    """Agents of a cycle of follows in one step (``a`` enters the vertex ``b`` leaves, ``b`` the one ``c``
-    leaves, ..., back to ``a``): a rotation, which the follow rule's execution (start only after the one
-    ahead has arrived) would deadlock.  ``None`` if there is none.  ``O(N)``."""
-    leaving = {int(u): k for k, (u, v) in enumerate(zip(cur, nxt)) if u != v}
-    ahead = [leaving.get(int(v), -1) if u != v else -1 for u, v in zip(cur, nxt)]
-    state = [0] * len(ahead)  # 0 new, 1 on the current walk, 2 done
+def follows(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[list[int]]:
+    """For each agent ``j``, the agents it follows in the step ``cur -> nxt``: the moving ``i`` with
+    ``d(s_j, x_i(t-1)) < D``."""
+    moving = np.flatnonzero(cur != nxt)
+    out: list[list[int]] = [[] for _ in range(len(cur))]
+    if len(moving) < 2:
+        return out
+    from scipy.spatial import cKDTree
+
+    a, b = xy[cur[moving]], xy[nxt[moving]]
+    tree = cKDTree(a)
+    half = 0.5 * np.hypot(*(b - a).T)
+    for k, j in enumerate(moving):
+        cand = np.asarray(tree.query_ball_point(0.5 * (a[k] + b[k]), half[k] + D), dtype=np.int64)
+        cand = cand[cand != k]
+        if len(cand):
+            close = points_to_segment(a[cand], a[k], b[k]) < D
+            out[int(j)] = [int(moving[c]) for c in cand[close]]
+    return out
+
+
+def follow_cycle(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[int] | None:
+    """Agents of a cycle of follows in one step (``a`` follows ``b`` follows ... follows ``a``): a rotation,
+    which the follow rule's execution (start only once the one ahead has arrived) would deadlock.
+    ``None`` if there is none (depth-first search)."""
+    ahead = follows(xy, D, np.asarray(cur), np.asarray(nxt))
+    state = [0] * len(ahead)  # 0 new, 1 on the stack, 2 done
     for s in range(len(ahead)):
-        walk = []
-        k = s
-        while k != -1 and state[k] == 0:
-            state[k] = 1
-            walk.append(k)
-            k = ahead[k]
-        if k != -1 and state[k] == 1:
-            return walk[walk.index(k):]
-        for w in walk:
-            state[w] = 2
+        if state[s] or not ahead[s]:
+            continue
+        stack = [(s, iter(ahead[s]))]
+        path = [s]
+        state[s] = 1
+        while stack:
+            k, it = stack[-1]
+            nxt_k = next(it, None)
+            if nxt_k is None:
+                stack.pop()
+                path.pop()
+                state[k] = 2
+            elif state[nxt_k] == 1:
+                return path[path.index(nxt_k):]
+            elif state[nxt_k] == 0:
+                state[nxt_k] = 1
+                stack.append((nxt_k, iter(ahead[nxt_k])))
+                path.append(nxt_k)
     return None

@@ -39,7 +39,7 @@ def validate(roadmap: Roadmap, paths: NDArray[np.int64], goals: Sequence[int] | 
         for i, j in sorted(cKDTree(mid).query_pairs(reach)):
             if moves_conflict(pts, D, int(P[i, t - 1]), int(P[i, t]), int(P[j, t - 1]), int(P[j, t])):
                 errors.append(f"agents {i} and {j} conflict at step {t}")
-        cyc = follow_cycle(P[:, t - 1], P[:, t])
+        cyc = follow_cycle(roadmap.xy, D, P[:, t - 1], P[:, t])
         if cyc is not None:
             errors.append(f"agents {cyc} rotate at step {t}")
     if goals is not None:

@@ -164,7 +164,7 @@ class _Generator:
         for a in order:
             if nxt[a] == -1:
                 decide(a)
-        if constraints and follow_cycle(np.asarray(cur), np.asarray(nxt)) is not None:
+        if constraints and follow_cycle(self.rule.xy, self.rule.D, np.asarray(cur), np.asarray(nxt)) is not None:
             return None
         return tuple(nxt)
 
