@@ -1,0 +1,96 @@
+"""The solver end to end: solved, valid under the conflict rule, goals reached, and an asynchronous
+execution (random speeds, pauses, delays) released by the dependencies never brings two centres closer
+than the separation and never deadlocks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coordination.dependencies import dependencies
+from coordination.execution import execute, validate
+from coordination.instances import antipodal, random_points, rectangle_walls
+from coordination.mapf import solve
+from coordination.roadmap import build_roadmap
+
+RADIUS = 0.2
+D = 0.7
+DOOR_WALLS = np.array([[5.0, 0.0, 5.0, 4.4], [5.0, 5.6, 5.0, 10.0]])
+
+
+def plan_and_run(bounds, discs, walls, starts, goals, seed=0):
+    starts, goals = np.asarray(starts, float), np.asarray(goals, float)
+    n = len(starts)
+    road, vid = build_roadmap(bounds, discs, walls, RADIUS, separation=D,
+                              terminals=np.concatenate([starts, goals]))
+    sol = solve(road, vid[:n], vid[n:], time_limit=20.0, seed=seed)
+    assert sol.solved
+    assert validate(road, sol.paths, vid[n:]) == []
+    np.testing.assert_allclose(road.xy[sol.paths[:, -1]], goals)
+    np.testing.assert_allclose(road.xy[sol.paths[:, 0]], starts)
+    deps = dependencies(road, sol.paths)
+    res = execute(road, sol.paths, deps, np.random.default_rng(seed), dt=0.04)
+    assert res.completed
+    assert res.min_distance >= D - 1e-6
+    return road, sol
+
+
+NO_DISCS, NO_WALLS = np.zeros((0, 3)), np.zeros((0, 4))
+
+
+@pytest.mark.parametrize("n", [8, 16])
+def test_antipodal_circle(n):
+    inst = antipodal(n)
+    plan_and_run(inst.bounds, inst.discs, inst.walls, inst.starts, inst.goals)
+
+
+def test_ring_rotation_each_goal_is_the_next_start():
+    ang = 2 * np.pi * np.arange(6) / 6
+    s = np.stack([4 + 1.5 * np.cos(ang), 4 + 1.5 * np.sin(ang)], axis=1)
+    plan_and_run((0, 0, 8, 8), NO_DISCS, NO_WALLS, s, np.roll(s, -1, axis=0))
+
+
+def test_two_groups_swap_sides_through_a_door():
+    left = np.array([[2.0, 3.0], [2.0, 5.0], [2.0, 7.0]])
+    right = np.array([[8.0, 3.0], [8.0, 5.0], [8.0, 7.0]])
+    plan_and_run((0, 0, 10, 10), NO_DISCS, DOOR_WALLS, np.concatenate([left, right]),
+                 np.concatenate([right, left]))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_crossings_among_discs(seed):
+    rng = np.random.default_rng(seed)
+    bounds = (0.0, 0.0, 10.0, 10.0)
+    discs = np.column_stack([rng.uniform(2, 8, (5, 2)), rng.uniform(0.3, 0.7, 5)])
+    s = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
+    g = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
+    plan_and_run(bounds, discs, NO_WALLS, s, g, seed=seed)
+
+
+def test_a_robot_parked_in_a_one_lane_aisle_steps_out_and_comes_back():
+    walls = np.concatenate([rectangle_walls(2, 0, 10, 2.2), rectangle_walls(2, 3.8, 10, 6)])
+    starts = np.array([[6.0, 3.0], [0.8, 3.0]])
+    goals = np.array([[6.0, 3.0], [11.2, 3.0]])
+    road, sol = plan_and_run((0, 0, 12, 6), NO_DISCS, walls, starts, goals)
+    assert len(set(sol.paths[0].tolist())) > 1  # the parked one moved
+
+
+def test_the_goal_of_one_is_the_start_of_another():
+    starts = np.array([[1.0, 1.0], [3.0, 1.0], [5.0, 1.0]])
+    goals = np.array([[3.0, 1.0], [5.0, 1.0], [5.0, 4.0]])
+    plan_and_run((0, 0, 6, 5), NO_DISCS, NO_WALLS, starts, goals)
+
+
+def test_starts_closer_than_the_separation_are_named():
+    road, vid = build_roadmap((0, 0, 6, 6), NO_DISCS, NO_WALLS, RADIUS,
+                              terminals=np.array([[1, 1], [1.5, 1], [4, 4], [5, 5]], float))
+    with pytest.raises(ValueError, match="agents 0 and 1"):
+        solve(road, vid[:2], vid[2:])
+
+
+def test_deterministic_for_a_seed():
+    inst = antipodal(8)
+    road, vid = build_roadmap(inst.bounds, inst.discs, inst.walls, RADIUS,
+                              terminals=np.concatenate([inst.starts, inst.goals]))
+    a, b = (solve(road, vid[:8], vid[8:], seed=3) for _ in range(2))
+    np.testing.assert_array_equal(a.paths, b.paths)
