@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 PEERS  := .venv-peers
 PEERS_STAMP := $(PEERS)/.installed
 
-.PHONY: install demo test test-fast lint bench bench-quick clean
+.PHONY: install demo test test-fast lint bench bench-quick bench-coordination-quick clean
 
 # The environment is (re)built when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -50,10 +50,15 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/planner.py
 	$(BIN)/python bench/supervision.py
 	$(BIN)/python bench/wire.py
+	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python
 	$(BIN)/python bench/presence.py --trials 2
+
+# Our coordination end to end against ORCA (RVO2, in .venv-peers) and the lower bound, N = 8, one seed.
+bench-coordination-quick: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python bench/coordination.py --quick --peers-python $(PEERS)/bin/python
 
 clean:
 	rm -rf $(VENV) $(PEERS) .pytest_cache .hypothesis *.egg-info
