@@ -338,10 +338,15 @@ class Grid:
         self.x0, self.y0 = x0, y0
         self.cols = max(1, int(math.ceil((x1 - x0) / resolution)))
         self.rows = max(1, int(math.ceil((y1 - y0) / resolution)))
-        self.free = [[False] * self.cols for _ in range(self.rows)]
-        for i in range(self.rows):
-            for j in range(self.cols):
-                self.free[i][j] = clearance(inst, self.centre((i, j))) >= need
+        self._free: dict[tuple[int, int], bool] = {}  # computed on first look: A* visits few cells
+
+    def is_free(self, i: int, j: int) -> bool:
+        if not (0 <= i < self.rows and 0 <= j < self.cols):
+            return False
+        known = self._free.get((i, j))
+        if known is None:
+            known = self._free[(i, j)] = clearance(self.inst, self.centre((i, j))) >= self.need
+        return known
 
     def centre(self, cell: tuple[int, int]) -> Point:
         return (self.x0 + (cell[1] + 0.5) * self.h, self.y0 + (cell[0] + 0.5) * self.h)
@@ -355,7 +360,7 @@ class Grid:
         best = None
         for i in range(i0 - reach, i0 + reach + 1):
             for j in range(j0 - reach, j0 + reach + 1):
-                if 0 <= i < self.rows and 0 <= j < self.cols and self.free[i][j]:
+                if self.is_free(i, j):
                     d = math.dist(self.centre((i, j)), p)
                     if best is None or d < best[0]:
                         best = (d, (i, j))
@@ -380,9 +385,9 @@ class Grid:
                 return [self.centre(q) for q in reversed(path)]
             for di, dj, w in steps:
                 q = (c[0] + di, c[1] + dj)
-                if not (0 <= q[0] < self.rows and 0 <= q[1] < self.cols) or not self.free[q[0]][q[1]]:
+                if not self.is_free(*q):
                     continue
-                if di and dj and not (self.free[c[0] + di][c[1]] and self.free[c[0]][c[1] + dj]):
+                if di and dj and not (self.is_free(c[0] + di, c[1]) and self.is_free(c[0], c[1] + dj)):
                     continue  # no corner cutting
                 nc = cost[c] + w
                 if nc < cost.get(q, math.inf):
