@@ -201,7 +201,13 @@ class Coordinator:
             self.solves.append(solved)
             return solved
         n = len(names)
-        solution = solve(roadmap, ids[:n], ids[n:], time_limit=self.time_limit, seed=self.seed)
+        try:
+            solution = solve(roadmap, ids[:n], ids[n:], time_limit=self.time_limit, seed=self.seed)
+        except ValueError as exc:  # goals too close to each other, or one cut off from its start
+            solved = Solved(self.plan_id, self.t, n, False, 0.0, 0, int(len(roadmap.xy)), f"no joint plan: {exc}")
+            self._set([], [])
+            self.solves.append(solved)
+            return solved
         if not solution.solved:
             reason = f"no joint plan for {n} robots within {self.time_limit:.0f} s"
             self._set([], [])

@@ -168,7 +168,9 @@ class Supervisor(Agent):
         """Until the world's poses of simulated time ``t`` are in (a robot asks from its perception of
         then; the world cannot go further while it waits for the answer)."""
         deadline = asyncio.get_running_loop().time() + timeout
-        while self.sim_time is None or self.sim_time < t - 1e-9:
+        # At t = 0 nothing has moved yet (the world may have published its first poses before the Supervisor
+        # listened): every robot is where it says.
+        while t > 0 and (self.sim_time is None or self.sim_time < t - 1e-9):
             self._observed.clear()
             left = deadline - asyncio.get_running_loop().time()
             if left <= 0:
@@ -315,12 +317,14 @@ class Supervisor(Agent):
         self.bus.put(wkeys.conflicts(self.run_id), Conflicts(conflicts=zones).model_dump_json().encode())
 
     async def join(self, contexts: CurrentContexts) -> None:
-        """Ask for every transition that only waited for nested scenes to be final."""
+        """Ask for every transition that only waited for nested scenes to be final, at the simulated time
+        the last of them became final (not when this hears of it: a lock-step run reports the same)."""
+        done = [c.sim_time for c in self.report.transitions if c.sim_time is not None]
         for scene, transition in joins_due(self.spec.contextual, contexts.current):
             try:
                 await request(self, "context-manager", TransitionRequest(
                     scene=scene, transition=transition, request_id=f"{self.name}-join-{scene}-{transition}",
-                    sim_time=self.sim_time), timeout=self.timeout)
+                    sim_time=max(done) if done else self.sim_time), timeout=self.timeout)
             except ProtocolError as exc:  # a robot's transition may have raced it: the next update retries
                 self.log.info("join %s/%s not applied: %s", scene, transition, exc)
 

@@ -317,11 +317,14 @@ class RobotAgent(OrgMember):
         # From the model: as fast as json.dumps on a dict, within the noise (bench/wire.py, "command").
         self.bus.put(self._cmd_key, Command(v=v, omega=omega, step=step).model_dump_json().encode())
 
-    def _publish_controller(self) -> None:
+    def _publish_controller(self, p: Perception | None = None) -> None:
         shown = "arrived" if self.arrived else (self.controller if self.navigation_mode != "stop" else "waiting")
+        if self.arrived and self.controller == "giving-way":
+            shown = "giving-way"
         if shown != self._published_controller:
             self._published_controller = shown
-            self.bus.put(wkeys.mode(self.run_id, self.name), Mode(mode=shown).model_dump_json().encode())
+            mode = Mode(mode=shown) if p is None else Mode(mode=shown, t=p.t, x=round(p.x, 4), y=round(p.y, 4))
+            self.bus.put(wkeys.mode(self.run_id, self.name), mode.model_dump_json().encode())
 
     def waiting_for_first_mission(self) -> bool:
         """True until the first mission, for at most ``startup_hold`` wall seconds after setup."""
@@ -527,15 +530,22 @@ class _Drive(CyclicBehaviour):
             except TimeoutError:
                 pass
         v, omega = robot.control(p)
-        if robot.deliberating and robot.lockstep:
-            try:  # hold the world's clock while the organisation answers (bounded: under its deadline)
+        # Hold the world's clock while the organisation answers (bounded: under its deadline); an answer may
+        # start another deliberation for the same step (a release that ends on its last leg asks for more),
+        # which is waited for too: what happens at a step never depends on how fast answers come.
+        for _ in range(4):
+            if not (robot.deliberating and robot.lockstep):
+                break
+            try:
                 await robot.deliberation.join(timeout=robot.hold)
                 v, omega = robot.control(p)
             except TimeoutError:
-                pass
+                break
             except Exception:  # noqa: BLE001 - reported by the behaviour itself; the robot answers zero
                 v, omega = 0.0, 0.0
+                break
         robot.answered = p.step
         robot.steps_driven += 1
+        # The mode first: it is then ahead of the world's next poses everywhere (same router, in order).
+        robot._publish_controller(p)
         robot._command(v, omega, p.step)
-        robot._publish_controller()

@@ -67,7 +67,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
 class Coordinated:
     """The robot's side of joint coordination (see the module's docstring); ``robot`` is the agent."""
 
-    def __init__(self, robot: RobotAgent, *, poll: float = 0.25, parked_poll: float = 1.0):
+    def __init__(self, robot: RobotAgent, *, poll: float = 0.1, parked_poll: float = 1.0):
         self.robot = robot
         c = robot.robot_config
         self.route = RouteDriver(c.v_max, c.omega_max)
@@ -76,6 +76,7 @@ class Coordinated:
         self.poll, self.parked_poll = poll, parked_poll
         self.next_ask = -math.inf  # simulated time of the next poll
         self.driving_on = False  # asking while driving (on its last leg)
+        self.asked_for = -1  # the released count it last asked for more of, while driving
         self.rejoin = False
         self.sent: set[str] = set()  # obstacles already told to the Supervisor
         self.said: set[str] = set()  # reasons to wait already logged (each once)
@@ -138,7 +139,8 @@ class Coordinated:
             self.on("end")
             self.next_ask = p.t
             return 0.0, 0.0
-        if self.state == "driving" and self.route.last_leg and self.last is not None and self.last.status == "go":
+        if self.state == "driving" and self.route.last_leg and self.asked_for != self.route.released:
+            self.asked_for = self.route.released  # once per stretch: then it stands at the end and polls
             self.on("last-leg")
             self._ask(p, driving=True)
         return v, omega

@@ -153,7 +153,7 @@ class Metrics:
             if key == self.poses_key:
                 self.add(Poses.model_validate_json(payload))
             elif key.startswith(self._mode):
-                self._on_controller(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload).mode)
+                self._on_controller(key.rsplit("/", 1)[-1], Mode.model_validate_json(payload))
             elif key.startswith(self._paths):
                 self.planned[key.rsplit("/", 1)[-1]] = list(PlannedPath.model_validate_json(payload).points)
             elif key == self._conflicts:
@@ -271,12 +271,16 @@ class Metrics:
             self.formation_errors.setdefault(robot, []).append(error)
             self.group_errors.setdefault(group, []).append(error)
 
-    def _on_controller(self, robot: str, controller: str) -> None:
+    def _on_controller(self, robot: str, message: Mode) -> None:
+        controller = message.mode
         if robot not in self.radius or self.controllers.get(robot) == controller:
             return
         self.controllers[robot] = controller
-        x, y = self.last.get(robot, (math.nan, math.nan))
-        self.switches[robot].append({"t": round(self.t, 6), "mode": controller,
+        # Where and when the robot says (a lock-step run then reports the same on every run), else as seen now.
+        x, y = (message.x, message.y) if message.x is not None and message.y is not None else \
+            self.last.get(robot, (math.nan, math.nan))
+        t = message.t if message.t is not None else self.t
+        self.switches[robot].append({"t": round(t, 6), "mode": controller,
                                      "x": None if math.isnan(x) else round(x, 4),
                                      "y": None if math.isnan(y) else round(y, 4)})
 

@@ -200,6 +200,10 @@ class Mode(BaseModel):
 
     model_config = _STRICT
     mode: str
+    # When and where it changed: the simulated time and pose of the perception it answered (None: not said).
+    t: float | None = None
+    x: float | None = None
+    y: float | None = None
 
 
 class Conflict(BaseModel):
