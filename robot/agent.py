@@ -240,10 +240,13 @@ class RobotAgent(OrgMember):
                 break
         return True
 
-    def deliberate(self, what: Callable[[], Awaitable[None]]) -> None:
-        """Start ``what`` (asking, planning) unless a deliberation is running; the drive loop holds for it."""
+    def deliberate(self, what: Callable[[], Awaitable[None]]) -> bool:
+        """Start ``what`` (asking, planning) unless a deliberation is running (False then); the drive loop
+        holds for it."""
         if self.deliberation is None or self.deliberation.is_done():
             self.deliberation = self.add_behaviour(_Deliberation(what))
+            return True
+        return False
 
     # -- supervised planning -----------------------------------------------------------------
 

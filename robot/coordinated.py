@@ -22,7 +22,7 @@ state          event                           next state     what it does
 ``giving-way`` ``clear``                       ``returning``  back to where it stood
 ``returning``  ``back``                        ``holding``
 ``returning``  ``person``                      ``giving-way``
-``blocked``    ``rejoin`` (tracking again)     ``asking``     asks with ``rejoin``: a plan from here
+``blocked``    ``rejoin`` (tracking again)     ``holding``    asks at once with ``rejoin``: a plan from here
 =============  ==============================  =============  =========================================
 
 Every ask carries the simulated time of the perception it answers, and is answered from the world's
@@ -60,7 +60,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("giving-way", "clear"): "returning",
     ("returning", "back"): "holding",
     ("returning", "person"): "giving-way",
-    ("blocked", "rejoin"): "asking",
+    ("blocked", "rejoin"): "holding",
 }
 
 
@@ -147,7 +147,13 @@ class Coordinated:
 
     def _ask(self, p: Perception, driving: bool) -> None:
         self.driving_on = driving
-        self.robot.deliberate(lambda: self._request(p))
+        if not self.robot.deliberate(lambda: self._request(p)):
+            # Something else is being decided (a transition): ask at the next step instead.
+            self.state = "driving" if driving else "holding"
+            self.driving_on = False
+            self.next_ask = p.t
+            if driving:
+                self.asked_for = -1
 
     async def _request(self, p: Perception) -> None:
         robot = self.robot
