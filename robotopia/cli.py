@@ -10,6 +10,10 @@
                   [--viewer | --rerun URL] [--timeout S] [--listen ENDPOINT]
                                             a scenario end to end; report.json, trajectories.png, run.rrd
     robotopia inject-obstacle --run-id RUN --x X --y Y --radius R [--vx VX --vy VY]
+    robotopia generate KIND --robots N --out DIR [--seed S] [--mode MODE] [--coordination mapf|fifo]
+                  [--people K] [--no-give-way] [--unexpected K] [--door W]
+                                            a scenario (circle, rotation, swap, crossing, warehouse) and
+                                            its organisation for N robots
 """
 
 from __future__ import annotations
@@ -255,12 +259,14 @@ def build_parser() -> argparse.ArgumentParser:
     from institution.roles.cli import add_roles_command
     from institution.spec.cli import add_validate_command
     from scenarios.cli import add_list_command
+    from scenarios.generate import add_generate_command
     from scenarios.run import add_run_command
 
     add_validate_command(commands)
     add_roles_command(commands)
     add_list_command(commands)
     add_run_command(commands)
+    add_generate_command(commands)
     return parser
 
 
