@@ -86,23 +86,24 @@ class _Statics:
     def clearance(self, x: float, y: float) -> float:
         """Gap from ``(x, y)`` to the nearest wall or disc surface; negative inside a polygon or disc,
         or outside the map."""
-        if not self.bounds.inside(x, y):
-            return -1.0
-        if any(inside_polygon((x, y), p.points) for p in self.polygons):
-            return -1.0
-        gap = float(np.min(point_segment_distance((x, y), self._a, self._b)))
+        return float(self.clearances(np.array([(x, y)], float))[0])
+
+    def clearances(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`clearance` of each of ``points (P, 2)``."""
+        p = np.asarray(points, float).reshape(-1, 2)
+        gap = np.min(point_segment_distance(p[:, None, :], self._a, self._b), axis=1)
         if len(self._discs):
-            gap = min(gap, float(np.min(np.hypot(self._discs[:, 0] - x, self._discs[:, 1] - y) - self._discs[:, 2])))
-        return gap
+            centres = np.hypot(p[:, None, 0] - self._discs[:, 0], p[:, None, 1] - self._discs[:, 1])
+            gap = np.minimum(gap, np.min(centres - self._discs[:, 2], axis=1))
+        b = self.bounds
+        outside = (p[:, 0] < b.x_min) | (p[:, 0] > b.x_max) | (p[:, 1] < b.y_min) | (p[:, 1] > b.y_max)
+        for polygon in self.polygons:
+            outside |= inside_polygon(p, polygon.points)
+        return np.where(outside, -1.0, gap)
 
 
 def _far(p: Point, others: Sequence[Point], gap: float) -> bool:
     return all(math.hypot(p[0] - q[0], p[1] - q[1]) >= gap for q in others)
-
-
-def _along(a: Point, b: Point, step: float = 0.1) -> list[Point]:
-    n = max(1, math.ceil(math.dist(a, b) / step))
-    return [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n + 1)]
 
 
 def _r(v: float) -> float:
@@ -295,7 +296,7 @@ def _warehouse(n: int, rng: random.Random, seed: int, radius: float) -> _Layout:
 
 def _people(k: int, layout: _Layout, rng: random.Random, give_way: bool) -> list[Disc]:
     people: list[Disc] = []
-    standing = layout.starts + layout.goals
+    places = np.array(layout.starts + layout.goals, float)
     keep = PERSON_RADIUS + PERSON_GAP
     for i in range(k):
         for _ in range(5000):
@@ -303,8 +304,9 @@ def _people(k: int, layout: _Layout, rng: random.Random, give_way: bool) -> list
             a, b = (_r(a[0]), _r(a[1])), (_r(b[0]), _r(b[1]))
             if math.dist(a, b) < 3.0 or not _far(a, [(d.x, d.y) for d in people], 2 * PERSON_RADIUS + 0.3):
                 continue
-            if all(layout.statics.clearance(*p) >= keep and _far(p, standing, keep + 0.2 + 0.3)
-                   for p in _along(a, b)):
+            path = np.linspace(a, b, max(2, math.ceil(math.dist(a, b) / 0.1) + 1))
+            near = np.min(np.hypot(path[:, None, 0] - places[:, 0], path[:, None, 1] - places[:, 1]))
+            if near >= keep + 0.2 + 0.3 and np.min(layout.statics.clearances(path)) >= keep:
                 people.append(Disc(id=f"person-{i + 1}", x=a[0], y=a[1], radius=PERSON_RADIUS, waypoints=[a, b],
                                    speed=PERSON_SPEED, give_way=GIVE_WAY if give_way else 0.0))
                 break
