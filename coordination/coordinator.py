@@ -153,6 +153,15 @@ class Coordinator:
         if self.planned and name in self._names:
             self.replan_needed(f"{name} left the run")
 
+    def rejoin(self, name: str, why: str) -> None:
+        """``name`` left its legs (it avoided something): the moves released to it and not done are void, and
+        the plan is solved again from where it stands."""
+        if name in self._names:
+            agent = self._agents[self._names.index(name)]
+            agent.released = agent.done
+        if self.planned:
+            self.replan_needed(why)
+
     def replan_needed(self, why: str) -> None:
         if self._pending is None:
             self._pending = (self.t, why)

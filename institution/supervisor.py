@@ -197,8 +197,8 @@ class Supervisor(Agent):
         known = c.tasks.get(robot)
         if known is None or known.goal != content.goal:
             c.add(Task(robot, content.x, content.y, content.goal, content.radius))
-        if content.rejoin and c.planned:
-            c.replan_needed(f"{robot} left the plan at ({content.x:.2f}, {content.y:.2f})")
+        if content.rejoin:
+            c.rejoin(robot, f"{robot} left the plan at ({content.x:.2f}, {content.y:.2f})")
         if not c.planned and not self._first_plan(robot):
             # Everyone's first plan is solved at once: the robots hold the clock and ask again at once.
             missing = sorted(self._members() - self._asked)

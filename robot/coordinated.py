@@ -90,6 +90,7 @@ class Coordinated:
         nxt = TRANSITIONS.get((self.state, event))
         if nxt is None:
             raise RuntimeError(f"{self.robot.name}: no transition from {self.state!r} on {event!r}")
+        self.robot.log.debug("%s --%s--> %s", self.state, event, nxt)
         self.state = nxt
 
     @property
@@ -176,11 +177,11 @@ class Coordinated:
             self._settle("wait", p)
             return
         self.sent.update(o.id for o in new)
+        self.rejoin = False  # the Supervisor knows: it re-solves once
         self.last = release
         if release.plan != self.route.plan:
             self.route.start(release.plan, (p.x, p.y))
         if release.status == "go":
-            self.rejoin = False
             self.route.extend(release.plan, release.first, release.points)
         elif release.status == "wait":
             self._say(release.reason)
