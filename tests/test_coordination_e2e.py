@@ -1,0 +1,90 @@
+"""Joint coordination end to end (lock-step, every participant its own process) on generated scenarios
+nobody tuned: an antipodal circle (every goal is another robot's start), two groups swapping sides
+through one door, and a crossing run twice to the same report. Larger and harder ones are ``slow``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from control.conflicts import SAFETY_RADIUS
+from scenarios.generate import generate, write
+from scenarios.run import run_scenario
+
+pytestmark = pytest.mark.process
+
+#: Report fields that depend on the wall clock or on where and when the run was made, not on what happened.
+WALL = ("wall", "time_s", "run_id", "recording", "picture", "processes", "rerun", "endpoint", "acl_messages",
+        "out", "pose_messages", "ready")
+
+
+def _run(tmp_path, run_id: str, kind: str, robots: int, seed: int = 0, tag: str = "", **options: Any) -> dict:
+    scenario, organisation = generate(kind, robots, seed, **options)
+    path = write(scenario, organisation, tmp_path / f"in{tag}")
+    return run_scenario(path, out_dir=tmp_path / f"out{tag}", run_id=f"{run_id}-{scenario.name}{tag}",
+                        timeout_s=scenario.timeouts.wall)
+
+
+def _check(report: dict) -> None:
+    """Everyone arrived, nobody touched anyone (people included), supervised centres kept the safety radius."""
+    assert report["completed"], report["reason"]
+    assert report["collisions"] == 0, report["contacts"]
+    assert all(r["reached_goal"] and r["collisions"] == 0 for r in report["robots"].values())
+    radius = 0.2
+    if report["min_separation_supervised_m"] is not None:
+        assert report["min_separation_supervised_m"] + 2 * radius >= SAFETY_RADIUS - 1e-9
+    coordination = report["coordination"]
+    assert coordination["kind"] == "mapf" and coordination["solves"][0]["solved"]
+    assert coordination["deadlock"] == []
+    arrivals = [t["transition"] for t in report["transitions"] if (t["transition"] or "").startswith("arrived")]
+    assert len(arrivals) == len(report["robots"])  # the organisation's own arrival transitions, one each
+
+
+def test_antipodal_circle_of_8_completes(tmp_path, run_id):
+    report = _run(tmp_path, run_id, "circle", 8)
+    _check(report)
+    # One plan for all eight, solved when every member had asked.
+    assert report["coordination"]["solves"][0]["robots"] == 8
+
+
+def test_two_groups_of_3_swap_through_a_door(tmp_path, run_id):
+    report = _run(tmp_path, run_id, "swap", 6)
+    _check(report)
+
+
+def _without_wall_clock(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _without_wall_clock(v) for k, v in value.items()
+                if not any(w in k for w in WALL) and k not in ("time", "spec", "releases")}
+    if isinstance(value, list):
+        return [_without_wall_clock(v) for v in value]
+    return value
+
+
+def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
+    first = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-a")
+    second = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-b")
+    _check(first)
+    a, b = _without_wall_clock(first), _without_wall_clock(second)
+    assert a["robots"] == b["robots"]  # trajectories: lengths, times to goal, mode switches where and when
+    assert a["transitions"] == b["transitions"]
+    assert a == b
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["circle", "rotation", "swap", "crossing", "warehouse"])
+def test_16_robots_of_every_kind_complete(tmp_path, run_id, kind):
+    _check(_run(tmp_path, run_id, kind, 16))
+
+
+@pytest.mark.slow
+def test_people_who_do_not_give_way_are_never_touched(tmp_path, run_id):
+    _check(_run(tmp_path, run_id, "crossing", 8, seed=2, people=3, give_way=False))
+
+
+@pytest.mark.slow
+def test_unexpected_obstacles_are_solved_round(tmp_path, run_id):
+    report = _run(tmp_path, run_id, "crossing", 8, seed=3, unexpected=2)
+    _check(report)
+    assert len(report["coordination"]["solves"]) >= 2  # re-solved once a robot met one
