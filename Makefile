@@ -26,7 +26,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# ruff on the whole tree; mypy on the typed layers (control/, world/, agents/: see pyproject.toml).
+# ruff on the whole tree; mypy on the typed layers (control/, coordination/, world/, agents/: see pyproject.toml).
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy

@@ -207,6 +207,7 @@ def solver_alone(sizes: tuple[int, ...], generate, seed: int = 0, time_limit: fl
     """
     try:
         import numpy as np
+
         from coordination.mapf import solve
         from coordination.roadmap import build_roadmap
     except ImportError:

@@ -211,7 +211,7 @@ class Coordinator:
             return solved
         n = len(names)
         try:
-            solution = solve(roadmap, ids[:n], ids[n:], time_limit=self.time_limit, seed=self.seed)
+            solution = solve(roadmap, ids[:n].tolist(), ids[n:].tolist(), time_limit=self.time_limit, seed=self.seed)
         except ValueError as exc:  # goals too close to each other, or one cut off from its start
             solved = Solved(self.plan_id, self.t, n, False, 0.0, 0, int(len(roadmap.xy)), f"no joint plan: {exc}")
             self._set([], [])

@@ -493,9 +493,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         say(f"error: {exc}")
         return 2
     if entry.idle:
-        say(f"error: {entry.path}: robots: {len(entry.idle)} robot(s) would play no role in {entry.scenario.organisation!r} "
-            f"and stand still ({', '.join(entry.idle[:5])}{' ...' if len(entry.idle) > 5 else ''}): give them roles "
-            "the organisation defines (robots[].role) or an organisation with a role for each")
+        idle = ", ".join(entry.idle[:5]) + (" ..." if len(entry.idle) > 5 else "")
+        say(f"error: {entry.path}: robots: {len(entry.idle)} robot(s) would play no role in "
+            f"{entry.scenario.organisation!r} and stand still ({idle}): give them roles the organisation "
+            "defines (robots[].role) or an organisation with a role for each")
         return 2
     run_id = args.run_id or f"{entry.name}-{new_id()[:8]}"
     out = Path(args.out) if args.out else runs_dir(run_id)

@@ -4,8 +4,6 @@ check at a finer time step); the spatial-hash neighbour search equals brute forc
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -149,15 +147,15 @@ def test_detect_conflicts_finds_the_brute_force_pairs():
         assert c.min_distance < LIMIT and c.t_start <= c.t_min <= c.t_end
 
 
-def test_hundreds_of_robots_stay_cheap():
+def test_hundreds_of_robots_are_all_answered():
+    # How fast is bench/supervision.py's business (a timed assertion fails on a loaded machine, not a slow one).
     rng = np.random.default_rng(0)
     n = 300
     starts = rng.uniform(0, 300, (n, 2))
     paths = [np.vstack([s, s + rng.uniform(-15, 15, 2)]) for s in starts]
-    t0 = time.perf_counter()
     res = resolve(paths, v_max=2.0)
-    assert time.perf_counter() - t0 < 5.0
-    assert len(res.grants) == n
+    assert [g.robot for g in res.grants] == list(range(n))
+    assert all(g.status in {"granted", "slowed", "delayed", "refused"} for g in res.grants)
 
 
 def _shifted(tr: Trajectory, by: float) -> Trajectory:

@@ -3,6 +3,7 @@ robot wants come from the parsed specification; the map travels in a file, not o
 
 from __future__ import annotations
 
+import asyncio
 import errno
 import json
 import subprocess
@@ -99,6 +100,10 @@ async def test_a_robot_with_a_bad_config_stops_in_setup_and_says_why(bus, run_id
             async with RobotAgent("robot-1", run_id, {"v_max": -1.0}).started(bus):
                 pass
         bus.flush()
+        for _ in range(100):  # delivered through the loop: wait for it (bounded), however loaded the machine
+            if errors:
+                break
+            await asyncio.sleep(0.05)
     finally:
         sub.undeclare()
     assert [(e.agent, e.kind) for e in errors] == [("robot-1", "invalid-config")]
