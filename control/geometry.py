@@ -265,6 +265,19 @@ def _segment_segment_distance(p0: Array, p1: Array, a: Array, b: Array) -> Array
     return np.where(crossing, 0.0, d)
 
 
+def segment_segment_distance(p0: ArrayLike, p1: ArrayLike, a: ArrayLike, b: ArrayLike) -> Array:
+    """Exact distance between every segment ``[p0, p1] (S, 2)`` and every segment ``[a, b] (E, 2)`` -> ``(S, E)``.
+
+    Zero where two segments cross (or touch), else the least of the four endpoint-to-segment distances;
+    a degenerate segment (``p0 == p1``) is a point.  The public form of the routine that
+    :func:`segment_clearance` uses; :mod:`coordination.conflicts` uses it for the robots' sweeps.
+    """
+    def flat(x: ArrayLike) -> Array:
+        return np.asarray(x, dtype=float).reshape(-1, 2)
+
+    return _segment_segment_distance(flat(p0), flat(p1), flat(a), flat(b))
+
+
 def segment_clearance(p0: ArrayLike, p1: ArrayLike, obstacles: Obstacles) -> Array:
     """Smallest signed obstacle distance along segments ``[p0, p1]`` (``(S, 2)`` each).
 

@@ -18,18 +18,72 @@ separation, the moves of ``i`` and ``j`` are compatible iff
   aisle's grid line would otherwise block it for good.)
 * otherwise ``d(s_i, s_j) >= D``: the full sweeps, since execution may run them at any relative timing.
 
+Starts closer than ``D``
+-----------------------
+A plan may start from where the robots happen to stand, two of them closer than ``D`` (one stepped aside
+reactively).  Such a pair ``(i, j)``, ``d_0 = |x_i(0) - x_j(0)| < D``, is *exempt* until the first plan
+configuration ``tau_ij`` in which they are ``>= D`` apart: the rule above between their moves at step ``t``
+uses ``d_0`` (less :data:`TOLERANCE`) instead of ``D`` while ``t <= tau_ij``, and ``D`` after
+(:func:`close_starts`, :func:`exemption_ends`, :func:`pair_threshold`).  So they never come closer than
+they started, and every other pair keeps ``D``.
+
 Vertex ids stand for points: two distinct vertices are distinct points (the roadmap merges terminals
 closer than 1e-6), so ``x_i(t) = x_j(t)`` is tested on ids.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from math import hypot
 
 import numpy as np
 from numpy.typing import NDArray
 
-from control.geometry import Array, _segment_segment_distance, point_segment_distance
+from control.geometry import Array, point_segment_distance, segment_segment_distance
+
+#: Slack of an exempt pair's threshold: moving straight away from each other keeps ``d_0`` up to rounding.
+TOLERANCE = 1e-9
+
+#: Per pair ``(i, j)``, ``i < j``: the separation that applies to it instead of ``D``.
+PairThresholds = Mapping[tuple[int, int], float]
+
+
+def close_starts(xy: Array, starts: NDArray[np.int64], D: float) -> dict[tuple[int, int], float]:
+    """The pairs ``(i, j)``, ``i < j``, whose start vertices are closer than ``D``: their start distance less
+    :data:`TOLERANCE` (the threshold while they are exempt; see the module docstring)."""
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(xy, dtype=float)[np.asarray(starts, dtype=np.int64)]
+    if len(pts) < 2:
+        return {}
+    pairs = cKDTree(pts).query_pairs(float(np.nextafter(D, 0.0)), output_type="ndarray")
+    out: dict[tuple[int, int], float] = {}
+    for i, j in sorted(map(tuple, np.asarray(pairs, dtype=np.int64).reshape(-1, 2).tolist())):
+        d = float(np.hypot(*(pts[i] - pts[j])))
+        if d < D:
+            out[(int(i), int(j))] = d - TOLERANCE
+    return out
+
+
+def exemption_ends(xy: Array, paths: NDArray[np.int64], pairs: PairThresholds, D: float) -> dict[tuple[int, int], int]:
+    """For each exempt pair, ``tau``: the first configuration of ``paths (N, T+1)`` in which the two are
+    ``>= D`` apart (``T + 1`` if none is)."""
+    P = np.asarray(paths, dtype=np.int64)
+    X = np.asarray(xy, dtype=float)
+    out: dict[tuple[int, int], int] = {}
+    for i, j in pairs:
+        far = np.hypot(*(X[P[i]] - X[P[j]]).T) >= D
+        out[(i, j)] = int(np.argmax(far)) if far.any() else P.shape[1]
+    return out
+
+
+def pair_threshold(pairs: PairThresholds, ends: Mapping[tuple[int, int], int], D: float, i: int, j: int,
+                   k: int, m: int) -> float:
+    """The separation between ``i``'s region at step ``k`` and ``j``'s at step ``m``: ``d_0`` if the pair is
+    exempt and ``min(k, m) <= tau``, else ``D`` (symmetric in the two, non-decreasing in each step)."""
+    key = (i, j) if i < j else (j, i)
+    d0 = pairs.get(key)
+    return d0 if d0 is not None and min(k, m) <= ends[key] else D
 
 
 def point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
@@ -67,8 +121,25 @@ def segment_segment(a: tuple[float, float], b: tuple[float, float], c: tuple[flo
 def segment_distances(p0: Array, p1: Array, q0: Array, q1: Array) -> Array:
     """All distances between segments ``[p0, p1] (S, 2)`` and ``[q0, q1] (E, 2)`` -> ``(S, E)`` (degenerate
     segments are points); :mod:`control.geometry`'s exact segment distance."""
-    return _segment_segment_distance(np.asarray(p0, float), np.asarray(p1, float),
-                                     np.asarray(q0, float), np.asarray(q1, float))
+    return segment_segment_distance(p0, p1, q0, q1)
+
+
+def paired_segment_distances(p0: Array, p1: Array, q0: Array, q1: Array) -> Array:
+    """``d([p0_k, p1_k], [q0_k, q1_k])`` for each ``k`` -> ``(K,)`` (all ``(K, 2)``; elementwise, not all pairs)."""
+    p0, p1, q0, q1 = (np.asarray(x, dtype=float) for x in (p0, p1, q0, q1))
+    d = np.minimum.reduce([point_segment_distance(p0, q0, q1), point_segment_distance(p1, q0, q1),
+                           point_segment_distance(q0, p0, p1), point_segment_distance(q1, p0, p1)])
+    r, sv, qp = p1 - p0, q1 - q0, q0 - p0
+
+    def cross(u: Array, v: Array) -> Array:
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    den = cross(r, sv)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(qp, sv) / den
+        u = cross(qp, r) / den
+    crossing = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    return np.where(crossing, 0.0, d)
 
 
 def points_to_segment(points: Array, a: Array, b: Array) -> Array:
@@ -149,9 +220,10 @@ def moves_conflict(pts: list[tuple[float, float]], D: float, u1: int, v1: int, u
     return segment_segment(p_u1, p_v1, p_u2, p_v2) < D
 
 
-def follows(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[list[int]]:
+def follows(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64],
+            pair_D: PairThresholds | None = None) -> list[list[int]]:
     """For each agent ``j``, the agents it follows in the step ``cur -> nxt``: the moving ``i`` with
-    ``d(s_j, x_i(t-1)) < D``."""
+    ``d(s_j, x_i(t-1)) < D`` (``pair_D[(i, j)]`` instead of ``D`` for the pairs it names, each at most ``D``)."""
     moving = np.flatnonzero(cur != nxt)
     out: list[list[int]] = [[] for _ in range(len(cur))]
     if len(moving) < 2:
@@ -165,16 +237,22 @@ def follows(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64])
         cand = np.asarray(tree.query_ball_point(0.5 * (a[k] + b[k]), half[k] + D), dtype=np.int64)
         cand = cand[cand != k]
         if len(cand):
-            close = points_to_segment(a[cand], a[k], b[k]) < D
-            out[int(j)] = [int(moving[c]) for c in cand[close]]
+            dist = points_to_segment(a[cand], a[k], b[k])
+            if pair_D:
+                thr = np.array([pair_D.get((min(int(j), int(moving[c])), max(int(j), int(moving[c]))), D)
+                                for c in cand])
+            else:
+                thr = np.full(len(cand), D)
+            out[int(j)] = [int(moving[c]) for c in cand[dist < thr]]
     return out
 
 
-def follow_cycle(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64]) -> list[int] | None:
+def follow_cycle(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64],
+                 pair_D: PairThresholds | None = None) -> list[int] | None:
     """Agents of a cycle of follows in one step (``a`` follows ``b`` follows ... follows ``a``): a rotation,
     which the follow rule's execution (start only once the one ahead has arrived) would deadlock.
     ``None`` if there is none (depth-first search)."""
-    ahead = follows(xy, D, np.asarray(cur), np.asarray(nxt))
+    ahead = follows(xy, D, np.asarray(cur), np.asarray(nxt), pair_D)
     state = [0] * len(ahead)  # 0 new, 1 on the stack, 2 done
     for s in range(len(ahead)):
         if state[s] or not ahead[s]:

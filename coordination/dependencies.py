@@ -38,54 +38,126 @@ for the leader's step-``l`` move (``m = l``).  ``k > l`` with ``R_i(k)`` close t
 from ``i`` has ``k*_i >= l``, so ``i`` does not start step ``k`` before ``j`` completed step ``l``.  Hence the
 regions of two robots are always ``>= D`` apart, whatever the speeds, pauses and delays; and since every
 requirement is eventually met along a topological order, execution never deadlocks.
+
+Starts closer than ``D``
+------------------------
+For a pair exempt at the start (:mod:`coordination.conflicts`), ``D`` is replaced by the threshold
+``delta(k, l)`` between ``R_i(k)`` and ``s_j(l)``: ``d_0`` if ``min(k, l) <= tau``, else ``D``.  It is symmetric
+and non-decreasing in each step, which is all the argument above uses (``x_i(k*)`` lies on ``R_i(k*+1)``,
+tested against a threshold at least as large), and at ``k = l`` it is the plan's own rule.  So such a pair's
+regions stay ``>= d_0`` apart: never closer than they started.
+
+Computation
+-----------
+Agent ``i``'s regions are grouped into *items*: each real move (one step) and each maximal run of waits (one
+point over a range of steps; step 0 included).  Pairs of items of two agents that may be within ``D`` are
+found with a k-d tree on their midpoints (radius ``D`` + the longest edge), the exact distances are taken on
+those pairs only, and ``k*`` is the largest step of a close item before ``l`` (``min(r_1, l - 1)`` for a run
+``[r_0, r_1]`` with ``r_0 < l``), by one sort.  The few exempt pairs are done step by step.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from control.geometry import point_segment_distance
-from coordination.conflicts import segment_distances
+from coordination.conflicts import close_starts, exemption_ends, paired_segment_distances, segment_distances
 from coordination.roadmap import Roadmap
 
 #: For each agent, its moves in order: ``(step l, {agent i: m})`` -- wait until ``p_i >= m``.
 Dependencies = list[list[tuple[int, dict[int, int]]]]
 
 
+def _items(P: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64],
+                                          NDArray[np.int64], NDArray[np.bool_]]:
+    """Items of every agent: ``agent, r0, r1, end step`` (the configuration a move ends at / a run stays at)
+    and ``is_move`` (module docstring)."""
+    N, T1 = P.shape
+    move = np.zeros((N, T1), dtype=bool)
+    move[:, 1:] = P[:, 1:] != P[:, :-1]
+    ag_m, st_m = np.nonzero(move)
+    wait = ~move
+    prev = np.ones((N, T1), dtype=bool)
+    prev[:, 1:] = move[:, :-1]
+    nxt = np.ones((N, T1), dtype=bool)
+    nxt[:, :-1] = move[:, 1:]
+    ag_w, r0 = np.nonzero(wait & prev)
+    _, r1 = np.nonzero(wait & nxt)  # same row-major order: run k starts at r0[k], ends at r1[k]
+    agent = np.concatenate([ag_m, ag_w])
+    lo = np.concatenate([st_m, r0])
+    hi = np.concatenate([st_m, r1])
+    return agent, lo, hi, hi.copy(), np.concatenate([np.ones(len(ag_m), bool), np.zeros(len(ag_w), bool)])
+
+
 def dependencies(roadmap: Roadmap, paths: NDArray[np.int64]) -> Dependencies:
-    """The requirements of every move of every agent (module docstring), vectorised per pair of agents
-    whose paths' bounding boxes come within ``D``."""
+    """The requirements of every move of every agent (module docstring)."""
     P = np.asarray(paths, dtype=np.int64)
     N, T1 = P.shape
     D = roadmap.separation
-    X = roadmap.xy[P]  # (N, T+1, 2)
-    A = np.concatenate([X[:, :1], X[:, :-1]], axis=1)  # region starts: R(k) = [A(k), X(k)]
-    moving = [np.flatnonzero(P[j, 1:] != P[j, :-1]) + 1 for j in range(N)]
-    lo, hi = X.min(axis=1), X.max(axis=1)
-    near = np.all((lo[:, None, :] - D < hi[None, :, :]) & (lo[None, :, :] - D < hi[:, None, :]), axis=-1)
-    out: Dependencies = [[(int(step), {}) for step in moving[j]] for j in range(N)]
-    steps = np.arange(T1)
-    for j in range(N):
-        L = moving[j]
-        if not len(L):
-            continue
-        a_j, b_j = A[j, L], X[j, L]
-        for i in np.flatnonzero(near[j]):
-            if i == j:
-                continue
-            close = segment_distances(A[i], X[i], a_j, b_j) < D  # (T+1, |L|): R_i(k) vs s_j(l)
-            close &= steps[:, None] < L[None, :]
-            k_star = np.where(close, steps[:, None], -1).max(axis=0)
-            has = k_star >= 0
-            if not has.any():
-                continue
-            cols = np.flatnonzero(has)
-            ks = k_star[cols]
-            pt = X[i, ks]
-            d_end = point_segment_distance(pt, a_j[cols], b_j[cols])
-            m = ks + (d_end < D)
-            for c, mm in zip(cols, m):
-                if mm >= 1:
-                    out[j][int(c)][1][int(i)] = int(mm)
+    xy = roadmap.xy
+    X = xy[P]  # (N, T+1, 2)
+    out: Dependencies = [[(int(step), {}) for step in np.flatnonzero(P[j, 1:] != P[j, :-1]) + 1] for j in range(N)]
+    if N < 2 or T1 < 2:
+        return out
+    slot = [{step: c for c, (step, _) in enumerate(moves)} for moves in out]
+    exempt = close_starts(xy, P[:, 0], D)
+
+    agent, lo, hi, end, is_move = _items(P)
+    b = X[agent, end]
+    a = np.where(is_move[:, None], X[agent, np.maximum(end - 1, 0)], b)
+    mid = 0.5 * (a + b)
+    pairs = cKDTree(mid).query_pairs(D + roadmap.longest_edge + 1e-9, output_type="ndarray").astype(np.int64)
+    if len(pairs):
+        p, q = pairs[:, 0], pairs[:, 1]
+        keep = (agent[p] != agent[q]) & (is_move[p] | is_move[q])
+        p, q = p[keep], q[keep]
+        if exempt:
+            ex = np.array(sorted(exempt), dtype=np.int64)
+            code = np.minimum(agent[p], agent[q]) * N + np.maximum(agent[p], agent[q])
+            keep = ~np.isin(code, ex[:, 0] * N + ex[:, 1])
+            p, q = p[keep], q[keep]
+        close = paired_segment_distances(a[p], b[p], a[q], b[q]) < D
+        p, q = p[close], q[close]
+        # Directed: item ``src`` (agent i, steps lo..hi) before the move ``mv`` (agent j, step l).
+        src = np.concatenate([p, q])
+        mv = np.concatenate([q, p])
+        ok = is_move[mv] & (lo[src] < lo[mv])
+        src, mv = src[ok], mv[ok]
+        k = np.minimum(hi[src], lo[mv] - 1)
+        # The largest k per (move, i).
+        order = np.lexsort((k, agent[src], mv))
+        src, mv, k = src[order], mv[order], k[order]
+        last = np.ones(len(mv), dtype=bool)
+        last[:-1] = (mv[1:] != mv[:-1]) | (agent[src][1:] != agent[src][:-1])
+        src, mv, k = src[last], mv[last], k[last]
+        i = agent[src]
+        d_end = point_segment_distance(X[i, k], a[mv], b[mv])
+        m = k + (d_end < D)
+        sel = m >= 1
+        for jj, ll, ii, mm in zip(agent[mv][sel].tolist(), lo[mv][sel].tolist(), i[sel].tolist(), m[sel].tolist()):
+            out[jj][slot[jj][ll]][1][ii] = mm
+
+    if exempt:
+        A = np.concatenate([X[:, :1], X[:, :-1]], axis=1)  # region starts: R(k) = [A(k), X(k)]
+        ends = exemption_ends(xy, P, exempt, D)
+        steps = np.arange(T1)
+        for (i0, j0), d0 in exempt.items():
+            tau = ends[(i0, j0)]
+            for i, j in ((i0, j0), (j0, i0)):
+                L = np.asarray([step for step, _ in out[j]], dtype=np.int64)
+                if not len(L):
+                    continue
+                a_j, b_j = A[j, L], X[j, L]
+                thr = np.where(np.minimum(steps[:, None], L[None, :]) <= tau, d0, D)  # (T+1, |L|)
+                close = (segment_distances(A[i], X[i], a_j, b_j) < thr) & (steps[:, None] < L[None, :])
+                k_star = np.where(close, steps[:, None], -1).max(axis=0)
+                cols = np.flatnonzero(k_star >= 0)
+                ks = k_star[cols]
+                d_end = point_segment_distance(X[i, ks], a_j[cols], b_j[cols])
+                m = ks + (d_end < thr[ks, cols])
+                for c, mm in zip(cols.tolist(), m.tolist()):
+                    if mm >= 1:
+                        out[j][c][1][i] = int(mm)
     return out

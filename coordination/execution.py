@@ -11,15 +11,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import pdist
+from scipy.spatial.distance import pdist, squareform
 
-from coordination.conflicts import follow_cycle, moves_conflict
+from coordination.conflicts import close_starts, exemption_ends, follow_cycle, moves_conflict
 from coordination.dependencies import Dependencies
 from coordination.roadmap import Roadmap
 
 
 def validate(roadmap: Roadmap, paths: NDArray[np.int64], goals: Sequence[int] | None = None) -> list[str]:
-    """What is wrong with ``paths (N, T+1)``; empty when valid."""
+    """What is wrong with ``paths (N, T+1)``; empty when valid.  Starts closer than the separation are
+    allowed, such a pair being held to its start distance until it is ``>= D`` apart once
+    (:mod:`coordination.conflicts`); two starts on one vertex are not."""
     P = np.asarray(paths, dtype=np.int64)
     errors: list[str] = []
     N, T1 = P.shape
@@ -31,26 +33,33 @@ def validate(roadmap: Roadmap, paths: NDArray[np.int64], goals: Sequence[int] | 
             if u != v and not roadmap.has_edge(u, v):
                 errors.append(f"agent {a} step {t}: {u} -> {v} is not an edge")
     X = roadmap.xy[P]
-    for i, j in cKDTree(X[:, 0]).query_pairs(float(np.nextafter(D, 0.0))):
-        errors.append(f"agents {i} and {j} start closer than {D}")
+    _, first = np.unique(P[:, 0], return_index=True)
+    for k in sorted(set(range(N)) - set(first.tolist())):
+        other = int(np.flatnonzero(P[:, 0] == P[k, 0])[0])
+        errors.append(f"agents {other} and {k} start on the same vertex")
+    exempt = close_starts(roadmap.xy, P[:, 0], D)
+    ends = exemption_ends(roadmap.xy, P, exempt, D)
     reach = D + roadmap.longest_edge
     for t in range(1, T1):
+        now = {pair: d0 for pair, d0 in exempt.items() if t <= ends[pair]}
         mid = 0.5 * (X[:, t - 1] + X[:, t])
         for i, j in sorted(cKDTree(mid).query_pairs(reach)):
-            if moves_conflict(pts, D, int(P[i, t - 1]), int(P[i, t]), int(P[j, t - 1]), int(P[j, t])):
+            if moves_conflict(pts, now.get((i, j), D), int(P[i, t - 1]), int(P[i, t]), int(P[j, t - 1]),
+                              int(P[j, t])):
                 errors.append(f"agents {i} and {j} conflict at step {t}")
-        cyc = follow_cycle(roadmap.xy, D, P[:, t - 1], P[:, t])
+        cyc = follow_cycle(roadmap.xy, D, P[:, t - 1], P[:, t], now)
         if cyc is not None:
             errors.append(f"agents {cyc} rotate at step {t}")
     if goals is not None:
-        for k in np.flatnonzero(P[:, -1] != np.asarray(goals, dtype=np.int64)):
-            errors.append(f"agent {k} ends at {P[k, -1]}, not at its goal {goals[int(k)]}")
+        for g in np.flatnonzero(P[:, -1] != np.asarray(goals, dtype=np.int64)).tolist():
+            errors.append(f"agent {g} ends at {P[g, -1]}, not at its goal {goals[g]}")
     return errors
 
 
 @dataclass(frozen=True)
 class ExecutionResult:
     min_distance: float  # least centre distance over the sampled times
+    pair_min: NDArray[np.float64]  # (N, N): the least distance of each pair over the sampled times (inf diagonal)
     completed: bool  # every robot reached the end of its path (False: stalled or out of time)
     steps: int  # simulation ticks
     time: float  # simulated seconds
@@ -74,13 +83,19 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
     pos = xy[P[:, 0]].astype(float).copy()
     if max_time is None:
         max_time = 20.0 + 4.0 * T * roadmap.longest_edge / (0.2 * speed)
-    min_d = float(pdist(pos).min()) if N > 1 else np.inf
+    pair = pdist(pos) if N > 1 else np.zeros(0)
+
+    def result(completed: bool) -> ExecutionResult:
+        m = squareform(pair) if N > 1 else np.zeros((N, N))
+        np.fill_diagonal(m, np.inf)
+        return ExecutionResult(float(pair.min()) if N > 1 else np.inf, m, completed, ticks, t)
+
     ticks = 0
     t = 0.0
     while t < max_time:
         done = nxt >= np.array([len(m) for m in moves])
         if done.all():
-            return ExecutionResult(min_d, True, ticks, t)
+            return result(True)
         progress = np.array([moves[j][nxt[j]][0] - 1 if not done[j] else T for j in range(N)])
         active = False
         for j in range(N):
@@ -109,9 +124,9 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
             elif rng.random() < pause_rate * dt:
                 hold[j] = rng.uniform(0.0, 2.0)
         if N > 1:
-            min_d = min(min_d, float(pdist(pos).min()))
+            np.minimum(pair, pdist(pos), out=pair)
         ticks += 1
         t += dt
         if not active:
-            return ExecutionResult(min_d, False, ticks, t)
-    return ExecutionResult(min_d, False, ticks, t)
+            return result(False)
+    return result(False)

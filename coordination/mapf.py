@@ -30,8 +30,19 @@ failure of a pushed agent can be settled by its staying, and a successor configu
 when no constraint is imposed.  A swap conflicts by the rule, so none is generated; a cycle of follows
 could only close through an ancestor (see above), and LaCAM's constraints are checked for it explicitly.
 
-Starts (and goals) closer than ``D`` to each other are rejected with a ``ValueError`` naming the two agents:
-a configuration in the plan is always separated.
+Starts closer than ``D``
+-----------------------
+Accepted (a re-solve from where the robots stand): such a pair is *exempt* -- the rule between the two uses
+their start distance instead of ``D`` until the first configuration in which they are ``>= D`` apart
+(:mod:`coordination.conflicts`).  A search node is the configuration together with the pairs still exempt.
+Two starts on one vertex, and goals closer than ``D`` to each other, are a ``ValueError`` naming the agents.
+
+Unreachable goals
+-----------------
+A goal in another component of the roadmap than its start raises :class:`UnreachableGoal` (a
+``ValueError``; ``.agents`` lists every such agent), or, with ``on_unreachable="stay"``, those agents are
+planned as parked at their starts and listed in :attr:`Solution.unreachable`.  (With the default, a caller
+can equally drop those agents' goals -- goal := start -- and solve again.)
 """
 
 from __future__ import annotations
@@ -41,6 +52,7 @@ import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,7 +60,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from coordination.conflicts import ConflictRule, follow_cycle
+from coordination.conflicts import ConflictRule, close_starts, follow_cycle, moves_conflict
 from coordination.roadmap import Roadmap
 
 
@@ -61,10 +73,19 @@ class Solution:
     time_s: float
     nodes: int  # configurations generated (LaCAM high-level nodes)
     expansions: int  # constraints popped (PIBT calls)
+    unreachable: tuple[int, ...] = ()  # agents kept at their starts (``on_unreachable="stay"``)
 
     @property
     def makespan(self) -> int:
         return self.paths.shape[1] - 1
+
+
+class UnreachableGoal(ValueError):
+    """Some agents' goals are not connected to their starts on the roadmap; ``agents`` lists them."""
+
+    def __init__(self, agents: Sequence[int], message: str) -> None:
+        super().__init__(message)
+        self.agents = [int(a) for a in agents]
 
 
 def distance_tables(roadmap: Roadmap, goals: Sequence[int]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -87,31 +108,50 @@ class _Generator:
         self.rng = rng
         self.V = roadmap.n_vertices
 
-    def __call__(self, cur: Sequence[int], order: Sequence[int],
-                 constraints: Sequence[tuple[int, int]]) -> tuple[int, ...] | None:
+    def __call__(self, cur: Sequence[int], order: Sequence[int], constraints: Sequence[tuple[int, int]],
+                 exempt: dict[tuple[int, int], float] | None = None) -> tuple[int, ...] | None:
+        """``exempt``: the pairs ``(i, j)``, ``i < j``, still exempt, with their threshold (module docstring)."""
         N = len(cur)
         rule, nbrs, dist, rnd = self.rule, self.nbrs, self.dist, self.rng.random
+        pts = rule.pts
+        ex: list[dict[int, float]] = [{} for _ in range(N)] if exempt else []
+        for (i, j), d0 in (exempt or {}).items():
+            ex[i][j] = d0
+            ex[j][i] = d0
         nxt = [-1] * N
         open_ = [False] * N  # an open call: its stay must be preserved by its descendants
         occ_cur = [-1] * self.V
         occ_nxt = [-1] * self.V
         for a, u in enumerate(cur):
             occ_cur[u] = a
-        conflict = rule.conflict
+        plain = rule.conflict
+
+        def pair_conflict(a: int, c: int, u: int, v: int, cu: int, cn: int) -> bool:
+            d0 = ex[a].get(c) if ex else None
+            return plain(u, v, cu, cn) if d0 is None else moves_conflict(pts, d0, u, v, cu, cn)
 
         def check(a: int, u: int, v: int) -> list[int] | None:
             """Agents to push for ``a: u -> v``, or ``None`` if the move is inadmissible."""
             push: list[int] = []
+            exa = ex[a] if ex else None
             for z in rule.nearby(u, v):
                 for c in (occ_cur[z], occ_nxt[z]):
                     if c == -1 or c == a:
                         continue
                     cu = cur[c]
                     cn = nxt[c]
-                    if cn != -1:
-                        if conflict(u, v, cu, cn) or (open_[c] and conflict(u, v, cu, cu)):
+                    d0 = exa.get(c) if exa else None
+                    if d0 is None:
+                        if cn != -1:
+                            if plain(u, v, cu, cn) or (open_[c] and plain(u, v, cu, cu)):
+                                return None
+                        elif z == cu and plain(u, v, cu, cu) and c not in push:
+                            push.append(c)
+                    elif cn != -1:
+                        if moves_conflict(pts, d0, u, v, cu, cn) or (
+                                open_[c] and moves_conflict(pts, d0, u, v, cu, cu)):
                             return None
-                    elif z == cu and conflict(u, v, cu, cu) and c not in push:
+                    elif z == cu and moves_conflict(pts, d0, u, v, cu, cu) and c not in push:
                         push.append(c)
             return push
 
@@ -135,7 +175,7 @@ class _Generator:
                 ok = True
                 for b in push:
                     if nxt[b] != -1:  # settled meanwhile by a sibling's call
-                        if conflict(u, v, cur[b], nxt[b]):
+                        if pair_conflict(a, b, u, v, cur[b], nxt[b]):
                             ok = False
                             break
                     elif not decide(b):
@@ -164,7 +204,7 @@ class _Generator:
         for a in order:
             if nxt[a] == -1:
                 decide(a)
-        if constraints and follow_cycle(self.rule.xy, self.rule.D, np.asarray(cur), np.asarray(nxt)) is not None:
+        if constraints and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt), exempt) is not None:
             return None
         return tuple(nxt)
 
@@ -176,6 +216,7 @@ class _Node:
     order: list[int]
     priority: list[float]
     tree: deque[tuple[tuple[int, int], ...]]
+    exempt: dict[tuple[int, int], float]  # the pairs still exempt in this configuration, their thresholds
 
 
 def _check_separated(roadmap: Roadmap, vertices: Sequence[int], what: str) -> None:
@@ -187,12 +228,15 @@ def _check_separated(roadmap: Roadmap, vertices: Sequence[int], what: str) -> No
         raise ValueError(f"the {what} of agents {i} and {j} are {d:.3f} apart, closer than the separation {D}")
 
 
-def solve(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, time_limit: float = 5.0,
-          seed: int = 0) -> Solution:
+def solve(roadmap: Roadmap, starts: Sequence[int] | NDArray[np.int64], goals: Sequence[int] | NDArray[np.int64], *,
+          time_limit: float = 5.0, seed: int = 0, on_unreachable: Literal["raise", "stay"] = "raise") -> Solution:
     """Plan every agent from ``starts`` to ``goals`` (vertex ids); see the module docstring.
 
     Deterministic for a given input and ``seed`` (up to ``time_limit``).  ``solved=False`` with the start
-    configuration alone when the time limit is hit or the search space is exhausted.
+    configuration alone when the time limit is hit or the search space is exhausted.  Starts may be closer
+    than the separation (such pairs never come closer than they start); goals may not.  A goal not
+    connected to its start raises :class:`UnreachableGoal`, or with ``on_unreachable="stay"`` the agent
+    stays at its start (``Solution.unreachable``).
     """
     t0 = time.perf_counter()
     s = [int(v) for v in starts]
@@ -200,39 +244,58 @@ def solve(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, time
     if len(s) != len(g):
         raise ValueError(f"{len(s)} starts for {len(g)} goals")
     N = len(s)
-    _check_separated(roadmap, s, "starts")
-    _check_separated(roadmap, g, "goals")
+    first: dict[int, int] = {}
+    for a, v in enumerate(s):
+        if v in first:
+            raise ValueError(f"agents {first[v]} and {a} start on the same vertex {v}")
+        first[v] = a
     if N == 0:
         return Solution(np.zeros((0, 1), np.int64), True, time.perf_counter() - t0, 0, 0)
     table, row = distance_tables(roadmap, g)
-    for a in range(N):
-        if not np.isfinite(table[row[a], s[a]]):
-            raise ValueError(f"agent {a} cannot reach its goal {g[a]} from {s[a]} on the roadmap")
+    lost = [a for a in range(N) if not np.isfinite(table[row[a], s[a]])]
+    if lost and on_unreachable != "stay":
+        raise UnreachableGoal(lost, "agent{} {} cannot reach {} goal{} on the roadmap (goal vertices {})".format(
+            "s" if len(lost) > 1 else "", ", ".join(map(str, lost)), "their" if len(lost) > 1 else "its",
+            "s" if len(lost) > 1 else "", ", ".join(str(g[a]) for a in lost)))
+    for a in lost:
+        g[a] = s[a]
+    _check_separated(roadmap, g, "goals")
+    if lost:
+        table, row = distance_tables(roadmap, g)
     rows = [r.tolist() for r in table]
     dist = [rows[r] for r in row]
     rng = random.Random(seed)
     rule = ConflictRule(roadmap.xy, roadmap.separation, roadmap.longest_edge)
     gen = _Generator(roadmap, rule, dist, rng)
     goal_t = tuple(g)
+    D = roadmap.separation
+    xy = roadmap.xy
 
-    def make(config: tuple[int, ...], parent: _Node | None) -> _Node:
+    def still_exempt(config: tuple[int, ...], exempt: dict[tuple[int, int], float]) -> dict[tuple[int, int], float]:
+        return {(i, j): d0 for (i, j), d0 in exempt.items()
+                if float(np.hypot(*(xy[config[i]] - xy[config[j]]))) < D}
+
+    def make(config: tuple[int, ...], parent: _Node | None, exempt: dict[tuple[int, int], float]) -> _Node:
         if parent is None:
             pr = [dist[a][config[a]] / (1.0 + max(dist[a][s[a]] for a in range(N))) for a in range(N)]
         else:
             pr = [p + 1.0 if config[a] != g[a] else p - np.floor(p) for a, p in enumerate(parent.priority)]
         order = sorted(range(N), key=lambda a: -pr[a])
-        return _Node(config, parent, order, pr, deque([()]))
+        return _Node(config, parent, order, pr, deque([()]), exempt)
 
-    root = make(tuple(s), None)
+    def key(config: tuple[int, ...], exempt: dict[tuple[int, int], float]) -> object:
+        return (config, tuple(sorted(exempt))) if exempt else config
+
+    root = make(tuple(s), None, close_starts(xy, np.asarray(s), D))
     open_: list[_Node] = [root]
-    explored = {root.config: root}
+    explored: dict[object, _Node] = {key(root.config, root.exempt): root}
     expansions = 0
     found: _Node | None = None
     while open_:
         if time.perf_counter() - t0 > time_limit:
             break
         node = open_[-1]
-        if node.config == goal_t:
+        if node.config == goal_t:  # (no pair is exempt there: goals are separated)
             found = node
             break
         if not node.tree:
@@ -245,19 +308,22 @@ def solve(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, time
             rng.shuffle(cands)
             node.tree.extend(C + ((a, v),) for v in cands)
         expansions += 1
-        q = gen(node.config, node.order, C)
+        q = gen(node.config, node.order, C, node.exempt)
         if q is None:
             continue
-        known = explored.get(q)
+        ex = still_exempt(q, node.exempt) if node.exempt else node.exempt
+        k = key(q, ex)
+        known = explored.get(k)
         if known is not None:
             open_.append(known)
             continue
-        child = make(q, node)
-        explored[q] = child
+        child = make(q, node, ex)
+        explored[k] = child
         open_.append(child)
     elapsed = time.perf_counter() - t0
+    lost_t = tuple(lost)
     if found is None:
-        return Solution(np.asarray(s, dtype=np.int64)[:, None], False, elapsed, len(explored), expansions)
+        return Solution(np.asarray(s, dtype=np.int64)[:, None], False, elapsed, len(explored), expansions, lost_t)
     configs = []
     n: _Node | None = found
     while n is not None:
@@ -265,4 +331,4 @@ def solve(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, time
         n = n.parent
     paths = np.asarray(configs[::-1], dtype=np.int64).T
     keep = np.concatenate([[True], np.any(paths[:, 1:] != paths[:, :-1], axis=0)])
-    return Solution(paths[:, keep], True, elapsed, len(explored), expansions)
+    return Solution(paths[:, keep], True, elapsed, len(explored), expansions, lost_t)

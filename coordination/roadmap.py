@@ -34,6 +34,7 @@ a grid vertex), linked by free straight edges to the grid vertices and the termi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -165,12 +166,15 @@ def build_roadmap(
     separation: float = 0.7,
     spacing: float | None = None,
     terminals: ArrayLike | None = None,
+    isolated: Literal["raise", "keep"] = "raise",
 ) -> tuple[Roadmap, NDArray[np.int64]]:
     """The roadmap of the map and, for each terminal ``(P, 2)``, its vertex id (see the module docstring).
 
     ``discs (K, 3)`` rows ``(x, y, r)``; ``walls (M, 4)`` rows ``(x0, y0, x1, y1)`` (polygons as their edges);
     ``spacing`` defaults to ``separation + 0.05`` (a tracking margin).  Raises ``ValueError`` naming the
-    terminal when one is in collision or cannot be linked to the roadmap's main component.
+    terminal when one is in collision or cannot be linked to the roadmap's main component; with
+    ``isolated="keep"`` such a terminal is kept (in its own component: :func:`coordination.mapf.solve`'s
+    ``on_unreachable`` then decides) and the best-ranked phase is used.
     """
     disc_a = np.asarray(discs, dtype=float).reshape(-1, 3)
     wall_a = np.asarray(walls, dtype=float).reshape(-1, 4)
@@ -229,11 +233,14 @@ def build_roadmap(
         except ValueError as e:
             first_error = first_error or e
     assert first_error is not None
+    if isolated == "keep":
+        _, _, _, ph, gxy = scored[0]
+        return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, s, float(separation), strict=False)
     raise first_error
 
 
 def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq: NDArray[np.int64],
-              d_term: Array, packed: ObstacleSet, m: float, s: float, separation: float
+              d_term: Array, packed: ObstacleSet, m: float, s: float, separation: float, strict: bool = True
               ) -> tuple[Roadmap, NDArray[np.int64]]:
     free_ids = np.flatnonzero(ph.free.ravel())
     renum = np.full(ph.free.size, -1, dtype=np.int64)
@@ -280,7 +287,7 @@ def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq:
     g.sum_duplicates()
     g.sort_indices()
     main = _largest_component(n, edges, np.ones(n, dtype=bool))
-    for k in range(len(term)):
+    for k in range(len(term) if strict else 0):
         if not main[vid[k]]:
             x, y = term[k]
             raise ValueError(f"terminal {k} at ({x:.3f}, {y:.3f}) cannot be linked to the roadmap's main component")

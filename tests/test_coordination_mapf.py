@@ -7,10 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coordination.conflicts import points_to_segment, segment_distances
 from coordination.dependencies import dependencies
 from coordination.execution import execute, validate
 from coordination.instances import antipodal, random_points, rectangle_walls
-from coordination.mapf import solve
+from coordination.mapf import UnreachableGoal, solve
 from coordination.roadmap import build_roadmap
 
 RADIUS = 0.2
@@ -18,7 +19,7 @@ D = 0.7
 DOOR_WALLS = np.array([[5.0, 0.0, 5.0, 4.4], [5.0, 5.6, 5.0, 10.0]])
 
 
-def plan_and_run(bounds, discs, walls, starts, goals, seed=0):
+def plan_and_run(bounds, discs, walls, starts, goals, seed=0, min_distance=D):
     starts, goals = np.asarray(starts, float), np.asarray(goals, float)
     n = len(starts)
     road, vid = build_roadmap(bounds, discs, walls, RADIUS, separation=D,
@@ -31,7 +32,7 @@ def plan_and_run(bounds, discs, walls, starts, goals, seed=0):
     deps = dependencies(road, sol.paths)
     res = execute(road, sol.paths, deps, np.random.default_rng(seed), dt=0.04)
     assert res.completed
-    assert res.min_distance >= D - 1e-6
+    assert res.min_distance >= min_distance - 1e-6
     return road, sol
 
 
@@ -81,11 +82,45 @@ def test_the_goal_of_one_is_the_start_of_another():
     plan_and_run((0, 0, 6, 5), NO_DISCS, NO_WALLS, starts, goals)
 
 
-def test_starts_closer_than_the_separation_are_named():
+def test_starts_closer_than_the_separation_are_accepted_and_never_closer():
+    # 0 and 1 start 0.5 m apart, 4 is 0.65 m from both: a re-solve after robots stepped aside.
+    starts = np.array([[3.0, 3.0], [3.5, 3.0], [1.0, 1.0], [5.0, 5.0], [3.25, 3.6]])
+    goals = np.array([[6.0, 3.0], [0.5, 3.0], [5.0, 1.0], [1.0, 5.0], [3.25, 0.5]])
+    road, sol = plan_and_run((0, 0, 7, 7), NO_DISCS, NO_WALLS, starts, goals, min_distance=0.5)
+    d0 = np.hypot(*(starts[:, None] - starts[None]).transpose(2, 0, 1))
+    np.fill_diagonal(d0, np.inf)
+    allowed = np.minimum(d0, D) - 1e-6
+    deps = dependencies(road, sol.paths)
+    for seed in range(3):
+        res = execute(road, sol.paths, deps, np.random.default_rng(seed), dt=0.04)
+        assert res.completed
+        assert (res.pair_min >= allowed).all()  # the close pairs never closer than they started, others D
+
+
+def test_starts_on_one_vertex_and_goals_closer_than_the_separation_are_named():
     road, vid = build_roadmap((0, 0, 6, 6), NO_DISCS, NO_WALLS, RADIUS,
-                              terminals=np.array([[1, 1], [1.5, 1], [4, 4], [5, 5]], float))
-    with pytest.raises(ValueError, match="agents 0 and 1"):
+                              terminals=np.array([[1, 1], [1, 1], [3, 1], [4, 4], [4.5, 4]], float))
+    with pytest.raises(ValueError, match="agents 0 and 1 start on the same vertex"):
+        solve(road, vid[:2], vid[3:])
+    with pytest.raises(ValueError, match="goals of agents 0 and 1"):
+        solve(road, vid[1:3], vid[3:])
+
+
+def test_an_unreachable_goal_names_the_agent_or_it_stays():
+    room = rectangle_walls(7, 7, 9, 9)  # a closed room with the goal of agent 1 inside
+    starts = np.array([[1.0, 1.0], [3.0, 1.0]])
+    goals = np.array([[5.0, 1.0], [8.0, 8.0]])
+    with pytest.raises(ValueError, match="terminal 3"):
+        build_roadmap((0, 0, 10, 10), NO_DISCS, room, RADIUS, separation=D, terminals=np.concatenate([starts, goals]))
+    road, vid = build_roadmap((0, 0, 10, 10), NO_DISCS, room, RADIUS, separation=D,
+                              terminals=np.concatenate([starts, goals]), isolated="keep")
+    with pytest.raises(UnreachableGoal, match="agent 1 cannot reach its goal") as err:
         solve(road, vid[:2], vid[2:])
+    assert err.value.agents == [1]
+    sol = solve(road, vid[:2], vid[2:], on_unreachable="stay")
+    assert sol.solved and sol.unreachable == (1,)
+    assert sol.paths[0, -1] == vid[2] and sol.paths[1, -1] == vid[1]
+    assert validate(road, sol.paths, [vid[2], vid[1]]) == []
 
 
 def test_deterministic_for_a_seed():
@@ -94,3 +129,38 @@ def test_deterministic_for_a_seed():
                               terminals=np.concatenate([inst.starts, inst.goals]))
     a, b = (solve(road, vid[:8], vid[8:], seed=3) for _ in range(2))
     np.testing.assert_array_equal(a.paths, b.paths)
+
+
+def reference_dependencies(road, paths):
+    """The rule of coordination.dependencies, directly: every pair, every step (no exempt pairs)."""
+    P = np.asarray(paths)
+    N, T1 = P.shape
+    X = road.xy[P]
+    A = np.concatenate([X[:, :1], X[:, :-1]], axis=1)
+    out = []
+    for j in range(N):
+        moves = []
+        for step in np.flatnonzero(P[j, 1:] != P[j, :-1]) + 1:
+            req = {}
+            for i in range(N):
+                close = [k for k in range(step) if segment_distances(A[i, k:k + 1], X[i, k:k + 1], A[j, step:step + 1],
+                                                                    X[j, step:step + 1])[0, 0] < D]
+                if i != j and close:
+                    k = close[-1]
+                    m = k + int(points_to_segment(X[i, k:k + 1], A[j, step], X[j, step])[0] < D)
+                    if m >= 1:
+                        req[i] = m
+            moves.append((int(step), req))
+        out.append(moves)
+    return out
+
+
+def test_dependencies_match_the_rule_pair_by_pair():
+    rng = np.random.default_rng(5)
+    bounds = (0.0, 0.0, 6.0, 6.0)
+    s = random_points(8, bounds, NO_DISCS, NO_WALLS, 0.3, 0.9, rng)
+    g = random_points(8, bounds, NO_DISCS, NO_WALLS, 0.3, 0.9, rng)
+    road, vid = build_roadmap(bounds, NO_DISCS, NO_WALLS, RADIUS, separation=D, terminals=np.concatenate([s, g]))
+    sol = solve(road, vid[:8], vid[8:], seed=1)
+    assert sol.solved
+    assert dependencies(road, sol.paths) == reference_dependencies(road, sol.paths)
