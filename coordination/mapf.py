@@ -24,6 +24,16 @@ also rules out rotations).  Every not-yet-decided agent ``b`` whose *staying* co
 with ``u -> v`` tentatively reserved; if one fails, ``a`` tries its next candidate.  An agent whose
 candidates all fail is reserved to stay.
 
+Two additions for lanes (warehouse aisles).  *Swap* (LaCAM*, Okumura 2023): when ``a``'s best move is
+blocked by one undecided ``b`` and pushing ``b`` along a lane towards ``a``'s goal would leave ``b`` needing
+to come back past ``a`` (``swap_required``), while pulling back reaches room to pass (``swap_possible``),
+``a`` tries its candidates in reverse order and, if its retreat succeeds, ``b`` follows into ``a``'s place.
+A lane is recognised geometrically: at ``vq``, reached by ``vp -> vq``, there is room to pass if two
+neighbours ``w1, w2`` allow a robot at ``w1`` while another moves ``vp -> vq -> w2``.  A pull that closes a
+rotation makes that step be regenerated without swaps.  *Lookahead*: a candidate that must push two or
+more agents is skipped when one of them has no admissible move at all (its failure would leave the others'
+moves reserved for nothing).
+
 Invariant: every reserved move is compatible with the stay of every undecided agent (reservations check
 undecided stays and push the ones they break).  Hence an agent that is not pushed can always stay, the
 failure of a pushed agent can be settled by its staying, and a successor configuration always exists
@@ -98,11 +108,16 @@ def distance_tables(roadmap: Roadmap, goals: Sequence[int]) -> tuple[NDArray[np.
     return np.atleast_2d(dijkstra(g, directed=False, indices=uniq)), row.astype(np.int64)
 
 
+LANE_WALK = 64  #: the longest lane the swap test follows (vertices)
+
+
 class _Generator:
     """PIBT, generalised (module docstring): one successor configuration under constraints."""
 
-    def __init__(self, roadmap: Roadmap, rule: ConflictRule, dist: list[list[float]], rng: random.Random) -> None:
+    def __init__(self, roadmap: Roadmap, rule: ConflictRule, dist: list[list[float]], rng: random.Random,
+                 swap: bool = True) -> None:
         self.nbrs = [[int(w) for w in roadmap.neighbours(v)] + [v] for v in range(roadmap.n_vertices)]
+        self.swap = swap
         self.rule = rule
         self.dist = dist
         self.rng = rng
@@ -125,6 +140,8 @@ class _Generator:
         for a, u in enumerate(cur):
             occ_cur[u] = a
         plain = rule.conflict
+        swap = self.swap and not exempt
+        pulled: list[int] = []
 
         def pair_conflict(a: int, c: int, u: int, v: int, cu: int, cn: int) -> bool:
             d0 = ex[a].get(c) if ex else None
@@ -163,15 +180,80 @@ class _Generator:
             occ_nxt[nxt[a]] = -1
             nxt[a] = -1
 
+        def lane(vp: int, vq: int) -> int:
+            """Coming ``vp -> vq``: ``-2`` if there is room to pass at ``vq`` (two neighbours ``w1, w2`` of ``vq``
+            such that a robot at ``w1`` lets one move ``vp -> vq -> w2``), ``-1`` a dead end, else the farthest
+            neighbour along the lane."""
+            xy = rule.xy
+            side = [w for w in nbrs[vq][:-1] if w != vp and not plain(vp, vq, w, w) and not plain(vp, vp, w, w)]
+            if not side:
+                return -1
+            for w1 in side:
+                for w2 in side:
+                    if w1 != w2 and not plain(vq, w2, w1, w1):
+                        return -2
+            p = xy[vp]
+            return max(side, key=lambda w: float((xy[w][0] - p[0]) ** 2 + (xy[w][1] - p[1]) ** 2))
+
+        def swap_required(a: int, b: int, vp: int, vq: int) -> bool:
+            """LaCAM*'s test (Okumura 2023): ``a`` pushing ``b`` along a lane towards ``a``'s goal ends with
+            ``b`` needing to come back past ``a``."""
+            da, db = dist[a], dist[b]
+            for _ in range(LANE_WALK):
+                if not da[vq] < da[vp]:
+                    break
+                w = lane(vp, vq)
+                if w == -2:
+                    return False
+                if w == -1:
+                    break
+                vp, vq = vq, w
+            # (the goal may be a terminal beside the lane: "at the goal" is "one step from it")
+            return db[vp] < db[vq] and (min(da[w] for w in nbrs[vp]) == 0.0 or da[vq] < da[vp])
+
+        def swap_possible(vp: int, vq: int) -> bool:
+            """Pulled back from ``vq`` away from ``vp``, does the pair reach a place with room to pass?"""
+            origin = vp
+            for _ in range(LANE_WALK):
+                if vq == origin:
+                    return False
+                w = lane(vp, vq)
+                if w == -2:
+                    return True
+                if w == -1:
+                    return False
+                vp, vq = vq, w
+            return False
+
+        def swap_partner(a: int, u: int, v: int) -> int:
+            if v == u:
+                return -1
+            push = check(a, u, v)
+            if not push or len(push) != 1:
+                return -1
+            b = push[0]
+            if nxt[b] == -1 and swap_required(a, b, u, cur[b]) and swap_possible(cur[b], u):
+                return b
+            return -1
+
         def decide(a: int) -> bool:
             u = cur[a]
             da = dist[a]
-            for v in sorted(nbrs[u], key=lambda w: (da[w], rnd())):
+            cands = sorted(nbrs[u], key=lambda w: (da[w], rnd()))
+            partner = swap_partner(a, u, cands[0]) if swap else -1
+            if partner != -1:
+                cands.reverse()  # retreat, pulling the partner along, until there is room to pass
+            for idx, v in enumerate(cands):
                 push = check(a, u, v)
                 if push is None:
                     continue
                 reserve(a, v)
                 open_[a] = True
+                if len(push) >= 2 and not all(nxt[b] != -1 or any(
+                        w != cur[b] and check(b, cur[b], w) is not None for w in nbrs[cur[b]]) for b in push):
+                    open_[a] = False  # one of those it pushes would have nowhere to go: not worth the pushes
+                    release(a)
+                    continue
                 ok = True
                 for b in push:
                     if nxt[b] != -1:  # settled meanwhile by a sibling's call
@@ -183,6 +265,10 @@ class _Generator:
                         break
                 open_[a] = False
                 if ok:
+                    if idx == 0 and partner != -1 and nxt[partner] == -1 and occ_nxt[u] == -1 and v != u:
+                        if check(partner, cur[partner], u) == []:
+                            reserve(partner, u)
+                            pulled.append(partner)
                     return True
                 release(a)
             reserve(a, u)
@@ -204,7 +290,14 @@ class _Generator:
         for a in order:
             if nxt[a] == -1:
                 decide(a)
-        if constraints and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt), exempt) is not None:
+        if pulled and not constraints and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt)) is not None:
+            self.swap, kept = False, self.swap  # a pull closed a rotation: this step without swaps
+            try:
+                return self(cur, order, constraints, exempt)
+            finally:
+                self.swap = kept
+        if (constraints or pulled) and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt),
+                                                    exempt) is not None:
             return None
         return tuple(nxt)
 
