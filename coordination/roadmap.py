@@ -115,16 +115,36 @@ class _Phase:
     candidates: NDArray[np.int64]  # (F, 2) both ends free, not certified
 
 
-def _phase(fine: OccupancyGrid, ok: NDArray[np.bool_], pi: int, pj: int, m: float) -> _Phase:
-    h = fine.resolution
-    d = fine.distance
+@dataclass(frozen=True)
+class _EdgeMins:
+    """Minima of the fine distance over the ``PHASES + 1`` fine cells of a grid edge starting at each fine
+    cell, per direction: the same for every phase (each phase picks its sub-lattice), so computed once."""
+
+    horizontal: Array | None
+    vertical: Array | None
+    diagonal: Array | None
+    anti: Array | None
+
+
+def _edge_mins(d: Array) -> _EdgeMins:
     R, C = d.shape
+    n = PHASES + 1
+    diag = anti = None
+    if R > PHASES and C > PHASES:
+        diag = np.minimum.reduce([d[k: R - PHASES + k, k: C - PHASES + k] for k in range(n)])
+        anti = np.minimum.reduce([d[k: R - PHASES + k, PHASES - k: C - k] for k in range(n)])
+    return _EdgeMins(_sliding_min(d, n, 1) if C >= n else None, _sliding_min(d, n, 0) if R >= n else None,
+                     diag, anti)
+
+
+def _phase(fine: OccupancyGrid, mins: _EdgeMins, ok: NDArray[np.bool_], pi: int, pj: int, m: float) -> _Phase:
+    h = fine.resolution
+    R, C = fine.distance.shape
     rows = np.arange(pi, R, PHASES)
     cols = np.arange(pj, C, PHASES)
     free = ok[np.ix_(rows, cols)]
     nr, nc = free.shape
     ids = np.arange(nr * nc).reshape(nr, nc)
-    n = PHASES + 1
     out: list[NDArray[np.int64]] = []
     cand: list[NDArray[np.int64]] = []
 
@@ -134,18 +154,16 @@ def _phase(fine: OccupancyGrid, ok: NDArray[np.bool_], pi: int, pj: int, m: floa
         out.append(np.stack([a[good], b[good]], axis=1))
         cand.append(np.stack([a[both & ~good], b[both & ~good]], axis=1))
 
-    if nc > 1 and C >= n:  # horizontal: (i, j) -> (i, j+1)
-        s = _sliding_min(d, n, 1)[np.ix_(rows, cols[:-1])]
+    if nc > 1 and mins.horizontal is not None:  # horizontal: (i, j) -> (i, j+1)
+        s = mins.horizontal[np.ix_(rows, cols[:-1])]
         add(ids[:, :-1].ravel(), ids[:, 1:].ravel(), s.ravel(), h / 2)
-    if nr > 1 and R >= n:  # vertical
-        s = _sliding_min(d, n, 0)[np.ix_(rows[:-1], cols)]
+    if nr > 1 and mins.vertical is not None:  # vertical
+        s = mins.vertical[np.ix_(rows[:-1], cols)]
         add(ids[:-1, :].ravel(), ids[1:, :].ravel(), s.ravel(), h / 2)
-    if nr > 1 and nc > 1:  # diagonals: min over the fine cells on them
-        diag = np.minimum.reduce([d[k: R - PHASES + k, k: C - PHASES + k] for k in range(n)])
-        anti = np.minimum.reduce([d[k: R - PHASES + k, PHASES - k: C - k] for k in range(n)])
+    if nr > 1 and nc > 1 and mins.diagonal is not None and mins.anti is not None:  # diagonals
         r0, c0 = np.ix_(rows[:-1], cols[:-1])
-        add(ids[:-1, :-1].ravel(), ids[1:, 1:].ravel(), diag[r0, c0].ravel(), h / _SQRT2)
-        add(ids[:-1, 1:].ravel(), ids[1:, :-1].ravel(), anti[r0, c0].ravel(), h / _SQRT2)
+        add(ids[:-1, :-1].ravel(), ids[1:, 1:].ravel(), mins.diagonal[r0, c0].ravel(), h / _SQRT2)
+        add(ids[:-1, 1:].ravel(), ids[1:, :-1].ravel(), mins.anti[r0, c0].ravel(), h / _SQRT2)
     cat = lambda parts: np.concatenate(parts) if parts else np.zeros((0, 2), np.int64)  # noqa: E731
     return _Phase(rows, cols, free, cat(out), cat(cand))
 
@@ -208,9 +226,10 @@ def build_roadmap(
     ok = (fine.distance >= m) & (to_border >= m)
 
     scored = []
+    mins = _edge_mins(fine.distance)
     for pi in range(PHASES):
         for pj in range(PHASES):
-            ph = _phase(fine, ok, pi, pj, m)
+            ph = _phase(fine, mins, ok, pi, pj, m)
             n = ph.free.size
             main = _largest_component(n, ph.edges, ph.free.ravel())
             gx, gy = np.meshgrid(centres_x[ph.cols], centres_y[ph.rows])
