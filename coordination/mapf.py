@@ -232,7 +232,7 @@ class _Generator:
             if not push or len(push) != 1:
                 return -1
             b = push[0]
-            if nxt[b] == -1 and swap_required(a, b, u, cur[b]) and swap_possible(cur[b], u):
+            if nxt[b] == -1 and u in nbrs[cur[b]] and swap_required(a, b, u, cur[b]) and swap_possible(cur[b], u):
                 return b
             return -1
 

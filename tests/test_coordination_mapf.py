@@ -10,7 +10,7 @@ import pytest
 from coordination.conflicts import points_to_segment, segment_distances
 from coordination.dependencies import dependencies
 from coordination.execution import execute, validate
-from coordination.instances import antipodal, random_points, rectangle_walls
+from coordination.instances import antipodal, random_points, rectangle_walls, warehouse
 from coordination.mapf import UnreachableGoal, solve
 from coordination.roadmap import build_roadmap
 
@@ -164,3 +164,15 @@ def test_dependencies_match_the_rule_pair_by_pair():
     sol = solve(road, vid[:8], vid[8:], seed=1)
     assert sol.solved
     assert dependencies(road, sol.paths) == reference_dependencies(road, sol.paths)
+
+
+@pytest.mark.parametrize("seed,aisle", [(0, 1.6), (3, 2.0)])
+def test_a_small_warehouse_with_one_lane_aisles(seed, aisle):
+    inst = warehouse(24, seed=seed, aisle=aisle, size=(16.0, 13.0))
+    road, vid = build_roadmap(inst.bounds, inst.discs, inst.walls, RADIUS, separation=0.8,
+                              terminals=np.concatenate([inst.starts, inst.goals]))
+    sol = solve(road, vid[:24], vid[24:], time_limit=20.0, seed=seed)
+    assert sol.solved
+    assert validate(road, sol.paths, vid[24:]) == []
+    res = execute(road, sol.paths, dependencies(road, sol.paths), np.random.default_rng(seed), dt=0.05)
+    assert res.completed and res.min_distance >= 0.8 - 1e-6
