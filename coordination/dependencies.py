@@ -51,7 +51,8 @@ Computation
 -----------
 Agent ``i``'s regions are grouped into *items*: each real move (one step) and each maximal run of waits (one
 point over a range of steps; step 0 included).  Pairs of items of two agents that may be within ``D`` are
-found with a k-d tree on their midpoints (radius ``D`` + the longest edge), the exact distances are taken on
+found with k-d trees on their midpoints (radius ``D`` + the longest edge between moves, ``D`` + half of it
+between a move and a wait run), the exact distances are taken on
 those pairs only, and ``k*`` is the largest step of a close item before ``l`` (``min(r_1, l - 1)`` for a run
 ``[r_0, r_1]`` with ``r_0 < l``), by one sort.  The few exempt pairs are done step by step.
 """
@@ -108,10 +109,24 @@ def dependencies(roadmap: Roadmap, paths: NDArray[np.int64]) -> Dependencies:
     b = X[agent, end]
     a = np.where(is_move[:, None], X[agent, np.maximum(end - 1, 0)], b)
     mid = 0.5 * (a + b)
-    pairs = cKDTree(mid).query_pairs(D + roadmap.longest_edge + 1e-9, output_type="ndarray").astype(np.int64)
+    # Candidate pairs by midpoints: move-move within D + L, move-wait within D + L/2 (waits are points);
+    # wait-wait pairs need nothing.
+    longest = roadmap.longest_edge
+    mv_ids, wt_ids = np.flatnonzero(is_move), np.flatnonzero(~is_move)
+    pairs = np.zeros((0, 2), dtype=np.int64)
+    if len(mv_ids):
+        t_mv = cKDTree(mid[mv_ids])
+        mm = t_mv.query_pairs(D + longest + 1e-9, output_type="ndarray").astype(np.int64)
+        parts = [mv_ids[mm]] if len(mm) else []
+        if len(wt_ids):
+            mw = t_mv.sparse_distance_matrix(cKDTree(mid[wt_ids]), D + 0.5 * longest + 1e-9, output_type="ndarray")
+            if len(mw):
+                parts.append(np.stack([mv_ids[mw["i"]], wt_ids[mw["j"]]], axis=1))
+        if parts:
+            pairs = np.concatenate(parts)
     if len(pairs):
         p, q = pairs[:, 0], pairs[:, 1]
-        keep = (agent[p] != agent[q]) & (is_move[p] | is_move[q])
+        keep = agent[p] != agent[q]
         p, q = p[keep], q[keep]
         if exempt:
             ex = np.array(sorted(exempt), dtype=np.int64)
