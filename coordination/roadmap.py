@@ -34,6 +34,7 @@ a grid vertex), linked by free straight edges to the grid vertices and the termi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -114,16 +115,36 @@ class _Phase:
     candidates: NDArray[np.int64]  # (F, 2) both ends free, not certified
 
 
-def _phase(fine: OccupancyGrid, ok: NDArray[np.bool_], pi: int, pj: int, m: float) -> _Phase:
-    h = fine.resolution
-    d = fine.distance
+@dataclass(frozen=True)
+class _EdgeMins:
+    """Minima of the fine distance over the ``PHASES + 1`` fine cells of a grid edge starting at each fine
+    cell, per direction: the same for every phase (each phase picks its sub-lattice), so computed once."""
+
+    horizontal: Array | None
+    vertical: Array | None
+    diagonal: Array | None
+    anti: Array | None
+
+
+def _edge_mins(d: Array) -> _EdgeMins:
     R, C = d.shape
+    n = PHASES + 1
+    diag = anti = None
+    if R > PHASES and C > PHASES:
+        diag = np.minimum.reduce([d[k: R - PHASES + k, k: C - PHASES + k] for k in range(n)])
+        anti = np.minimum.reduce([d[k: R - PHASES + k, PHASES - k: C - k] for k in range(n)])
+    return _EdgeMins(_sliding_min(d, n, 1) if C >= n else None, _sliding_min(d, n, 0) if R >= n else None,
+                     diag, anti)
+
+
+def _phase(fine: OccupancyGrid, mins: _EdgeMins, ok: NDArray[np.bool_], pi: int, pj: int, m: float) -> _Phase:
+    h = fine.resolution
+    R, C = fine.distance.shape
     rows = np.arange(pi, R, PHASES)
     cols = np.arange(pj, C, PHASES)
     free = ok[np.ix_(rows, cols)]
     nr, nc = free.shape
     ids = np.arange(nr * nc).reshape(nr, nc)
-    n = PHASES + 1
     out: list[NDArray[np.int64]] = []
     cand: list[NDArray[np.int64]] = []
 
@@ -133,18 +154,16 @@ def _phase(fine: OccupancyGrid, ok: NDArray[np.bool_], pi: int, pj: int, m: floa
         out.append(np.stack([a[good], b[good]], axis=1))
         cand.append(np.stack([a[both & ~good], b[both & ~good]], axis=1))
 
-    if nc > 1 and C >= n:  # horizontal: (i, j) -> (i, j+1)
-        s = _sliding_min(d, n, 1)[np.ix_(rows, cols[:-1])]
+    if nc > 1 and mins.horizontal is not None:  # horizontal: (i, j) -> (i, j+1)
+        s = mins.horizontal[np.ix_(rows, cols[:-1])]
         add(ids[:, :-1].ravel(), ids[:, 1:].ravel(), s.ravel(), h / 2)
-    if nr > 1 and R >= n:  # vertical
-        s = _sliding_min(d, n, 0)[np.ix_(rows[:-1], cols)]
+    if nr > 1 and mins.vertical is not None:  # vertical
+        s = mins.vertical[np.ix_(rows[:-1], cols)]
         add(ids[:-1, :].ravel(), ids[1:, :].ravel(), s.ravel(), h / 2)
-    if nr > 1 and nc > 1:  # diagonals: min over the fine cells on them
-        diag = np.minimum.reduce([d[k: R - PHASES + k, k: C - PHASES + k] for k in range(n)])
-        anti = np.minimum.reduce([d[k: R - PHASES + k, PHASES - k: C - k] for k in range(n)])
+    if nr > 1 and nc > 1 and mins.diagonal is not None and mins.anti is not None:  # diagonals
         r0, c0 = np.ix_(rows[:-1], cols[:-1])
-        add(ids[:-1, :-1].ravel(), ids[1:, 1:].ravel(), diag[r0, c0].ravel(), h / _SQRT2)
-        add(ids[:-1, 1:].ravel(), ids[1:, :-1].ravel(), anti[r0, c0].ravel(), h / _SQRT2)
+        add(ids[:-1, :-1].ravel(), ids[1:, 1:].ravel(), mins.diagonal[r0, c0].ravel(), h / _SQRT2)
+        add(ids[:-1, 1:].ravel(), ids[1:, :-1].ravel(), mins.anti[r0, c0].ravel(), h / _SQRT2)
     cat = lambda parts: np.concatenate(parts) if parts else np.zeros((0, 2), np.int64)  # noqa: E731
     return _Phase(rows, cols, free, cat(out), cat(cand))
 
@@ -165,12 +184,15 @@ def build_roadmap(
     separation: float = 0.7,
     spacing: float | None = None,
     terminals: ArrayLike | None = None,
+    isolated: Literal["raise", "keep"] = "raise",
 ) -> tuple[Roadmap, NDArray[np.int64]]:
     """The roadmap of the map and, for each terminal ``(P, 2)``, its vertex id (see the module docstring).
 
     ``discs (K, 3)`` rows ``(x, y, r)``; ``walls (M, 4)`` rows ``(x0, y0, x1, y1)`` (polygons as their edges);
     ``spacing`` defaults to ``separation + 0.05`` (a tracking margin).  Raises ``ValueError`` naming the
-    terminal when one is in collision or cannot be linked to the roadmap's main component.
+    terminal when one is in collision or cannot be linked to the roadmap's main component; with
+    ``isolated="keep"`` such a terminal is kept (in its own component: :func:`coordination.mapf.solve`'s
+    ``on_unreachable`` then decides) and the best-ranked phase is used.
     """
     disc_a = np.asarray(discs, dtype=float).reshape(-1, 3)
     wall_a = np.asarray(walls, dtype=float).reshape(-1, 4)
@@ -204,9 +226,10 @@ def build_roadmap(
     ok = (fine.distance >= m) & (to_border >= m)
 
     scored = []
+    mins = _edge_mins(fine.distance)
     for pi in range(PHASES):
         for pj in range(PHASES):
-            ph = _phase(fine, ok, pi, pj, m)
+            ph = _phase(fine, mins, ok, pi, pj, m)
             n = ph.free.size
             main = _largest_component(n, ph.edges, ph.free.ravel())
             gx, gy = np.meshgrid(centres_x[ph.cols], centres_y[ph.rows])
@@ -229,11 +252,14 @@ def build_roadmap(
         except ValueError as e:
             first_error = first_error or e
     assert first_error is not None
+    if isolated == "keep":
+        _, _, _, ph, gxy = scored[0]
+        return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, s, float(separation), strict=False)
     raise first_error
 
 
 def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq: NDArray[np.int64],
-              d_term: Array, packed: ObstacleSet, m: float, s: float, separation: float
+              d_term: Array, packed: ObstacleSet, m: float, s: float, separation: float, strict: bool = True
               ) -> tuple[Roadmap, NDArray[np.int64]]:
     free_ids = np.flatnonzero(ph.free.ravel())
     renum = np.full(ph.free.size, -1, dtype=np.int64)
@@ -280,7 +306,7 @@ def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq:
     g.sum_duplicates()
     g.sort_indices()
     main = _largest_component(n, edges, np.ones(n, dtype=bool))
-    for k in range(len(term)):
+    for k in range(len(term) if strict else 0):
         if not main[vid[k]]:
             x, y = term[k]
             raise ValueError(f"terminal {k} at ({x:.3f}, {y:.3f}) cannot be linked to the roadmap's main component")
