@@ -1,0 +1,276 @@
+"""The Supervisor's coordinator, executed by simulated robots that drive their released vertices on
+straight legs at 1 m/s: goals reached, the separation kept, waits explained and never circular, a
+stopped robot waited for, a robot that left and an obstacle learned re-solved around, every run alike."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from control.geometry import point_segment_distance
+from coordination.coordinator import Coordinator, Release, Task
+
+DT = 0.05
+SPEED = 1.0
+BOUNDS = (0.0, 0.0, 10.0, 10.0)
+WALLS = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0]], float)
+#: Four robots swapping places pairwise: a <-> b across, c <-> d up and down, all through the centre.
+SWAPS = {"a": ((2.0, 5.0), (8.0, 5.0)), "b": ((8.0, 5.0), (2.0, 5.0)),
+         "c": ((5.0, 2.0), (5.0, 8.0)), "d": ((5.0, 8.0), (5.0, 2.0))}
+
+
+def coordinator() -> Coordinator:
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    for name, (start, goal) in SWAPS.items():
+        c.add(Task(name, *start, goal))
+    solved = c.plan()
+    assert solved.solved and solved.plan == 1, solved
+    return c
+
+
+class Fleet:
+    """Robots that drive their released points in straight lines at 1 m/s and ask for more once they have
+    none left (or are within ``reach`` of the last, where the coordinator counts it done); a new plan
+    replaces what is left, as :meth:`robot.route.RouteDriver.start` does. Every tick checks what must hold
+    throughout: no point given twice, the waits explained and never circular."""
+
+    def __init__(self, c: Coordinator):
+        self.c = c
+        self.pos = {n: (t.x, t.y) for n, t in c.tasks.items()}
+        self.queue: dict[str, list[tuple[float, float]]] = {n: [] for n in self.pos}
+        self.given = dict.fromkeys(self.pos, 0)  # points received in the robot's current plan
+        self.plan_of = dict.fromkeys(self.pos, 0)
+        self.last: dict[str, Release] = {}
+        self.releases: list[tuple[float, str, Release]] = []
+        self.waits: list[tuple[float, list[dict]]] = []
+        self.frozen: set[str] = set()
+        self.gone: set[str] = set()
+        self.t = 0.0
+        self.ticks = 0
+        self.min_gap = math.inf
+        self.settled_at_solve: list[bool] = []  # per re-solve: were all released moves done?
+        self.legs: dict[int, list[tuple[tuple[float, float], tuple[float, float]]]] = {}  # plan -> released legs
+
+    def tick(self) -> None:
+        self.ticks += 1
+        self.t = self.ticks * DT
+        for name, queue in self.queue.items():
+            if name in self.frozen or name in self.gone:
+                continue
+            budget = SPEED * DT
+            while queue and budget > 0:
+                (x, y), (tx, ty) = self.pos[name], queue[0]
+                d = math.hypot(tx - x, ty - y)
+                if d <= budget:
+                    self.pos[name] = (tx, ty)
+                    queue.pop(0)
+                    budget -= d
+                else:
+                    self.pos[name] = (x + (tx - x) * budget / d, y + (ty - y) * budget / d)
+                    budget = 0.0
+        for a, b in itertools.combinations(sorted(self.pos), 2):
+            self.min_gap = min(self.min_gap, math.dist(self.pos[a], self.pos[b]))
+        self.c.observe(self.t, dict(self.pos))
+        solves = len(self.c.solves)
+        for name in sorted(self.pos):
+            queue = self.queue[name]
+            # It asks once it has nothing left to drive, or (as a robot on its last leg) once within
+            # reach of its last point, where the coordinator counts that move done.
+            if name in self.gone or (queue and math.dist(self.pos[name], queue[-1]) > self.c.reach):
+                continue
+            settled = all(not q or math.dist(self.pos[n], q[-1]) <= self.c.reach
+                          for n, q in self.queue.items() if n not in self.gone)
+            r = self.c.release(name)
+            if len(self.c.solves) > solves:
+                self.settled_at_solve.append(settled)
+                solves = len(self.c.solves)
+            self.releases.append((self.t, name, r))
+            self.last[name] = r
+            if r.plan != self.plan_of[name]:  # a new plan: from where it stands (RouteDriver.start)
+                self.plan_of[name], self.given[name] = r.plan, 0
+                queue.clear()
+            if r.status == "go":
+                assert r.points, (self.t, name, r)
+                assert r.first == self.given[name], f"{self.t}: {name} given moves {r.first}.. again: {r}"
+                legs = self.legs.setdefault(r.plan, [])
+                for p in r.points:
+                    legs.append((queue[-1] if queue else self.pos[name], p))
+                    queue.append(p)
+                self.given[name] += len(r.points)
+            elif r.status == "wait":
+                row = {w["robot"]: w for w in self.c.waits()}[name]
+                assert row["waiting_for"] == list(r.waiting_for), (self.t, name, r, row)
+        rows = self.c.waits()
+        waiting = {n for n, r in self.last.items() if r.status == "wait"}
+        assert {w["robot"] for w in rows} <= waiting, (self.t, rows, waiting)
+        if rows:
+            self.waits.append((self.t, rows))
+        assert self.c.cycle() == [], (self.t, rows)
+
+    def run(self, seconds: float) -> None:
+        for _ in range(round(seconds / DT)):
+            self.tick()
+            if self.finished():
+                return
+
+    def finished(self) -> bool:
+        return all(n in self.last and self.last[n].status == "done" and not self.queue[n]
+                   for n in self.pos if n not in self.gone)
+
+    def assert_at_goals(self) -> None:
+        assert self.finished(), {n: self.last.get(n) for n in self.pos}
+        for name in set(self.pos) - self.gone:
+            assert math.dist(self.pos[name], SWAPS[name][1]) < 1e-9, (name, self.pos[name])
+
+    def waited_on(self, name: str, t0: float = -math.inf, t1: float = math.inf) -> set[str]:
+        """Who waited for ``name`` between ``t0`` and ``t1``."""
+        return {w["robot"] for t, rows in self.waits if t0 <= t <= t1 for w in rows if name in w["waiting_for"]}
+
+
+def test_four_robots_swap_places():
+    fleet = Fleet(coordinator())
+    fleet.run(60.0)
+    fleet.assert_at_goals()
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
+    assert fleet.waits, "nobody ever waited: the swap does not exercise the dependencies"
+    assert all(w["waiting_for"] for _, rows in fleet.waits for w in rows)
+    assert len(fleet.c.solves) == 1 and fleet.c.plan_id == 1
+    assert fleet.c.waits() == []
+
+
+def test_a_stopped_robot_is_waited_for_and_the_others_resume():
+    baseline = Fleet(coordinator())
+    baseline.run(60.0)
+    fleet = Fleet(coordinator())
+    fleet.run(1.0)
+    fleet.frozen.add("d")
+    frozen_at = fleet.t
+    fleet.run(5.0)
+    assert not fleet.finished()
+    blocked = fleet.waited_on("d", frozen_at, fleet.t)
+    assert blocked, "nobody waited for the stopped robot"
+    assert all("d" in w["waiting_for"] for w in fleet.c.waits() if w["robot"] in blocked)
+    resumed_at = fleet.t
+    fleet.frozen.clear()
+    fleet.run(60.0)
+    fleet.assert_at_goals()
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
+    for name in blocked:
+        assert any(t > resumed_at and n == name and r.status == "go" for t, n, r in fleet.releases), name
+    assert fleet.t > baseline.t + 4.0, "the stop did not delay the run"
+
+
+def legs_clear_of(legs, xy) -> float:
+    return min(float(point_segment_distance(xy, a, b)) for a, b in legs)
+
+
+def test_a_robot_that_left_is_an_obstacle_to_the_re_solved_plan():
+    fleet = Fleet(coordinator())
+    # b stands waiting at an inner vertex after about 3.5 s (see the swap's plan): it leaves there.
+    while not (fleet.t > 3.0 and not fleet.queue["b"] and fleet.last["b"].status == "wait"):
+        fleet.tick()
+        assert fleet.t < 20.0
+    stays = fleet.pos["b"]
+    assert math.dist(stays, SWAPS["b"][0]) > 1.0 and math.dist(stays, SWAPS["b"][1]) > 1.0
+    busy = {n for n, q in fleet.queue.items() if q}
+    assert busy, "everyone stands already: nothing to wait for before the re-solve"
+    fleet.c.leave("b")
+    fleet.gone.add("b")
+    left_at = fleet.t
+    fleet.run(60.0)
+    assert len(fleet.c.solves) == 2 and fleet.c.plan_id == 2
+    assert fleet.settled_at_solve == [True], "re-solved while released moves were still driven"
+    assert fleet.c.solves[1].solved and fleet.c.solves[1].robots == 3
+    resolved_at = fleet.c.solves[1].t
+    assert resolved_at > left_at
+    assert any(left_at < t <= resolved_at and r.status == "wait" and r.reason.startswith("re-solving")
+               for t, _, r in fleet.releases)
+    assert {r.plan for t, _, r in fleet.releases if t > resolved_at} == {2}
+    assert all(r.status != "go" or r.plan == 1 for t, _, r in fleet.releases if left_at < t < resolved_at)
+    fleet.assert_at_goals()
+    assert legs_clear_of(fleet.legs[2], stays) >= fleet.c.separation - 1e-6
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
+
+
+def test_a_learned_obstacle_is_re_solved_around():
+    fleet = Fleet(coordinator())
+    obstacle = (6.7, 5.1, 0.3)  # on a's way east, after b has passed it going west
+    fleet.run(2.5)
+    assert all(math.dist(p, obstacle[:2]) > 1.0 for p in fleet.pos.values())
+    a = fleet.c._agents[fleet.c._names.index("a")]
+    ahead = list(zip([fleet.pos["a"], *a.targets[a.done:-1]], a.targets[a.done:]))
+    assert legs_clear_of(ahead, obstacle[:2]) < obstacle[2], "the first plan did not pass through it"
+    assert fleet.c.learn("ob-1", *obstacle) is True
+    assert fleet.c.learn("ob-1", *obstacle) is False
+    fleet.run(60.0)
+    assert len(fleet.c.solves) == 2 and fleet.c.plan_id == 2 and fleet.c.solves[1].solved
+    assert fleet.settled_at_solve == [True]
+    fleet.assert_at_goals()
+    radius = max(t.radius for t in fleet.c.tasks.values())
+    assert legs_clear_of(fleet.legs[2], obstacle[:2]) >= obstacle[2] + radius - 1e-6
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
+
+
+def scripted_run() -> Fleet:
+    """A stop, a robot leaving and an obstacle learned: every kind of call."""
+    fleet = Fleet(coordinator())
+    fleet.run(1.0)
+    fleet.frozen.add("d")
+    fleet.run(2.0)
+    fleet.frozen.clear()
+    fleet.c.learn("ob-1", 6.7, 5.1, 0.3)
+    fleet.run(4.0)
+    return fleet
+
+
+def test_the_same_calls_give_the_same_releases():
+    one, two = scripted_run(), scripted_run()
+    assert one.releases == two.releases
+    assert one.waits == two.waits
+    assert [(s.plan, s.t, s.makespan, s.vertices) for s in one.c.solves] == \
+        [(s.plan, s.t, s.makespan, s.vertices) for s in two.c.solves]
+    assert len(one.c.solves) == 2, "the scripted run did not re-solve"
+
+
+@pytest.mark.parametrize("name", ["a", "c"])
+def test_leaving_before_anything_is_released_re_solves_at_once(name):
+    c = coordinator()
+    c.leave(name)
+    r = c.release(sorted(set(SWAPS) - {name})[0])
+    assert len(c.solves) == 2 and c.plan_id == 2 and r.plan == 2
+    assert name not in c._names
+
+
+@pytest.mark.xfail(strict=True, reason="observe() counts a move done within `reach` (0.15 m) of its vertex, "
+                   "but the dependencies' proof needs the robot at the vertex: a robot stopped in the last "
+                   "`reach` of a leg lets others pass up to `reach` closer than the separation")
+def test_a_robot_stopped_just_short_of_its_vertex_is_not_passed_too_close():
+    fleet = Fleet(coordinator())
+    # b stops 0.05..0.15 m short of its 4th point (counted done there) for 5 s, then goes on.
+    while not (fleet.given["b"] - len(fleet.queue["b"]) == 3 and fleet.queue["b"]
+               and 0.05 < math.dist(fleet.pos["b"], fleet.queue["b"][0]) <= fleet.c.reach):
+        fleet.tick()
+        assert fleet.t < 20.0
+    fleet.frozen.add("b")
+    fleet.run(5.0)
+    fleet.frozen.clear()
+    fleet.run(60.0)
+    fleet.assert_at_goals()
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap  # 0.737 m for a separation of 0.8 m
+
+
+@pytest.mark.xfail(strict=True, reason="leave() does not drop the robot's entry in _waits: until the re-solve, "
+                   "waits() (the report's `waiting`) still says the robot that left is held back")
+def test_a_robot_that_left_is_not_reported_waiting():
+    fleet = Fleet(coordinator())
+    while not (fleet.t > 3.0 and not fleet.queue["b"] and fleet.last["b"].status == "wait"):
+        fleet.tick()
+    assert "b" in {w["robot"] for w in fleet.c.waits()}
+    fleet.c.leave("b")
+    fleet.gone.add("b")
+    fleet.tick()
+    assert fleet.c.plan_id == 1, "already re-solved: the stale entry would have been cleared"
+    assert "b" not in {w["robot"] for w in fleet.c.waits()}, fleet.c.waits()

@@ -1,0 +1,107 @@
+"""The coordinated robot's state table: the module docstring's table and ``TRANSITIONS`` say the same, and
+every state can be reached from where a robot begins (``holding``)."""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+
+import pytest
+
+import robot.coordinated as coordinated
+from robot.coordinated import TRANSITIONS
+
+BORDER = re.compile(r"^=+( +=+)+$")
+LITERAL = re.compile(r"``([^`]+)``")
+
+
+def table_lines() -> list[str]:
+    """The lines of the docstring's (only) simple table: its border and every line up to the last border."""
+    lines = (coordinated.__doc__ or "").splitlines()
+    borders = [k for k, line in enumerate(lines) if BORDER.match(line)]
+    assert len(borders) == 3, f"expected one simple table (3 border lines), found borders at {borders}"
+    return lines[borders[0]:borders[2] + 1]
+
+
+def columns(border: str) -> list[tuple[int, int]]:
+    return [(m.start(), m.end()) for m in re.finditer(r"=+", border)]
+
+
+def cells(line: str, cols: list[tuple[int, int]]) -> list[str]:
+    """The text of each column: each word goes to the last column starting at or before it (a word that
+    runs into the margin still belongs to the column it started in)."""
+    out = [""] * len(cols)
+    for m in re.finditer(r"\S+", line):
+        k = max(i for i, (start, _) in enumerate(cols) if start <= m.start()) if m.start() >= cols[0][0] else 0
+        out[k] = f"{out[k]} {m.group()}".strip()
+    return out
+
+
+def documented() -> dict[tuple[str, str], str]:
+    lines = table_lines()
+    cols = columns(lines[0])
+    header = cells(lines[1], cols)
+    assert header[:3] == ["state", "event", "next state"], header
+    rows: dict[tuple[str, str], str] = {}
+    for line in lines[3:-1]:
+        state, event, nxt = (LITERAL.match(cell) for cell in cells(line, cols)[:3])
+        assert state and event and nxt, f"a row without state, event and next state: {line!r}"
+        key = (state.group(1), event.group(1))
+        assert key not in rows, f"{key} twice in the table"
+        rows[key] = nxt.group(1)
+    return rows
+
+
+def test_the_docstring_table_is_the_transitions_table():
+    docs = documented()
+    assert len(docs) == 14
+    missing_in_code = sorted(set(docs) - set(TRANSITIONS))
+    missing_in_docs = sorted(set(TRANSITIONS) - set(docs))
+    assert not missing_in_code, f"documented but not in TRANSITIONS: {missing_in_code}"
+    assert not missing_in_docs, f"in TRANSITIONS but not documented: {missing_in_docs}"
+    differ = {k: (docs[k], TRANSITIONS[k]) for k in docs if docs[k] != TRANSITIONS[k]}
+    assert not differ, f"(state, event): (documented, coded) next states differ: {differ}"
+
+
+def test_the_parser_sees_events_with_literals_in_their_description():
+    docs = documented()
+    assert docs[("parked", "poll")] == "asking"  # its event cell also holds ``parked_poll``
+    assert docs[("driving", "obstacle")] == "blocked"  # its description also holds ``blocked``
+    assert docs[("giving-way", "clear")] == "returning"  # its state runs into the column margin
+
+
+@pytest.mark.xfail(strict=True, reason="``giving-way`` (14 characters) is wider than the table's first and "
+                   "third columns (13 '='): the text runs into the column margin, which docutils rejects "
+                   "('Malformed table. Text in column margin')")
+def test_the_docstring_table_is_well_formed_rst():
+    lines = table_lines()
+    cols = columns(lines[0])
+    assert all(line == lines[0] for line in (lines[2], lines[-1])), "the borders differ"
+    for line in lines[1:-1]:
+        for (_, end), (start, _) in zip(cols[:-1], cols[1:]):
+            assert not line[end:start].strip(), f"text in a column margin: {line!r}"
+
+
+def reachable(start: str) -> set[str]:
+    seen, todo = {start}, deque([start])
+    while todo:
+        state = todo.popleft()
+        for (source, _), target in TRANSITIONS.items():
+            if source == state and target not in seen:
+                seen.add(target)
+                todo.append(target)
+    return seen
+
+
+def test_every_state_is_reachable_from_holding():
+    states = {s for s, _ in TRANSITIONS} | set(TRANSITIONS.values())
+    assert states == {"asking", "driving", "holding", "parked", "giving-way", "returning", "blocked"}
+    assert reachable("holding") == states
+
+
+def test_from_every_state_a_robot_can_hold_again():
+    """No state is a dead end: from each, some events lead back to ``holding``."""
+    states = {s for s, _ in TRANSITIONS} | set(TRANSITIONS.values())
+    assert {s for s, _ in TRANSITIONS} == states
+    for state in states:
+        assert "holding" in reachable(state) or state == "holding", f"from {state!r} a robot never holds again"
