@@ -84,6 +84,7 @@ class Solved:
 
 @dataclass
 class _Agent:
+    origin: tuple[float, float]  # where it stood when the plan began
     moves: list[int]  # the plan steps at which it moves
     targets: list[tuple[float, float]]  # the vertex each move goes to
     requirements: list[dict[int, int]]  # per move: {other agent index: progress it must have reached}
@@ -107,9 +108,9 @@ class Coordinator:
     discs: np.ndarray
     walls: np.ndarray
     separation: float = 0.8
-    clearance: float = 0.05
+    clearance: float = 0.15  # beyond the radius, to walls and discs: the guard's gap and tracking errors
     spacing: float | None = None
-    reach: float = 0.15
+    reach: float = 0.05
     horizon: int = 4
     settle: float = 10.0
     time_limit: float = 10.0
@@ -148,6 +149,7 @@ class Coordinator:
         """A robot left the run (its body stays where it stopped): a static obstacle from now on."""
         xy = self.where.get(name)
         self.tasks.pop(name, None)
+        self._waits.pop(name, None)
         if xy is not None:
             self.gone[name] = (xy[0], xy[1], self.separation)
         if self.planned and name in self._names:
@@ -173,10 +175,25 @@ class Coordinator:
         for k, agent in enumerate(self._agents):
             xy = where.get(self._names[k])
             while xy is not None and agent.done < agent.released:
-                tx, ty = agent.targets[agent.done]
-                if math.hypot(xy[0] - tx, xy[1] - ty) > self.reach:
+                if not self._reached(agent, xy):
                     break
                 agent.done += 1
+
+    def _reached(self, agent: _Agent, xy: tuple[float, float]) -> bool:
+        """The next move is done: the robot is within ``reach`` of its vertex, or went past it along the leg
+        (a robot driving through an in-line vertex may not be sampled that close to it)."""
+        tx, ty = agent.targets[agent.done]
+        dx, dy = xy[0] - tx, xy[1] - ty
+        if math.hypot(dx, dy) <= self.reach:
+            return True
+        fx, fy = agent.targets[agent.done - 1] if agent.done > 0 else agent.origin
+        lx, ly = tx - fx, ty - fy
+        length = math.hypot(lx, ly)
+        if length < 1e-9:
+            return False
+        along = (dx * lx + dy * ly) / length  # > 0: beyond the vertex
+        across = abs(dx * ly - dy * lx) / length
+        return along > 0 and across <= 2 * self.reach and along <= 4 * self.reach
 
     # -- planning ------------------------------------------------------------------------------------
 
@@ -235,7 +252,8 @@ class Coordinator:
         agents = []
         for j, path in enumerate(paths):
             moves = [int(step) for step, _ in deps[j]]
-            agents.append(_Agent(moves=moves, targets=[(float(xy[path[s], 0]), float(xy[path[s], 1])) for s in moves],
+            agents.append(_Agent(origin=(float(xy[path[0], 0]), float(xy[path[0], 1])), moves=moves,
+                                 targets=[(float(xy[path[s], 0]), float(xy[path[s], 1])) for s in moves],
                                  requirements=[dict(req) for _, req in deps[j]]))
         return agents
 

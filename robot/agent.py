@@ -354,8 +354,9 @@ class RobotAgent(OrgMember):
     def _guard(self, p: Perception, v: float) -> float:
         """The collision guard's speed (:mod:`robot.guard`): on an authorised path, the safety radius
         to other robots; else the guard's small gaps."""
+        margin = {} if self.coordinated is None else {"supervised_margin": 0.0}
         return guarded_speed(p, v, radius=self.tracking.radius, supervised=self.supervised,
-                             safety_radius=self.safety_radius)
+                             safety_radius=self.safety_radius, **margin)
 
     @property
     def supervised(self) -> bool:

@@ -6,24 +6,24 @@ organisation still decides the mode: an obstacle on its route is the spec's ``bl
 obstacleN ...), which takes it out of here into reactive avoidance or re-planning; back in tracking
 mode (oAN, replanned) it comes back here and asks to rejoin the plan.
 
-=============  ==============================  =============  =========================================
-state          event                           next state     what it does
-=============  ==============================  =============  =========================================
-``asking``     ``go`` (moves released)         ``driving``    drives them (:class:`RouteDriver`)
-``asking``     ``wait``                        ``holding``    stands; asks again ``poll`` s later
-``asking``     ``done`` (at its goal)          ``parked``     arrives (the spec's transition), once
-``driving``    ``last-leg``                    ``asking``     asks for what follows, driving on
-``driving``    ``end`` (all released reached)  ``holding``    stands; asks at once
-``driving``    ``obstacle`` on its route       ``blocked``    the spec's ``blocked``; or re-solve
-``holding``    ``poll``                        ``asking``
-``parked``     ``poll`` (``parked_poll`` s)    ``asking``     a re-solved plan may move it aside
-``holding``    ``person`` walking at it        ``giving-way``  steps aside (:mod:`robot.give_way`)
-``parked``     ``person``                      ``giving-way``
-``giving-way`` ``clear``                       ``returning``  back to where it stood
-``returning``  ``back``                        ``holding``
-``returning``  ``person``                      ``giving-way``
-``blocked``    ``rejoin`` (tracking again)     ``holding``    asks at once with ``rejoin``: a plan from here
-=============  ==============================  =============  =========================================
+==============  ==============================  ==============  ==============================================
+state           event                           next state      what it does
+==============  ==============================  ==============  ==============================================
+``asking``      ``go`` (moves released)         ``driving``     drives them (:class:`RouteDriver`)
+``asking``      ``wait``                        ``holding``     stands; asks again ``poll`` s later
+``asking``      ``done`` (at its goal)          ``parked``      arrives (the spec's transition), once
+``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on
+``driving``     ``end`` (all released reached)  ``holding``     stands; asks at once
+``driving``     ``obstacle`` on its route       ``blocked``     the spec's ``blocked``; or re-solve
+``holding``     ``poll``                        ``asking``
+``parked``      ``poll`` (``parked_poll`` s)    ``asking``      a re-solved plan may move it aside
+``holding``     ``person`` walking at it        ``giving-way``  steps aside (:mod:`robot.give_way`)
+``parked``      ``person``                      ``giving-way``
+``giving-way``  ``clear``                       ``returning``   back to where it stood
+``returning``   ``back``                        ``holding``
+``returning``   ``person``                      ``giving-way``
+``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
+==============  ==============================  ==============  ==============================================
 
 Every ask carries the simulated time of the perception it answers, and is answered from the world's
 poses of that time: a lock-step run takes the same path through this table on every run.

@@ -35,14 +35,16 @@ GUARD_SUPERVISED_MARGIN = 0.1
 
 
 def guarded_speed(p: Perception, v: float, *, radius: float, supervised: bool = False,
-                  safety_radius: float = 0.7) -> float:
-    """The largest admissible forward speed in ``[0, v]`` for the robot perceiving ``p`` (see the module)."""
+                  safety_radius: float = 0.7, supervised_margin: float = GUARD_SUPERVISED_MARGIN) -> float:
+    """The largest admissible forward speed in ``[0, v]`` for the robot perceiving ``p`` (see the module).
+    ``supervised_margin``: what a supervised robot keeps beyond the safety radius (0 under joint
+    coordination, whose plan itself keeps a margin: the guard must not stop what the plan allows)."""
     if v == 0.0 or not (p.obstacles or p.robots or p.walls):
         return v
     discs = [(o.x, o.y, o.radius) for o in p.obstacles] + [(r.x, r.y, r.radius) for r in p.robots]
     velocities = [(o.vx, o.vy) for o in p.obstacles] + [(0.0, 0.0)] * len(p.robots)
     if supervised:
-        robot_gaps = [max(GUARD_ROBOT_GAP, safety_radius - radius - r.radius + GUARD_SUPERVISED_MARGIN)
+        robot_gaps = [max(GUARD_ROBOT_GAP, safety_radius - radius - r.radius + supervised_margin)
                       for r in p.robots]
     else:
         robot_gaps = [GUARD_ROBOT_GAP] * len(p.robots)

@@ -6,8 +6,6 @@ from __future__ import annotations
 import re
 from collections import deque
 
-import pytest
-
 import robot.coordinated as coordinated
 from robot.coordinated import TRANSITIONS
 
@@ -70,9 +68,6 @@ def test_the_parser_sees_events_with_literals_in_their_description():
     assert docs[("giving-way", "clear")] == "returning"  # its state runs into the column margin
 
 
-@pytest.mark.xfail(strict=True, reason="``giving-way`` (14 characters) is wider than the table's first and "
-                   "third columns (13 '='): the text runs into the column margin, which docutils rejects "
-                   "('Malformed table. Text in column margin')")
 def test_the_docstring_table_is_well_formed_rst():
     lines = table_lines()
     cols = columns(lines[0])
