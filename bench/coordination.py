@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/coordination.py [--quick] [--peers-python .venv-peers/bin/python]
                                            [--kinds circle,swap] [--sizes 8,16] [--seeds 1]
-                                           [--run-timeout S] [--out DIR] [--write] [--stand-in]
+                                           [--run-timeout S] [--out DIR] [--write]
 
 For each kind (circle, rotation, swap, crossing, warehouse) and N = 8, 16, 32 robots (``--quick``: N = 8,
 one seed), an instance is generated (``scenarios.generate.generate(kind, robots=N, seed=S)``) and
@@ -23,9 +23,9 @@ Then the solver alone: ``coordination.mapf.solve`` on warehouse roadmaps of 100 
 stdout: a markdown table per kind and the solver's; ``--write`` puts them into BENCHMARKS.md under
 ``## Coordination (bench/coordination.py)``, replacing that section. The last line is a JSON object.
 
-``scenarios.generate`` and ``coordination.roadmap``/``coordination.mapf`` are being written on other
-branches: without them the bench says so (``scenarios.generate is missing``). ``--stand-in`` runs the
-circle instances on a stand-in generator kept in this file (STAND-IN below), for testing the harness only.
+The solver's time of a run is the sum of its joint solves (``coordination.solves[].time_s``); the solver
+alone runs with the Supervisor's settings (:class:`coordination.coordinator.Coordinator`: separation,
+clearance).
 """
 
 from __future__ import annotations
@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
-import math
 import os
 import platform
 import subprocess
@@ -42,6 +41,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from scenarios.generate import generate, write
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
@@ -49,66 +50,14 @@ KINDS = ("circle", "rotation", "swap", "crossing", "warehouse")
 SIZES = (8, 16, 32)
 SOLVER_SIZES = (100, 300)
 SECTION = "## Coordination (bench/coordination.py)"
-MISSING_GENERATE = "scenarios.generate is missing (it is being written on another branch)"
-MISSING_SOLVER = "coordination.roadmap / coordination.mapf are missing (being written on another branch)"
 DASH = "—"
 
 
 # -- instances ------------------------------------------------------------------------------------------
 
 
-def generator(stand_in: bool):
-    """``(generate, write)``: scenarios.generate's, or with ``stand_in`` (and it missing) this file's."""
-    try:
-        from scenarios import generate as gen
-    except ImportError:
-        if not stand_in:
-            return None
-        return _stand_in_generate, _stand_in_write
-    return gen.generate, gen.write
 
 
-# ---- STAND-IN (testing the harness only; circle only) -------------------------------------------------
-# scenarios.generate is being written on another branch, with the signature
-#     generate(kind, robots, seed=0, *, mode="prp", coordination="mapf", people=0, give_way=True,
-#              unexpected=0, door=1.2, radius=0.2, v_max=1.0) -> (ScenarioFile, organisation_xml)
-#     write(scenario, organisation_xml, out_dir) -> json path
-# This stand-in does the antipodal circle only (robots 1.5 m apart on the circle), so that the harness
-# can be run before it lands; it is used only with --stand-in and only while scenarios.generate is missing.
-
-
-def _stand_in_generate(kind: str, robots: int, seed: int = 0, *, mode: str = "prp", coordination: str = "mapf",
-                       radius: float = 0.2, v_max: float = 1.0, **_ignored: Any):
-    from scenarios.model import ScenarioFile
-    from specs.generate import prp
-
-    if kind != "circle":
-        raise NotImplementedError(f"{MISSING_GENERATE}; the stand-in does 'circle' only, not {kind!r}")
-    R = max(1.5 * robots / (2 * math.pi), 1.5)
-    c = R + 2.0
-    poses = []
-    for k in range(robots):
-        a = 2 * math.pi * k / robots
-        poses.append({"name": f"robot-{k + 1}",
-                      "start": {"x": c + R * math.cos(a), "y": c + R * math.sin(a), "theta": a + math.pi},
-                      "goal": {"x": c - R * math.cos(a), "y": c - R * math.sin(a)},
-                      "radius": radius, "v_max": v_max, "omega_max": 2.0})
-    name = f"circle-{robots}-s{seed}"
-    scenario = ScenarioFile.model_validate({
-        "name": name, "title": f"antipodal circle, {robots} robots (bench stand-in)", "organisation": f"{name}.xml",
-        "mode": mode, "coordination": coordination, "bounds": {"x_max": 2 * c, "y_max": 2 * c},
-        "robots": poses, "timeouts": {"sim": 60.0 + 4 * R}})
-    return scenario, prp(robots, f"bench-{name}")
-
-
-def _stand_in_write(scenario, organisation_xml: str, out_dir: str | Path) -> Path:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / scenario.organisation).write_text(organisation_xml, encoding="utf-8")
-    path = out / f"{scenario.name}.json"
-    path.write_text(scenario.model_dump_json(indent=2, exclude_none=True), encoding="utf-8")
-    return path
-# ---- end of STAND-IN -----------------------------------------------------------------------------------
 
 
 # -- lower bound ----------------------------------------------------------------------------------------------
@@ -160,8 +109,8 @@ def run_ours(path: Path, out: Path, timeout_s: float) -> dict:
     radii = 2 * max((r.radius for r in _scenario_robots(path)), default=0.0)
     times = [r.get("time_to_goal_s") for r in robots.values()]
     gap = report.get("min_separation_m")
-    coordination = report.get("coordination") or {}
-    solver = next((coordination[k] for k in ("solve_time_s", "time_s", "solver_time_s") if k in coordination), None)
+    solves = (report.get("coordination") or {}).get("solves") or []
+    solver = sum(s["time_s"] for s in solves) if solves else None  # every joint solve of the run
     return {
         "completed": bool(report.get("completed")),
         "reached": sum(bool(r.get("reached_goal")) for r in robots.values()),
@@ -205,15 +154,12 @@ def solver_alone(sizes: tuple[int, ...], generate, seed: int = 0, time_limit: fl
     The arguments follow the signatures agreed for the modules being written (bounds as
     ``(x_min, y_min, x_max, y_max)``, discs ``(K, 3)``, walls ``(M, 4)``, terminals the starts then the goals).
     """
-    try:
-        import numpy as np
+    import numpy as np
 
-        from coordination.mapf import solve
-        from coordination.roadmap import build_roadmap
-    except ImportError:
-        return [{"robots": n, "error": MISSING_SOLVER} for n in sizes]
-    if generate is None:
-        return [{"robots": n, "error": MISSING_GENERATE} for n in sizes]
+    from coordination.coordinator import Coordinator
+    from coordination.mapf import solve
+    from coordination.roadmap import build_roadmap
+
     rows = []
     for n in sizes:
         try:
@@ -228,7 +174,9 @@ def solver_alone(sizes: tuple[int, ...], generate, seed: int = 0, time_limit: fl
         goals = [(r.goal.x, r.goal.y) for r in scenario.robots]
         radius = max(r.radius for r in scenario.robots)
         t0 = time.perf_counter()
+        c = Coordinator((b.x_min, b.y_min, b.x_max, b.y_max), discs, walls)  # the Supervisor's settings
         roadmap, ids = build_roadmap((b.x_min, b.y_min, b.x_max, b.y_max), discs, walls, radius,
+                                     clearance=c.clearance, separation=c.separation,
                                      terminals=np.array(starts + goals, float))
         built = time.perf_counter() - t0
         ids = list(ids)
@@ -356,8 +304,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(ROOT / "runs" / "bench-coordination"), help="instances and runs")
     parser.add_argument("--no-solver", action="store_true", help="skip the solver-alone part")
     parser.add_argument("--write", action="store_true", help="replace the section of BENCHMARKS.md")
-    parser.add_argument("--stand-in", action="store_true",
-                        help="while scenarios.generate is missing, run circle on this file's stand-in generator")
     args = parser.parse_args(argv)
     kinds = [k for k in args.kinds.split(",") if k]
     unknown = sorted(set(kinds) - set(KINDS))
@@ -365,12 +311,6 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown kinds {unknown}: choose from {', '.join(KINDS)}")
     sizes = tuple(int(s) for s in args.sizes.split(",")) if args.sizes else ((8,) if args.quick else SIZES)
     seeds = range(1 if args.quick else args.seeds)
-    gen = generator(args.stand_in)
-    if gen is None:
-        print(f"error: {MISSING_GENERATE}; --stand-in runs 'circle' on this file's stand-in generator",
-              file=sys.stderr)
-        return 2
-    generate, write = gen
     out_root = Path(args.out)
     say = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
     results: dict[str, list[dict]] = {}
@@ -399,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         print(tables[-1] + "\n", flush=True)
     solver_rows: list[dict] = []
     if not args.no_solver:
-        solver_rows = solver_alone(SOLVER_SIZES, generate if generate is not _stand_in_generate else None)
+        solver_rows = solver_alone(SOLVER_SIZES, generate)
         tables.append(solver_table(solver_rows))
         print(tables[-1] + "\n", flush=True)
     if args.write:

@@ -11,6 +11,7 @@ import pytest
 
 from scenarios import SCENARIO_DIR, ScenarioError, discover, load, load_file
 from scenarios.cli import add_list_command
+from scenarios.run import main as run_main
 from world.process import world_from_scenario
 
 SHIPPED = ["centralised", "distributed", "formation", "formation-unexpected", "heterogeneous", "prp", "warehouse"]
@@ -95,6 +96,19 @@ def test_robots_the_organisation_has_no_role_for_are_reported_not_hidden(tmp_pat
                                "goal": {"x": 15, "y": 15}})
     entry = load(broken(tmp_path, fourth))  # nav-prp.xml has three robot roles
     assert entry.warnings and "play no role" in entry.warnings[0]
+    assert entry.idle == ["robot-4"]
+
+
+def test_run_refuses_robots_that_would_play_no_role(tmp_path: Path, capsys) -> None:
+    def fourth(data: dict) -> None:
+        data["robots"].append({**data["robots"][0], "name": "robot-4", "start": {"x": 5, "y": 5, "theta": 0},
+                               "goal": {"x": 15, "y": 15}})
+    path = broken(tmp_path, fourth)
+    # Refused before anything starts: no process, no output directory.
+    assert run_main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: robots: 1 robot(s) would play no role")
+    assert "robot-4" in err[0] and not (tmp_path / "out").exists()
 
 
 def test_load_by_path_and_unknown_name(tmp_path: Path) -> None:
