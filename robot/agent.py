@@ -318,7 +318,8 @@ class RobotAgent(OrgMember):
 
     def _command(self, v: float, omega: float, step: int | None) -> None:
         # From the model: as fast as json.dumps on a dict, within the noise (bench/wire.py, "command").
-        self.bus.put(self._cmd_key, Command(v=v, omega=omega, step=step).model_dump_json().encode())
+        command = Command(v=v, omega=omega, step=step, mode=self._published_controller)
+        self.bus.put(self._cmd_key, command.model_dump_json(exclude_none=True).encode())
 
     def _publish_controller(self, p: Perception | None = None) -> None:
         shown = "arrived" if self.arrived else (self.controller if self.navigation_mode != "stop" else "waiting")

@@ -109,6 +109,7 @@ class Metrics:
         self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
         self.controllers: dict[str, str] = {}  # robot -> its latest world/mode (its controller)
+        self.driving: dict[str, str] = {}  # robot -> the controller of its latest poses (world/poses' "mode")
         self.switches: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
         self.conflicts: set[tuple[float, float, float]] = set()
         self.added: dict[str, tuple[ObstacleAdd, float]] = {}  # obstacles added at run time -> (it, sim time added)
@@ -200,6 +201,8 @@ class Metrics:
                     self.moving_from[name] = self.t
             self.last[name] = (x, y)
             self.heading[name] = message.robots[name].theta
+            if message.robots[name].mode is not None:
+                self.driving[name] = message.robots[name].mode
             self.trail[name].append((x, y))
             goal = self.goal[name]
             if goal is not None and self.reached_at[name] is None and \
@@ -233,7 +236,9 @@ class Metrics:
         their centres have been ``SAFETY_RADIUS + APART_SLACK`` apart (what the Supervisor's schedule
         and the robots' guard can keep)."""
         at = np.ix_([self.index[n] for n in names], [self.index[n] for n in names])
-        on = np.array([self.controllers.get(n) == "tracking" for n in names])
+        # The controller the robot moved with, as the world's poses say (in step with the motion), else its
+        # latest world/mode.
+        on = np.array([(self.driving.get(n) or self.controllers.get(n)) == "tracking" for n in names])
         both = on[:, None] & on[None, :]
         np.fill_diagonal(both, False)
         apart = pair + radii[:, None] + radii[None, :] >= SAFETY_RADIUS + APART_SLACK

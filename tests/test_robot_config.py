@@ -162,9 +162,10 @@ async def test_a_map_too_large_for_the_command_line_reaches_the_robot_in_a_file(
         log = (tmp_path / "logs" / "robot-1.log").read_text()
         n_walls, n_discs = len(entry.scenario.all_walls()), len(entry.scenario.obstacles)
         assert f"map: {n_walls} walls, {n_discs} discs from {tmp_path.resolve() / 'map.json'}" in log
-        # Its setup answered the step the world waits for (step-less) and said what it does, both from the models.
-        await wait_until(lambda: commands and modes, timeout=10)
-        assert commands[0] == Command(v=0.0, omega=0.0, step=None) and modes[0] == Mode(mode="waiting")
+        # Its setup said what it does, from the model; in lock-step it commands only in answer to the world's
+        # perceptions (the world sends the current one when it sees the robot go live; none here).
+        await wait_until(lambda: modes, timeout=10)
+        assert modes[0] == Mode(mode="waiting") and commands == []
     finally:
         world.undeclare()
         for sub in subs:

@@ -106,6 +106,7 @@ class Command(BaseModel):
     v: float
     omega: float
     step: int | None = Field(default=None, ge=0)
+    mode: str | None = None  # the controller the command comes from (world/poses says it with the motion)
 
 
 class Join(BaseModel):
@@ -125,6 +126,7 @@ class RobotPose(BaseModel):
     theta: float
     v: float
     omega: float
+    mode: str | None = None  # the controller of the command it moved with since the last poses, if it said
 
 
 class ObstaclePose(BaseModel):

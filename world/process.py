@@ -78,16 +78,21 @@ def world_from_scenario(scenario: Scenario) -> World:
     return world
 
 
-def poses_json(world: World) -> bytes:
-    """``{"t", "robots": {name: {"x", "y", "theta", "v", "omega"}}, "obstacles": {id: {"x", "y", "vx", "vy"}}}``:
-    every robot, and the obstacles that move (the key is left out when none does)."""
+def poses_json(world: World, modes: dict[str, str] | None = None) -> bytes:
+    """``{"t", "robots": {name: {"x", "y", "theta", "v", "omega", "mode"?}}, "obstacles": {id: {"x", "y", "vx",
+    "vy"}}}``: every robot (with the controller its last command said it came from, ``modes``), and the
+    obstacles that move (the key is left out when none does)."""
     rows = zip(world.names, world.pose.tolist(), world.v.tolist(), world.omega.tolist())
-    robots = {name: {"x": p[0], "y": p[1], "theta": p[2], "v": v, "omega": w} for name, p, v, w in rows}
+    robots: dict[str, dict] = {name: {"x": p[0], "y": p[1], "theta": p[2], "v": v, "omega": w}
+                               for name, p, v, w in rows}
+    for name, mode in (modes or {}).items():
+        if name in robots:
+            robots[name]["mode"] = mode
     moving = {d.id: {"x": d.x, "y": d.y, "vx": d.vx, "vy": d.vy} for d in world.discs.values() if d.moving}
     # Plain rows validated in one pydantic-core call, then dumped: 0.3-0.7x the time of json.dumps on
     # the same rows (bench/wire.py, "poses").
     poses = Poses.model_validate({"t": world.t, "robots": robots, "obstacles": moving})
-    return poses.model_dump_json(exclude=None if moving else {"obstacles"}).encode()
+    return poses.model_dump_json(exclude=None if moving else {"obstacles"}, exclude_none=True).encode()
 
 
 def perception_json(world: World, i: int) -> bytes:
@@ -152,6 +157,7 @@ class WorldProcess:
         self.schedule = UnexpectedSchedule(unexpected)
         self._put_down: dict[str, ObstacleAdd] = {}  # the adds the world published itself (see _add)
         self.live: set[str] = set()  # robots whose presence token is alive
+        self.drive_modes: dict[str, str] = {}  # robot -> the controller its latest command came from
         self.commanded: dict[str, int] = {}  # robot -> the step its latest command is for
         self.commands: dict[str, tuple[float, float]] = {}
         self.paths: dict[str, list[tuple[float, float]]] = {}
@@ -189,6 +195,8 @@ class WorldProcess:
         name = self._robot(key)
         self.commands[name] = (message.v, message.omega)
         self.commanded[name] = self.world.steps if message.step is None else message.step
+        if message.mode is not None:
+            self.drive_modes[name] = message.mode
         self._changed.set()
 
     def _join(self, _key: str, message: BaseModel) -> None:
@@ -275,7 +283,7 @@ class WorldProcess:
 
     def publish(self) -> None:
         world = self.world
-        self.bus.put(wkeys.poses(self.run_id), poses_json(world))
+        self.bus.put(wkeys.poses(self.run_id), poses_json(world, self.drive_modes))
         if self.settings.perception:
             if world.sensing is None:
                 world.sensing = world.sense()
