@@ -158,6 +158,7 @@ class RobotAgent(OrgMember):
         self.asked: list[str] = []  # transitions asked for, in order
         self.plan: np.ndarray | None = None  # the latest plan, not yet authorised
         self.retry_at = -math.inf  # simulated time before which a refused / failed plan is not retried
+        self._no_path_said: set[str] = set()  # the reasons a plan failed already reported
         self.replanned = False  # in ReplanningMode: the new plan is made (once per stint)
         self.avoiding = False  # reactive because of an unexpected obstacle (aON): ask oAN once it is behind
         self.deliberation: OneShotBehaviour | None = None
@@ -288,7 +289,10 @@ class RobotAgent(OrgMember):
         try:
             self.plan = await asyncio.to_thread(self.tracking.plan, (p.x, p.y, p.theta))
         except NoPath as exc:
-            self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc}")
+            if str(exc) not in self._no_path_said:  # once per reason: it retries every RETRY_S
+                self._no_path_said.add(str(exc))
+                self.report_error("no-path", f"no path from ({p.x:.2f}, {p.y:.2f}) to the goal: {exc} "
+                                             f"(retrying every {RETRY_S:g} s; said once)")
             self.retry_at = p.t + RETRY_S
             return False
         return True
