@@ -22,6 +22,8 @@ state           event                           next state      what it does
 ``giving-way``  ``clear``                       ``returning``   back to where it stood
 ``returning``   ``back``                        ``holding``
 ``returning``   ``person``                      ``giving-way``
+``driving``     ``person`` walking into it      ``giving-way``  leaves its leg for it, comes back to drive on
+``returning``   ``resume`` (back on its leg)    ``driving``
 ``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
 ==============  ==============================  ==============  ==============================================
 
@@ -45,6 +47,9 @@ from world.models import Perception
 if TYPE_CHECKING:
     from robot.agent import RobotAgent
 
+#: While driving, a person who will come too close within this many seconds makes it leave its leg [s].
+DRIVING_HORIZON = 1.5
+
 #: (state, event) -> next state: the table of the module's docstring, checked at every change.
 TRANSITIONS: dict[tuple[str, str], str] = {
     ("asking", "go"): "driving",
@@ -60,6 +65,8 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("giving-way", "clear"): "returning",
     ("returning", "back"): "holding",
     ("returning", "person"): "giving-way",
+    ("driving", "person"): "giving-way",
+    ("returning", "resume"): "driving",
     ("blocked", "rejoin"): "holding",
 }
 
@@ -81,6 +88,8 @@ class Coordinated:
         self.sent: set[str] = set()  # obstacles already told to the Supervisor
         self.said: set[str] = set()  # reasons to wait already logged (each once)
         self.standing_at: tuple[float, float] | None = None
+        self.resume = False  # it left its leg for a person: back there, it drives on
+        self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
         self._t: float | None = None
         self.last: MoveRelease | None = None
 
@@ -134,7 +143,19 @@ class Coordinated:
         # driving (or asking for more while driving its last leg)
         if self._obstacle_on_route(p):
             return self._blocked(p)
+        if self.state == "driving":
+            # The guard would stop it in a person's way, and people who do not give way walk on: leave the leg.
+            # Only someone who would reach it whether it drives on or stops: else driving on (or the guard's
+            # braking) lets the person pass.
+            people = [o for o in p.obstacles if o.vx or o.vy]
+            moving = (self._v * math.cos(p.theta), self._v * math.sin(p.theta))
+            person = threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON, velocity=moving)
+            if person is not None and threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON):
+                self.standing_at, self.resume = (p.x, p.y), True
+                self.on("person")
+                return self._give_way(p, dt)
         v, omega = self.route.command((p.x, p.y, p.theta), dt)
+        self._v = v
         robot.controller = "tracking"
         if self.state == "driving" and self.route.at_end:
             self.on("end")
@@ -267,7 +288,7 @@ class Coordinated:
         v, omega = self.back.command((p.x, p.y, p.theta), dt)
         robot.controller = "giving-way"
         if self.back.at_end:
-            self.on("back")
+            self.on("resume" if self.resume else "back")
             self.next_ask = p.t
-            self.standing_at = None
+            self.standing_at, self.resume = None, False
         return v, omega

@@ -30,21 +30,25 @@ class Seen(Protocol):
 
 
 def threat(x: float, y: float, radius: float, people: Iterable[Seen], *, horizon: float = 3.0,
-           margin: float = 0.35) -> Seen | None:
+           margin: float = 0.35, velocity: tuple[float, float] = (0.0, 0.0)) -> Seen | None:
     """The person (a moving obstacle) who will come within ``margin`` of the robot at ``(x, y)`` within
-    ``horizon`` seconds, the soonest first; None if nobody does."""
+    ``horizon`` seconds, the soonest first; None if nobody does. ``velocity``: the robot's own, if it
+    keeps going (the relative velocity ``u - v`` replaces ``u`` above)."""
     soonest, best = None, math.inf
     for o in people:
-        speed2 = o.vx * o.vx + o.vy * o.vy
+        if o.vx * o.vx + o.vy * o.vy < 1e-6:
+            continue  # standing: an obstacle, not someone walking
+        ux, uy = o.vx - velocity[0], o.vy - velocity[1]
+        speed2 = ux * ux + uy * uy
         if speed2 < 1e-6:
             continue
         rx, ry = o.x - x, o.y - y
-        t_star = -(rx * o.vx + ry * o.vy) / speed2
+        t_star = -(rx * ux + ry * uy) / speed2
         reach = radius + o.radius + margin
         if t_star < 0:
             continue  # walking away
         t_star = min(t_star, horizon)
-        d_star = math.hypot(rx + t_star * o.vx, ry + t_star * o.vy)
+        d_star = math.hypot(rx + t_star * ux, ry + t_star * uy)
         if d_star < reach and t_star < best:
             soonest, best = o, t_star
     return soonest
