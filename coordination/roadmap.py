@@ -19,9 +19,16 @@ a sub-lattice of it.  A grid edge of a phase is *certified* from the fine sample
 ``m + h/√2``).  Phases are ranked by, in order, (1) how many terminals have a grid vertex of the largest
 certified component within ``1.5·spacing`` that a Lipschitz bound certifies
 (``min(d(t), d(v)) >= m + |t - v|/2``), (2) the size of that component (a door crossed by a grid line joins
-two rooms), (3) the number of free vertices.  The best phase is then built exactly (uncertified grid
-edges and terminal links by exact segment clearance); if a terminal is not in the largest component, the
-next phases are tried, and only if none links every terminal is a ``ValueError`` raised (for the best one).
+two rooms), (3) the number of free vertices.  Between (1) and (2), for the best :data:`CUT_RANKED` phases
+of a spacing, fewer *cutting* terminals rank higher: a robot standing at a terminal blocks the grid
+vertices within the separation, and a terminal cuts when the vertices just outside those are not
+connected to each other near it -- a parked robot that closes a lane (:func:`_cutting_terminals`).
+Unless ``spacing`` is given, the spacings ``separation + 0.05 k``, ``k = 1 .. 4`` are all ranked so: a
+grid commensurate with the layout's period (a 3 m warehouse period and a 1.0 m spacing: two lanes in
+every 2 m aisle, one free beside the parked robots) beats a denser one whose lines fall in the middle of
+some aisles.  The best phase is then built exactly (uncertified grid edges and terminal links by exact
+segment clearance); if a terminal is not in the largest component, the next phases are tried (at most
+``6 x 6``), and only if none links every terminal is a ``ValueError`` raised (for the best one).
 
 Terminals
 ---------
@@ -49,6 +56,8 @@ PHASES = 6  #: candidate grid phases per axis
 LINK_REACH = 1.5  #: terminals are linked to vertices within this many spacings
 MERGE = 1e-6  #: terminals closer than this are one vertex
 _SQRT2 = float(np.sqrt(2.0))
+SPACINGS, SPACING_STEP = 4, 0.05  #: default spacings tried: ``separation + 0.05 k``, ``k = 1 .. SPACINGS``
+CUT_RANKED = 3  #: per spacing, the best-ranked phases whose cutting terminals are counted (the rest: all cut)
 
 
 @dataclass(frozen=True)
@@ -189,7 +198,8 @@ def build_roadmap(
     """The roadmap of the map and, for each terminal ``(P, 2)``, its vertex id (see the module docstring).
 
     ``discs (K, 3)`` rows ``(x, y, r)``; ``walls (M, 4)`` rows ``(x0, y0, x1, y1)`` (polygons as their edges);
-    ``spacing`` defaults to ``separation + 0.05`` (a tracking margin).  Raises ``ValueError`` naming the
+    ``spacing`` defaults to the best of ``separation + 0.05 k``, ``k = 1 .. 4`` (at least a tracking margin;
+module docstring).  Raises ``ValueError`` naming the
     terminal when one is in collision or cannot be linked to the roadmap's main component; with
     ``isolated="keep"`` such a terminal is kept (in its own component: :func:`coordination.mapf.solve`'s
     ``on_unreachable`` then decides) and the best-ranked phase is used.
@@ -218,44 +228,90 @@ def build_roadmap(
         rep = rep[rep]
     uniq = np.unique(rep)
 
-    fine = occupancy_grid(obstacles, (xmin, ymin, xmax, ymax), s / PHASES, inflation=m)  # type: ignore[arg-type]
+    spacings = [s] if spacing is not None else [s + SPACING_STEP * k for k in range(SPACINGS)]
+    scored = []
+    for sp in spacings:
+        scored += _score_phases(obstacles, (xmin, ymin, xmax, ymax), sp, m, term[uniq], d_term[uniq],
+                                float(separation))
+    scored.sort(key=lambda e: e[0], reverse=True)
+
+    first_error: ValueError | None = None
+    for _, sp, ph, gxy in scored[: PHASES * PHASES]:  # (as many attempts as one spacing has phases)
+        try:
+            return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, sp, float(separation))
+        except ValueError as e:
+            first_error = first_error or e
+    assert first_error is not None
+    if isolated == "keep":
+        _, sp, ph, gxy = scored[0]
+        return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, sp, float(separation), strict=False)
+    raise first_error
+
+
+def _score_phases(obstacles: list[Circle | object], bounds: tuple[float, float, float, float], s: float, m: float,
+                  term: Array, d_term: Array, D: float) -> list[tuple[tuple[int, ...], float, _Phase, Array]]:
+    """The ``PHASES x PHASES`` grids of spacing ``s``, each with its rank key (module docstring)."""
+    xmin, ymin, xmax, ymax = bounds
+    fine = occupancy_grid(obstacles, bounds, s / PHASES, inflation=m)  # type: ignore[arg-type]
     centres_x = xmin + (np.arange(fine.shape[1]) + 0.5) * fine.resolution
     centres_y = ymin + (np.arange(fine.shape[0]) + 0.5) * fine.resolution
     X, Y = np.meshgrid(centres_x, centres_y)
     to_border = np.minimum.reduce([X - xmin, xmax - X, Y - ymin, ymax - Y])
     ok = (fine.distance >= m) & (to_border >= m)
-
-    scored = []
     mins = _edge_mins(fine.distance)
+    phases = []
     for pi in range(PHASES):
         for pj in range(PHASES):
             ph = _phase(fine, mins, ok, pi, pj, m)
-            n = ph.free.size
-            main = _largest_component(n, ph.edges, ph.free.ravel())
+            main = _largest_component(ph.free.size, ph.edges, ph.free.ravel())
             gx, gy = np.meshgrid(centres_x[ph.cols], centres_y[ph.rows])
             gxy = np.stack([gx.ravel(), gy.ravel()], axis=1)
             linked = 0
-            if len(uniq) and main.any():
+            if len(term) and main.any():
                 mid = np.flatnonzero(main)
-                dd, kk = cKDTree(gxy[mid]).query(term[uniq], k=9, distance_upper_bound=LINK_REACH * s)
+                dd, kk = cKDTree(gxy[mid]).query(term, k=9, distance_upper_bound=LINK_REACH * s)
                 lattice = mid[np.minimum(kk, len(mid) - 1)]
                 dv = fine.distance[ph.rows[lattice // len(ph.cols)], ph.cols[lattice % len(ph.cols)]]
-                good = np.isfinite(dd) & (np.minimum(dv, d_term[uniq][:, None]) >= m + 0.5 * dd)
+                good = np.isfinite(dd) & (np.minimum(dv, d_term[:, None]) >= m + 0.5 * dd)
                 linked = int(good.any(axis=1).sum())
-            scored.append(((linked, int(main.sum()), int(ph.free.sum())), pi, pj, ph, gxy))
-    scored.sort(key=lambda e: e[0], reverse=True)
+            phases.append(((linked, int(main.sum()), int(ph.free.sum())), ph, gxy, main))
+    phases.sort(key=lambda e: e[0], reverse=True)
+    out: list[tuple[tuple[int, ...], float, _Phase, Array]] = []
+    for k, (key, ph, gxy, main) in enumerate(phases):
+        cuts = _cutting_terminals(gxy, ph.edges, main, term, D, s) if k < CUT_RANKED else len(term)
+        out.append(((key[0], -cuts, *key[1:]), s, ph, gxy))
+    return out
 
-    first_error: ValueError | None = None
-    for _, _, _, ph, gxy in scored:
-        try:
-            return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, s, float(separation))
-        except ValueError as e:
-            first_error = first_error or e
-    assert first_error is not None
-    if isolated == "keep":
-        _, _, _, ph, gxy = scored[0]
-        return _assemble(ph, gxy, term, rep, uniq, d_term, packed, m, s, float(separation), strict=False)
-    raise first_error
+
+def _cutting_terminals(gxy: Array, edges: NDArray[np.int64], main: NDArray[np.bool_], term: Array, D: float,
+                       s: float) -> int:
+    """How many terminals cut the grid locally: a robot standing there blocks the vertices within ``D``, and
+    the main-component vertices just outside them (within ``D + 1.5 s``) are not all connected to each other
+    within ``D + 2.5 s`` of it (a parked robot closes a lane)."""
+    ids = np.flatnonzero(main)
+    if not len(ids) or not len(term):
+        return 0
+    adj: dict[int, list[int]] = {}
+    for a, b in edges.tolist():
+        adj.setdefault(a, []).append(b)
+        adj.setdefault(b, []).append(a)
+    cuts = 0
+    for t, near in zip(term, cKDTree(gxy[ids]).query_ball_point(term, D + 2.5 * s)):
+        verts = ids[near]
+        d = np.hypot(*(gxy[verts] - t).T)
+        window = set(verts[d >= D].tolist())
+        ring = verts[(d >= D) & (d < D + 1.5 * s)].tolist()
+        if len(ring) < 2:
+            continue
+        seen = {ring[0]}
+        stack = [ring[0]]
+        while stack:
+            for w in adj.get(stack.pop(), ()):
+                if w in window and w not in seen:
+                    seen.add(w)
+                    stack.append(w)
+        cuts += any(r not in seen for r in ring)
+    return cuts
 
 
 def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq: NDArray[np.int64],
