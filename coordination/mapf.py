@@ -70,7 +70,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from coordination.conflicts import ConflictRule, close_starts, follow_cycle, moves_conflict
+from coordination.conflicts import ConflictRule, close_starts, moves_conflict, point_segment
 from coordination.roadmap import Roadmap
 
 
@@ -274,6 +274,44 @@ class _Generator:
             reserve(a, u)
             return False
 
+        def cycle() -> bool:
+            """A cycle of follows in ``cur -> nxt`` (as :func:`~coordination.conflicts.follow_cycle`, on the
+            rule's cached blocking lists: ``j`` follows the moving ``i`` iff ``x_i(t-1)`` blocks ``j``'s move)."""
+            ahead: dict[int, list[int]] = {}
+            for j in range(N):
+                u, v = cur[j], nxt[j]
+                if u == v:
+                    continue
+                lst = []
+                for w in rule.blocking(u, v):
+                    i = occ_cur[w]
+                    if i == -1 or nxt[i] == w:
+                        continue
+                    d0 = ex[j].get(i) if ex else None
+                    if d0 is not None and point_segment(*pts[w], *pts[u], *pts[v]) >= d0:
+                        continue
+                    lst.append(i)
+                if lst:
+                    ahead[j] = lst
+            state: dict[int, int] = {}  # 1 on the stack, 2 done
+            for root in ahead:
+                if root in state:
+                    continue
+                state[root] = 1
+                stack = [(root, iter(ahead[root]))]
+                while stack:
+                    k, it = stack[-1]
+                    f = next(it, -1)
+                    if f == -1:
+                        state[k] = 2
+                        stack.pop()
+                    elif state.get(f) == 1:
+                        return True
+                    elif f not in state and f in ahead:
+                        state[f] = 1
+                        stack.append((f, iter(ahead[f])))
+            return False
+
         must: list[int] = []
         for a, v in constraints:
             push = check(a, cur[a], v)
@@ -290,14 +328,13 @@ class _Generator:
         for a in order:
             if nxt[a] == -1:
                 decide(a)
-        if pulled and not constraints and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt)) is not None:
+        if pulled and not constraints and cycle():
             self.swap, kept = False, self.swap  # a pull closed a rotation: this step without swaps
             try:
                 return self(cur, order, constraints, exempt)
             finally:
                 self.swap = kept
-        if (constraints or pulled) and follow_cycle(rule.xy, rule.D, np.asarray(cur), np.asarray(nxt),
-                                                    exempt) is not None:
+        if (constraints or pulled) and cycle():
             return None
         return tuple(nxt)
 
