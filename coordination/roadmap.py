@@ -19,14 +19,12 @@ a sub-lattice of it.  A grid edge of a phase is *certified* from the fine sample
 ``m + h/√2``).  Phases are ranked by, in order, (1) how many terminals have a grid vertex of the largest
 certified component within ``1.5·spacing`` that a Lipschitz bound certifies
 (``min(d(t), d(v)) >= m + |t - v|/2``), (2) the size of that component (a door crossed by a grid line joins
-two rooms), (3) the number of free vertices.  Between (1) and (2), for the best :data:`CUT_RANKED` phases
-of a spacing, fewer *cutting* terminals rank higher: a robot standing at a terminal blocks the grid
-vertices within the separation, and a terminal cuts when the vertices just outside those are not
-connected to each other near it -- a parked robot that closes a lane (:func:`_cutting_terminals`).
-Unless ``spacing`` is given, the spacings ``separation + 0.05 k``, ``k = 1 .. 4`` are all ranked so: a
-grid commensurate with the layout's period (a 3 m warehouse period and a 1.0 m spacing: two lanes in
-every 2 m aisle, one free beside the parked robots) beats a denser one whose lines fall in the middle of
-some aisles.  The best phase is then built exactly (uncertified grid edges and terminal links by exact
+two rooms), (3) the number of free vertices.  Unless ``spacing`` is given, the spacings
+``separation + 0.05 k``, ``k = 1 .. 4`` are all ranked so, together: criterion (1) favours a grid
+commensurate with the layout's period (the 3 m period of ``scenarios.generate``'s warehouse and a 1.0 m
+spacing: two lanes in every 2 m aisle, the upper one free beside the parked robots) over a denser one
+whose lines fall in the middle of some aisles (where a parked robot closes the only lane) and far from
+the places in others.  The best phase is then built exactly (uncertified grid edges and terminal links by exact
 segment clearance); if a terminal is not in the largest component, the next phases are tried (at most
 ``6 x 6``), and only if none links every terminal is a ``ValueError`` raised (for the best one).
 
@@ -57,7 +55,6 @@ LINK_REACH = 1.5  #: terminals are linked to vertices within this many spacings
 MERGE = 1e-6  #: terminals closer than this are one vertex
 _SQRT2 = float(np.sqrt(2.0))
 SPACINGS, SPACING_STEP = 4, 0.05  #: default spacings tried: ``separation + 0.05 k``, ``k = 1 .. SPACINGS``
-CUT_RANKED = 3  #: per spacing, the best-ranked phases whose cutting terminals are counted (the rest: all cut)
 
 
 @dataclass(frozen=True)
@@ -274,44 +271,8 @@ def _score_phases(obstacles: list[Circle | object], bounds: tuple[float, float, 
                 dv = fine.distance[ph.rows[lattice // len(ph.cols)], ph.cols[lattice % len(ph.cols)]]
                 good = np.isfinite(dd) & (np.minimum(dv, d_term[:, None]) >= m + 0.5 * dd)
                 linked = int(good.any(axis=1).sum())
-            phases.append(((linked, int(main.sum()), int(ph.free.sum())), ph, gxy, main))
-    phases.sort(key=lambda e: e[0], reverse=True)
-    out: list[tuple[tuple[int, ...], float, _Phase, Array]] = []
-    for k, (key, ph, gxy, main) in enumerate(phases):
-        cuts = _cutting_terminals(gxy, ph.edges, main, term, D, s) if k < CUT_RANKED else len(term)
-        out.append(((key[0], -cuts, *key[1:]), s, ph, gxy))
-    return out
-
-
-def _cutting_terminals(gxy: Array, edges: NDArray[np.int64], main: NDArray[np.bool_], term: Array, D: float,
-                       s: float) -> int:
-    """How many terminals cut the grid locally: a robot standing there blocks the vertices within ``D``, and
-    the main-component vertices just outside them (within ``D + 1.5 s``) are not all connected to each other
-    within ``D + 2.5 s`` of it (a parked robot closes a lane)."""
-    ids = np.flatnonzero(main)
-    if not len(ids) or not len(term):
-        return 0
-    adj: dict[int, list[int]] = {}
-    for a, b in edges.tolist():
-        adj.setdefault(a, []).append(b)
-        adj.setdefault(b, []).append(a)
-    cuts = 0
-    for t, near in zip(term, cKDTree(gxy[ids]).query_ball_point(term, D + 2.5 * s)):
-        verts = ids[near]
-        d = np.hypot(*(gxy[verts] - t).T)
-        window = set(verts[d >= D].tolist())
-        ring = verts[(d >= D) & (d < D + 1.5 * s)].tolist()
-        if len(ring) < 2:
-            continue
-        seen = {ring[0]}
-        stack = [ring[0]]
-        while stack:
-            for w in adj.get(stack.pop(), ()):
-                if w in window and w not in seen:
-                    seen.add(w)
-                    stack.append(w)
-        cuts += any(r not in seen for r in ring)
-    return cuts
+            phases.append(((linked, int(main.sum()), int(ph.free.sum())), ph, gxy))
+    return [(key, s, ph, gxy) for key, ph, gxy in phases]
 
 
 def _assemble(ph: _Phase, gxy: Array, term: Array, rep: NDArray[np.int64], uniq: NDArray[np.int64],
