@@ -23,7 +23,7 @@ SWAPS = {"a": ((2.0, 5.0), (8.0, 5.0)), "b": ((8.0, 5.0), (2.0, 5.0)),
 
 
 def coordinator() -> Coordinator:
-    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05)  # the layout the tests below were read off
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05, spacing=0.85)  # the layout the tests read off
     for name, (start, goal) in SWAPS.items():
         c.add(Task(name, *start, goal))
     solved = c.plan()

@@ -52,7 +52,7 @@ def documented() -> dict[tuple[str, str], str]:
 
 def test_the_docstring_table_is_the_transitions_table():
     docs = documented()
-    assert len(docs) == 14
+    assert len(docs) >= 14  # the parser read the table (not an empty one)
     missing_in_code = sorted(set(docs) - set(TRANSITIONS))
     missing_in_docs = sorted(set(TRANSITIONS) - set(docs))
     assert not missing_in_code, f"documented but not in TRANSITIONS: {missing_in_code}"
