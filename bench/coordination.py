@@ -41,10 +41,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from scenarios.generate import generate, write
-
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT))  # before bench/ itself, whose world.py would hide the world package
+
+from scenarios.generate import generate, write  # noqa: E402
 
 KINDS = ("circle", "rotation", "swap", "crossing", "warehouse")
 SIZES = (8, 16, 32)

@@ -49,6 +49,8 @@ if TYPE_CHECKING:
 
 #: While driving, a person who will come too close within this many seconds makes it leave its leg [s].
 DRIVING_HORIZON = 1.5
+#: ... within this gap of it [m] (standing, it keeps the wider default of :func:`robot.give_way.threat`).
+DRIVING_MARGIN = 0.15
 
 #: (state, event) -> next state: the table of the module's docstring, checked at every change.
 TRANSITIONS: dict[tuple[str, str], str] = {
@@ -149,8 +151,10 @@ class Coordinated:
             # braking) lets the person pass.
             people = [o for o in p.obstacles if o.vx or o.vy]
             moving = (self._v * math.cos(p.theta), self._v * math.sin(p.theta))
-            person = threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON, velocity=moving)
-            if person is not None and threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON):
+            person = threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON, margin=DRIVING_MARGIN,
+                            velocity=moving)
+            if person is not None and threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON,
+                                             margin=DRIVING_MARGIN):
                 self.standing_at, self.resume = (p.x, p.y), True
                 self.on("person")
                 return self._give_way(p, dt)
