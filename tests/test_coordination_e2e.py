@@ -88,3 +88,12 @@ def test_unexpected_obstacles_are_solved_round(tmp_path, run_id):
     report = _run(tmp_path, run_id, "crossing", 8, seed=3, unexpected=2)
     _check(report)
     assert len(report["coordination"]["solves"]) >= 2  # re-solved once a robot met one
+
+
+@pytest.mark.slow
+def test_the_centralised_organisation_replans_jointly(tmp_path, run_id):
+    report = _run(tmp_path, run_id, "crossing", 8, seed=3, unexpected=2, mode="centralised")
+    _check(report)
+    log = [t["transition"] for t in report["transitions"] if t["transition"]]
+    assert any(t.startswith("obstacle") for t in log) and any(t.startswith("replanned") for t in log), log
+    assert len(report["coordination"]["solves"]) >= 2
