@@ -63,6 +63,14 @@ def number(text: str) -> float:
     return _number(text)
 
 
+def whole(text: str) -> int:
+    """An integer (the sign is the command's business)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
 def positive(text: str) -> float:
     """A finite float > 0."""
     value = _number(text)

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.cli import positive, whole
 from control.geometry import inside_polygon, point_segment_distance
 from scenarios.model import (
     Bounds,
@@ -435,24 +436,6 @@ def write(scenario: ScenarioFile, organisation_xml: str, out_dir: Path) -> Path:
 # -- the command --------------------------------------------------------------------------------------------
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    return value
-
-
-def _metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a positive length in metres")
-    return value
-
-
 def add_generate_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``generate KIND --robots N --out DIR ...``; ``func(args)`` returns the exit status."""
     parser = subparsers.add_parser(
@@ -461,19 +444,19 @@ def add_generate_command(subparsers: argparse._SubParsersAction) -> argparse.Arg
                     + "), with the organisation of the navigation mode for N robots. Prints the scenario's path; "
                       "`robotopia list --dir DIR` lists it, `robotopia run DIR/<name>.json` runs it.")
     parser.add_argument("kind", metavar="KIND", help=f"the layout: {', '.join(KINDS)}")
-    parser.add_argument("--robots", type=_count, required=True, metavar="N", help="how many robots (at least 2)")
-    parser.add_argument("--seed", type=_count, default=0, metavar="S", help="the random seed (default 0)")
+    parser.add_argument("--robots", type=whole, required=True, metavar="N", help="how many robots (at least 2)")
+    parser.add_argument("--seed", type=whole, default=0, metavar="S", help="the random seed (default 0)")
     parser.add_argument("--out", required=True, metavar="DIR", help="where the files go (created if need be)")
     parser.add_argument("--mode", default="prp", metavar="MODE",
                         help=f"the navigation mode: {' | '.join(NAV_MODES)} (default prp)")
     parser.add_argument("--coordination", default="mapf", metavar="C",
                         help="how the Supervisor coordinates paths: mapf | fifo (default mapf)")
-    parser.add_argument("--people", type=_count, default=0, metavar="K", help="people walking loops (default 0)")
+    parser.add_argument("--people", type=whole, default=0, metavar="K", help="people walking loops (default 0)")
     parser.add_argument("--no-give-way", dest="give_way", action="store_false",
                         help="people do not wait for robots")
-    parser.add_argument("--unexpected", type=_count, default=0, metavar="K",
+    parser.add_argument("--unexpected", type=whole, default=0, metavar="K",
                         help="unexpected obstacles put down on robots' lines (default 0)")
-    parser.add_argument("--door", type=_metres, default=1.2, metavar="W", help="swap: the door's width (1.2 m)")
+    parser.add_argument("--door", type=positive, default=1.2, metavar="W", help="swap: the door's width (1.2 m)")
     parser.set_defaults(func=cmd_generate)
     return parser
 
