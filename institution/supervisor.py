@@ -217,7 +217,8 @@ class Supervisor(Agent):
         it is solved for all at once. True once it is."""
         self._asked.add(robot)
         now = asyncio.get_running_loop().time()
-        self._first_ask = getattr(self, "_first_ask", None) or now
+        if self._first_ask is None:
+            self._first_ask = now
         if not self._members() <= self._asked:
             if now - self._first_ask < self.plan_wait:
                 return False

@@ -93,7 +93,6 @@ class Coordinated:
         self.resume = False  # it left its leg for a person: back there, it drives on
         self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
         self._t: float | None = None
-        self.last: MoveRelease | None = None
 
     # -- the table -----------------------------------------------------------------------------
 
@@ -203,7 +202,6 @@ class Coordinated:
             return
         self.sent.update(o.id for o in new)
         self.rejoin = False  # the Supervisor knows: it re-solves once
-        self.last = release
         if release.plan != self.route.plan:
             self.route.start(release.plan, (p.x, p.y))
         if release.status == "go":
