@@ -274,3 +274,35 @@ def follow_cycle(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.in
                 stack.append((nxt_k, iter(ahead[nxt_k])))
                 path.append(nxt_k)
     return None
+
+
+def prefix_clear(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float], q: tuple[float, float],
+                 D: float, iterations: int = 40) -> float:
+    """The largest ``u`` in [0, 1] such that every point of ``[a, a + u (b - a)]`` is at least ``D`` from the
+    segment ``[p, q]`` (0 if ``a`` itself is not).  ``f(u) = d(a + u (b - a), [p, q])`` is convex (the distance
+    to a convex set along a line), so ``{u: f(u) < D}`` is an interval: its lower end, by bisection."""
+    def f(u: float) -> float:
+        x, y = a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])
+        return point_segment(x, y, p[0], p[1], q[0], q[1])
+
+    if f(0.0) < D:
+        return 0.0
+    # The minimum of f on [0, 1] by ternary search, then the first crossing of D before it.
+    lo, hi = 0.0, 1.0
+    for _ in range(iterations):
+        m1, m2 = lo + (hi - lo) / 3, hi - (hi - lo) / 3
+        if f(m1) <= f(m2):
+            hi = m2
+        else:
+            lo = m1
+    u_min = 0.5 * (lo + hi)
+    if f(u_min) >= D:
+        return 1.0
+    lo, hi = 0.0, u_min
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if f(mid) >= D:
+            lo = mid
+        else:
+            hi = mid
+    return lo

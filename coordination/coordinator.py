@@ -15,7 +15,11 @@ the same on every run:
    *m*") hold now are released, at most ``horizon`` ahead of what it has done. Requirements always
    point to earlier plan steps, so nobody waits for ever on a robot that keeps going; and a robot
    late or early never meets another closer than the plan's separation (the proof is in
-   :mod:`coordination.dependencies`).
+   :mod:`coordination.dependencies`). When the next move waits only for robots that are on the very
+   moves it waits for, the part of it that keeps ``separation`` from what they have left of those
+   moves is released as a *limit* (:meth:`Coordinator._partial`): a follower keeps its distance
+   behind a robot ahead instead of waiting for the end of its move. The others' remaining segments
+   only shrink, so a limit only grows.
 
 **Re-solving.** Something the plan did not foresee (:meth:`Coordinator.replan_needed`: a robot left the
 roadmap to avoid an obstacle, an obstacle appeared, a robot died or joined late) stops further
@@ -31,11 +35,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
 
+from coordination.conflicts import prefix_clear
 from coordination.dependencies import dependencies
 from coordination.mapf import solve
 from coordination.roadmap import build_roadmap
@@ -66,6 +71,7 @@ class Release:
     points: tuple[tuple[float, float], ...] = ()
     waiting_for: tuple[str, ...] = ()
     reason: str = ""
+    limit: tuple[float, float] | None = None  # a point on the way to the last of ``points``: no further yet
 
 
 @dataclass(frozen=True)
@@ -90,6 +96,7 @@ class _Agent:
     requirements: list[dict[int, int]]  # per move: {other agent index: progress it must have reached}
     done: int = 0  # moves done
     released: int = 0  # moves released (>= done)
+    limit: float = 0.0  # of move ``released``, the fraction released so far (a robot following another)
 
 
 @dataclass
@@ -160,7 +167,7 @@ class Coordinator:
         the plan is solved again from where it stands."""
         if name in self._names:
             agent = self._agents[self._names.index(name)]
-            agent.released = agent.done
+            agent.released, agent.limit = agent.done, 0.0
         if self.planned:
             self.replan_needed(why)
 
@@ -265,7 +272,43 @@ class Coordinator:
         return math.inf if agent.done >= len(agent.moves) else agent.moves[agent.done] - 1
 
     def _settled(self) -> bool:
-        return all(a.done >= a.released for a in self._agents)
+        return all(a.done >= a.released and (a.limit == 0.0 or self._at_limit(k)) for k, a in enumerate(self._agents))
+
+    def _leg(self, agent: _Agent, move: int) -> tuple[tuple[float, float], tuple[float, float]]:
+        return (agent.targets[move - 1] if move > 0 else agent.origin), agent.targets[move]
+
+    def _limit_point(self, agent: _Agent) -> tuple[float, float]:
+        (ax, ay), (bx, by) = self._leg(agent, agent.released)
+        return ax + agent.limit * (bx - ax), ay + agent.limit * (by - ay)
+
+    def _at_limit(self, k: int) -> bool:
+        xy = self.where.get(self._names[k])
+        return xy is not None and math.dist(xy, self._limit_point(self._agents[k])) <= self.reach
+
+    def _partial(self, k: int, unmet: list[int]) -> float:
+        """How far along its next move ``k`` may go before the robots it waits for are done: each of them is
+        on the very move it waits for (``i`` at ``p`` on ``[x_i(m-1), x_i(m)]``), and until that move is done it
+        stays on ``[p, x_i(m)]``; the prefix of ``k``'s move that keeps ``D`` from all of those is released
+        (a robot following another keeps ``D`` behind it instead of waiting for its whole move). 0: none.
+        ``p`` is taken along the leg, less ``reach``: a robot settling at the leg's start is still there."""
+        agent = self._agents[k]
+        a, b = self._leg(agent, agent.released)
+        u = 1.0
+        for i in unmet:
+            other = self._agents[i]
+            m = agent.requirements[agent.released][i]
+            if other.done >= len(other.moves) or other.moves[other.done] != m or other.released <= other.done:
+                return 0.0
+            p = self.where.get(self._names[i])
+            if p is None:
+                return 0.0
+            pa, q = self._leg(other, other.done)
+            # Where it is along its leg, less ``reach`` (it may still be settling at the leg's start).
+            length = math.dist(pa, q)
+            ux, uy = ((q[0] - pa[0]) / length, (q[1] - pa[1]) / length) if length > 1e-9 else (0.0, 0.0)
+            s = min(max((p[0] - pa[0]) * ux + (p[1] - pa[1]) * uy - self.reach, 0.0), length)
+            u = min(u, prefix_clear(a, b, (pa[0] + s * ux, pa[1] + s * uy), q, self.separation))
+        return u if u * math.dist(a, b) >= 2 * self.reach else 0.0
 
     # -- releases --------------------------------------------------------------------------------------
 
@@ -286,11 +329,20 @@ class Coordinator:
                 unmet = [i for i, m in agent.requirements[agent.released].items() if self._progress(i) < m]
                 if unmet:
                     blockers = tuple(sorted(self._names[i] for i in unmet))
+                    # What others have left of their moves only shrinks: the limit only grows.
+                    agent.limit = max(agent.limit, self._partial(k, unmet))
                     break
                 agent.released += 1
-        if agent.released > agent.done:
+                agent.limit = 0.0
+        limit = self._limit_point(agent) if agent.limit > 0.0 else None
+        points = tuple(agent.targets[agent.done:agent.released + (limit is not None)])
+        moving = agent.released > agent.done or (limit is not None and not self._at_limit(k))
+        if moving:
             self._waits.pop(name, None)
-            return Release("go", self.plan_id, agent.done, tuple(agent.targets[agent.done:agent.released]))
+            return Release("go", self.plan_id, agent.done, points, limit=limit)
+        if limit is not None:  # standing at its limit: a wait (for the report), the limit kept
+            held = self._wait(name, blockers, "following " + ", ".join(blockers))
+            return replace(held, first=agent.done, points=points, limit=limit)
         if self._pending is not None:
             return self._wait(name, (), f"re-solving: {self._pending[1]}")
         return self._wait(name, blockers, "waiting for " + ", ".join(blockers) + " to pass")
@@ -322,3 +374,4 @@ class Coordinator:
                 path.append(nxt[0])
                 seen.add(nxt[0])
         return []
+

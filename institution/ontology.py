@@ -233,8 +233,9 @@ class MoveRequest(BaseModel):
 @institution.content("move-release")
 class MoveRelease(BaseModel):
     """The Supervisor's answer: drive to ``points`` in order (moves ``first``, ``first + 1`` ... of plan
-    ``plan``), or ``wait`` (for ``waiting_for``, ``reason`` says why), or ``done`` (at the goal, nothing
-    more to do until the plan changes)."""
+    ``plan``; no further than ``limit`` when given), or ``wait`` (for ``waiting_for``, ``reason`` says
+    why; ``points`` and ``limit``, when given, are where it may stand meanwhile), or ``done`` (at the goal,
+    nothing more to do until the plan changes)."""
 
     status: Literal["go", "wait", "done"]
     plan: int = Field(ge=0)
@@ -243,6 +244,9 @@ class MoveRelease(BaseModel):
     waiting_for: list[str] = Field(default_factory=list)
     reason: str = ""
     again: bool = False  # ask again at once, holding the clock (the first plan waits for every member)
+    #: A point on the way to the last of ``points`` not to go beyond yet: it follows a robot still on its
+    #: move (ask again, every poll, for more). None: the whole way.
+    limit: tuple[float, float] | None = None
 
 
 class Wait(BaseModel):

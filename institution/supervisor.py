@@ -210,7 +210,8 @@ class Supervisor(Agent):
             self._solved()
         self.report.coordination.releases += 1
         return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
-                           waiting_for=list(answer.waiting_for), reason=answer.reason)
+                           waiting_for=list(answer.waiting_for), reason=answer.reason,
+                           limit=answer.limit)
 
     def _first_plan(self, robot: str) -> bool:
         """The first plan waits for every member (at most ``plan_wait`` wall seconds after the first asked):

@@ -12,7 +12,8 @@ state           event                           next state      what it does
 ``asking``      ``go`` (moves released)         ``driving``     drives them (:class:`RouteDriver`)
 ``asking``      ``wait``                        ``holding``     stands; asks again ``poll`` s later
 ``asking``      ``done`` (at its goal)          ``parked``      arrives (the spec's transition), once
-``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on
+``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on (every
+                                                                ``poll`` s while it follows a robot ahead)
 ``driving``     ``end`` (all released reached)  ``holding``     stands; asks at once
 ``driving``     ``obstacle`` on its route       ``blocked``     the spec's ``blocked``; or re-solve
 ``holding``     ``poll``                        ``asking``
@@ -164,8 +165,11 @@ class Coordinated:
             self.on("end")
             self.next_ask = p.t
             return 0.0, 0.0
-        if self.state == "driving" and self.route.last_leg and self.asked_for != self.route.released:
-            self.asked_for = self.route.released  # once per stretch: then it stands at the end and polls
+        if self.state == "driving" and self.route.last_leg and (
+                self.asked_for != self.route.released or (self.route.limited and p.t >= self.next_ask)):
+            # Once per stretch (then it stands at the end and polls), and every poll while held short of a limit.
+            self.asked_for = self.route.released
+            self.next_ask = p.t + self.poll
             self.on("last-leg")
             self._ask(p, driving=True)
         return v, omega
@@ -204,9 +208,9 @@ class Coordinated:
         self.rejoin = False  # the Supervisor knows: it re-solves once
         if release.plan != self.route.plan:
             self.route.start(release.plan, (p.x, p.y))
-        if release.status == "go":
-            self.route.extend(release.plan, release.first, release.points)
-        elif release.status == "wait":
+        if release.status == "go" or release.points:  # a wait may keep a limit on the leg it is on
+            self.route.extend(release.plan, release.first, release.points, release.limit)
+        if release.status == "wait":
             self._say(release.reason)
         self._settle(release.status, p)
 

@@ -13,6 +13,10 @@ Along a leg the reference moves at
 (it brakes at ``a`` to stand at each stop) but never more than ``lead`` ahead of the robot's own
 progress along the leg (a robot the collision guard slowed is waited for, not chased), and the robot
 tracks it with Kanayama's law (:func:`control.tracking.kanayama`).
+
+A release may end with a *limit*: a point on the last leg beyond which the robot may not go yet (it
+follows a robot still on its way, :meth:`coordination.coordinator.Coordinator.release`). The limit is a
+stop like the route's end; a later release moves it on or lifts it.
 """
 
 from __future__ import annotations
@@ -46,21 +50,35 @@ class RouteDriver:
         self.v_ref = 0.0
         self.origin: tuple[float, float] = (0.0, 0.0)
         self.turning = True
+        self.limit: float | None = None  # arc length on the last leg not to go beyond (None: to its vertex)
         self.controller = "waiting"
 
     def start(self, plan: int, origin: tuple[float, float]) -> None:
         """A new plan, from ``origin``: nothing released yet."""
         self.plan, self.origin, self.points, self.first, self.leg = plan, origin, [], 0, 0
-        self.s_ref, self.v_ref, self.turning = 0.0, 0.0, True
+        self.s_ref, self.v_ref, self.turning, self.limit = 0.0, 0.0, True, None
 
-    def extend(self, plan: int, first: int, points: list[tuple[float, float]]) -> None:
-        """The vertices of moves ``first``, ``first + 1`` ... of ``plan``; those already known are kept."""
+    def extend(self, plan: int, first: int, points: list[tuple[float, float]],
+               limit: tuple[float, float] | None = None) -> None:
+        """The vertices of moves ``first``, ``first + 1`` ... of ``plan``; those already known are kept.
+        ``limit``: a point on the leg to the last of them not to go beyond yet (None: the whole leg)."""
         if plan != self.plan:
             raise ValueError(f"route of plan {self.plan} extended with plan {plan}: start() the new plan first")
         if not self.points:
             self.first = first
         known = self.first + len(self.points)
         self.points += [tuple(map(float, xy)) for k, xy in enumerate(points, start=first) if k >= known]  # type: ignore[misc]
+        self.limit = None
+        if limit is not None and self.points:
+            a, b = self._from(len(self.points) - 1), self.points[-1]
+            length = math.dist(a, b)
+            ux, uy = (b[0] - a[0]) / max(length, 1e-9), (b[1] - a[1]) / max(length, 1e-9)
+            self.limit = min(max((limit[0] - a[0]) * ux + (limit[1] - a[1]) * uy, 0.0), length)
+
+    def _end_of(self, leg: int) -> float:
+        """Where the route may stop on ``leg``: its length, or the limit on the last leg."""
+        length = math.dist(self._from(leg), self.points[leg])
+        return self.limit if self.limit is not None and leg == len(self.points) - 1 else length
 
     @property
     def done(self) -> int:
@@ -77,6 +95,11 @@ class RouteDriver:
         return self.leg >= len(self.points)
 
     @property
+    def limited(self) -> bool:
+        """Held short of its last released vertex (it asks again as the robot ahead moves on)."""
+        return self.limit is not None
+
+    @property
     def last_leg(self) -> bool:
         return self.leg >= len(self.points) - 1
 
@@ -86,13 +109,13 @@ class RouteDriver:
     def _stop_distance(self, leg: int, s: float) -> float:
         """From arc length ``s`` on ``leg`` to the next place the route stops (a turn or its end)."""
         a, b = self._from(leg), self.points[leg]
-        d = math.dist(a, b) - s
+        d = self._end_of(leg) - s
         while leg + 1 < len(self.points):
             nxt = self.points[leg + 1]
             turn = abs(wrap_angle(math.atan2(nxt[1] - b[1], nxt[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0])))
             if turn > IN_LINE:
                 break
-            d += math.dist(b, nxt)
+            d += self._end_of(leg + 1)
             leg, a, b = leg + 1, b, nxt
         return max(d, 0.0)
 
@@ -129,9 +152,10 @@ class RouteDriver:
             self.s_ref -= length  # through the vertex onto the next leg in line
             self.leg += 1
             return self.command(pose, 0.0)
-        self.s_ref = min(self.s_ref, length)
+        end = self._end_of(self.leg)
+        self.s_ref = min(self.s_ref, end)
         ref = (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy, heading)
-        v_r = self.v_ref if self.s_ref < length else 0.0
+        v_r = self.v_ref if self.s_ref < end else 0.0
         v, omega = kanayama(np.array([x, y, theta]), np.array(ref), v_r, 0.0, self.gains, self.limits)
         self.controller = "tracking"
         return max(float(v), 0.0), float(omega)

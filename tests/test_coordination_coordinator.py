@@ -53,6 +53,8 @@ class Fleet:
         self.min_gap = math.inf
         self.settled_at_solve: list[bool] = []  # per re-solve: were all released moves done?
         self.legs: dict[int, list[tuple[tuple[float, float], tuple[float, float]]]] = {}  # plan -> released legs
+        self.cap: dict[str, tuple[float, float] | None] = dict.fromkeys(self.pos)  # a release's limit on the last leg
+        self.min_gap_following = math.inf  # the least gap while someone stood at or drove to a limit
 
     def tick(self) -> None:
         self.ticks += 1
@@ -62,10 +64,13 @@ class Fleet:
                 continue
             budget = SPEED * DT
             while queue and budget > 0:
-                (x, y), (tx, ty) = self.pos[name], queue[0]
+                capped = len(queue) == 1 and self.cap[name] is not None
+                (x, y), (tx, ty) = self.pos[name], self.cap[name] if capped else queue[0]
                 d = math.hypot(tx - x, ty - y)
                 if d <= budget:
                     self.pos[name] = (tx, ty)
+                    if capped:  # held short of its vertex: it stands at the limit
+                        break
                     queue.pop(0)
                     budget -= d
                 else:
@@ -73,15 +78,19 @@ class Fleet:
                     budget = 0.0
         for a, b in itertools.combinations(sorted(self.pos), 2):
             self.min_gap = min(self.min_gap, math.dist(self.pos[a], self.pos[b]))
+            if self.cap[a] is not None or self.cap[b] is not None:
+                self.min_gap_following = min(self.min_gap_following, math.dist(self.pos[a], self.pos[b]))
         self.c.observe(self.t, dict(self.pos))
         solves = len(self.c.solves)
         for name in sorted(self.pos):
             queue = self.queue[name]
             # It asks once it has nothing left to drive, or (as a robot on its last leg) once within
             # reach of its last point, where the coordinator counts that move done.
-            if name in self.gone or (queue and math.dist(self.pos[name], queue[-1]) > self.c.reach):
+            at_cap = len(queue) == 1 and self.cap[name] is not None and math.dist(self.pos[name], self.cap[name]) < 1e-9
+            if name in self.gone or (queue and math.dist(self.pos[name], queue[-1]) > self.c.reach and not at_cap):
                 continue
             settled = all(not q or math.dist(self.pos[n], q[-1]) <= self.c.reach
+                          or (len(q) == 1 and self.cap[n] is not None and math.dist(self.pos[n], self.cap[n]) < 1e-9)
                           for n, q in self.queue.items() if n not in self.gone)
             r = self.c.release(name)
             if len(self.c.solves) > solves:
@@ -92,15 +101,23 @@ class Fleet:
             if r.plan != self.plan_of[name]:  # a new plan: from where it stands (RouteDriver.start)
                 self.plan_of[name], self.given[name] = r.plan, 0
                 queue.clear()
-            if r.status == "go":
+                self.cap[name] = None
+            if r.status == "go" or r.points:
                 assert r.points, (self.t, name, r)
                 assert r.first == self.given[name], f"{self.t}: {name} given moves {r.first}.. again: {r}"
+                if self.cap[name] is not None:  # the vertex it was held short of comes again
+                    queue.pop()
                 legs = self.legs.setdefault(r.plan, [])
-                for p in r.points:
-                    legs.append((queue[-1] if queue else self.pos[name], p))
+                for k, p in enumerate(r.points):
+                    last = queue[-1] if queue else self.pos[name]
+                    partial = r.limit is not None and k == len(r.points) - 1
+                    if partial:
+                        assert point_segment_distance(r.limit, last, p) < 1e-9, (self.t, name, r)
+                    legs.append((last, r.limit if partial else p))
                     queue.append(p)
-                self.given[name] += len(r.points)
-            elif r.status == "wait":
+                self.given[name] += len(r.points) - (r.limit is not None)
+                self.cap[name] = r.limit
+            if r.status == "wait":
                 row = {w["robot"]: w for w in self.c.waits()}[name]
                 assert row["waiting_for"] == list(r.waiting_for), (self.t, name, r, row)
         rows = self.c.waits()
@@ -271,3 +288,22 @@ def test_a_robot_that_left_is_not_reported_waiting():
     fleet.tick()
     assert fleet.c.plan_id == 1, "already re-solved: the stale entry would have been cleared"
     assert "b" not in {w["robot"] for w in fleet.c.waits()}, fleet.c.waits()
+
+
+def test_a_follower_keeps_the_separation_behind_a_robot_still_on_its_move():
+    """Three robots in a row, each going where the one ahead stands: the followers are released limits
+    on their moves (they need not wait for the leader's whole move) and never come closer than D."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05, spacing=0.85)
+    row = {"a": ((4.0, 5.0), (7.0, 5.0)), "b": ((3.0, 5.0), (4.0, 5.0)), "c": ((2.0, 5.0), (3.0, 5.0))}
+    for name, (start, goal) in row.items():
+        c.add(Task(name, *start, goal))
+    assert c.plan().solved
+    fleet = Fleet(c)
+    fleet.run(30.0)
+    assert fleet.finished()
+    for name, (_, goal) in row.items():
+        assert math.dist(fleet.pos[name], goal) < 1e-9, (name, fleet.pos[name])
+    limited = {name for _, name, r in fleet.releases if r.limit is not None}
+    assert limited, "nobody followed: every move waited for the whole move ahead"
+    assert fleet.min_gap_following >= c.separation - 1e-6, fleet.min_gap_following
+    assert fleet.min_gap >= c.separation - 1e-6, fleet.min_gap

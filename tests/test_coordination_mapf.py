@@ -176,3 +176,24 @@ def test_a_small_warehouse_with_one_lane_aisles(seed, aisle):
     assert validate(road, sol.paths, vid[24:]) == []
     res = execute(road, sol.paths, dependencies(road, sol.paths), np.random.default_rng(seed), dt=0.05)
     assert res.completed and res.min_distance >= 0.8 - 1e-6
+
+
+def test_prefix_clear_is_the_first_point_closer_than_d():
+    """Against dense sampling on random segments: every point before the prefix is >= D from the
+    segment, and (when it is not the whole move) the point just after is closer."""
+    from coordination.conflicts import point_segment, prefix_clear
+
+    rng = np.random.default_rng(3)
+    D = 0.8
+    for _ in range(300):
+        a, b, p, q = (tuple(rng.uniform(0.0, 3.0, 2)) for _ in range(4))
+        u = prefix_clear(a, b, p, q, D)
+        f = [point_segment(a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), *p, *q)
+             for s in np.linspace(0.0, u, 200)]
+        if point_segment(*a, *p, *q) < D:
+            assert u == 0.0
+            continue
+        assert min(f) >= D - 1e-6, (a, b, p, q, u)
+        if u < 1.0:
+            s = min(u + 1e-3, 1.0)
+            assert point_segment(a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), *p, *q) < D + 1e-3

@@ -136,3 +136,18 @@ def test_a_robot_held_back_is_waited_for():
     # It goes on and arrives.
     assert max(speeds[held.stop:]) > 0.9
     assert math.dist(log[-1][0][:2], (5.0, 0.0)) < 0.05 and d.at_end
+
+
+def test_a_limit_holds_it_short_of_its_vertex_until_lifted():
+    d = new_driver([(1.0, 0.0), (3.0, 0.0)])
+    d.extend(1, 0, [(1.0, 0.0), (3.0, 0.0)], limit=(1.8, 0.0))
+    assert d.limited
+    log = drive(d, (0.0, 0.0, 0.0), 4.0)
+    furthest = max(x for (x, _, _), _, _ in log)
+    (x, y, _), v, _ = log[-1]
+    assert 1.8 - 0.05 < x and furthest < 1.8 + 0.03, (x, furthest)  # it stands at the limit, not beyond
+    assert abs(v) < 1e-3 and not d.at_end and d.done == 1
+    d.extend(1, 1, [(3.0, 0.0)])  # the robot ahead moved on: the whole leg
+    assert not d.limited
+    log = drive(d, log[-1][0], 4.0)
+    assert d.at_end and d.done == 2 and math.dist(log[-1][0][:2], (3.0, 0.0)) < 0.05
