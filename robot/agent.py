@@ -94,6 +94,7 @@ from robot.config import ConfigError, RobotConfig
 from robot.coordinated import Coordinated
 from robot.follower import FollowerDriver
 from robot.formation import FormationMember
+from robot.give_way import GiveWay, statics_of
 from robot.guard import guarded_speed
 from robot.reactive import ReactiveDriver
 from robot.tracking import Map, TrackingDriver
@@ -145,6 +146,8 @@ class RobotAgent(OrgMember):
             if formation and not self.leader else None
         self.transitions = Transitions(load_spec(c.spec)) if c.spec else None
         self.coordinated = Coordinated(self) if c.coordination == "mapf" else None
+        # The thesis' scheme: a robot standing (for a grant, a delayed start, parked) gives way to people.
+        self.give_way = GiveWay(radius, self.v_max, omega_max) if self.coordinated is None else None
         self.navigation_mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
@@ -368,6 +371,8 @@ class RobotAgent(OrgMember):
         """Driving a path the Supervisor authorised (tracking mode, a granted trajectory or released moves)."""
         if self.coordinated is not None:
             return self.coordinated.supervised
+        if self.give_way is not None and self.give_way.state != "idle":
+            return False  # off its path for a person: the guard must not pin it to the safety radius
         return self.navigation_mode == "tracking" and self.tracking.trajectory is not None
 
     def _held(self, p: Perception, v: float, safe: float) -> None:
@@ -381,6 +386,12 @@ class RobotAgent(OrgMember):
         if self.coordinated is not None and not self.deliberating and \
                 (self.navigation_mode in ("tracking", "stop") or self.arrived):
             return self.coordinated.control(p)
+        if self.give_way is not None:
+            cmd = self.give_way.control(p.t, p.x, p.y, p.theta, p.obstacles, standing=self._standing(),
+                                        statics=statics_of(p))
+            if cmd is not None:
+                self.controller = "giving-way"
+                return cmd
         if self.arrived or self.navigation_mode == "stop" or self.deliberating:
             self.controller = "stop" if not self.deliberating else self.controller
             return 0.0, 0.0
@@ -397,6 +408,13 @@ class RobotAgent(OrgMember):
             return self._follow(p)
         self.controller = "stop"
         return 0.0, 0.0
+
+    def _standing(self) -> bool:
+        """Standing still on purpose (FIFO): parked, stopped, waiting for a plan or a grant, or a delayed start."""
+        if self.arrived or self.navigation_mode == "stop":
+            return True
+        return self.navigation_mode in ("tracking", "replanning") and (
+            self.deliberating or self.tracking.trajectory is None or self.tracking.controller == "waiting")
 
     def _follow(self, p: Perception) -> tuple[float, float]:
         """A follower chases its slot reactively; once its leader has arrived and it holds its slot, it has arrived."""

@@ -12,8 +12,7 @@ state           event                           next state      what it does
 ``asking``      ``go`` (moves released)         ``driving``     drives them (:class:`RouteDriver`)
 ``asking``      ``wait``                        ``holding``     stands; asks again ``poll`` s later
 ``asking``      ``done`` (at its goal)          ``parked``      arrives (the spec's transition), once
-``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on (every
-                                                                ``poll`` s while it follows a robot ahead)
+``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on
 ``driving``     ``end`` (all released reached)  ``holding``     stands; asks at once
 ``driving``     ``obstacle`` on its route       ``blocked``     the spec's ``blocked``; or re-solve
 ``holding``     ``poll``                        ``asking``
@@ -28,6 +27,9 @@ state           event                           next state      what it does
 ``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
 ==============  ==============================  ==============  ==============================================
 
+A robot held short of a *limit* (it follows a robot still on its move) is on its last leg: it asks
+again every ``poll`` s, and each answer moves the limit on.
+
 Every ask carries the simulated time of the perception it answers, and is answered from the world's
 poses of that time: a lock-step run takes the same path through this table on every run.
 """
@@ -41,7 +43,7 @@ from typing import TYPE_CHECKING
 from agents.protocols import ProtocolError, request
 from control.geometry import point_segment_distance
 from institution.ontology import MoveRelease, MoveRequest
-from robot.give_way import step_aside, threat
+from robot.give_way import SideStep, statics_of, threat
 from robot.route import RouteDriver
 from world.models import Perception
 
@@ -81,7 +83,7 @@ class Coordinated:
         self.robot = robot
         c = robot.robot_config
         self.route = RouteDriver(c.v_max, c.omega_max)
-        self.back = RouteDriver(c.v_max, c.omega_max)  # the way back after giving way
+        self.side = SideStep(robot.tracking.radius, c.v_max, c.omega_max)  # giving way and the way back
         self.state = "holding"
         self.poll, self.parked_poll = poll, parked_poll
         self.next_ask = -math.inf  # simulated time of the next poll
@@ -275,25 +277,22 @@ class Coordinated:
         return 0.0, 0.0
 
     def _give_way(self, p: Perception, dt: float) -> tuple[float, float]:
-        robot = self.robot
-        person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
-        robot.controller = "giving-way"
-        if person is None:
+        self.robot.controller = "giving-way"
+        cmd = self.side.away(p.x, p.y, p.theta, p.obstacles, statics_of(p))
+        if cmd is None:
             self.on("clear")
-            self.back.start(-1, (p.x, p.y))
-            self.back.extend(-1, 0, [self.standing_at or (p.x, p.y)])
+            self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y))
             return self._return(p, dt)
-        return step_aside(p.x, p.y, p.theta, person, robot.v_max, robot.robot_config.omega_max)
+        return cmd
 
     def _return(self, p: Perception, dt: float) -> tuple[float, float]:
-        robot = self.robot
-        person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
-        if person is not None:
+        out = self.side.homeward(p.x, p.y, p.theta, p.obstacles, dt)
+        if out is None:
             self.on("person")
             return self._give_way(p, dt)
-        v, omega = self.back.command((p.x, p.y, p.theta), dt)
-        robot.controller = "giving-way"
-        if self.back.at_end:
+        (v, omega), home = out
+        self.robot.controller = "giving-way"
+        if home:
             self.on("resume" if self.resume else "back")
             self.next_ask = p.t
             self.standing_at, self.resume = None, False

@@ -8,8 +8,9 @@ People do not give way; the robot does. For a robot standing at ``r`` and a pers
 and is a threat when ``0 <= t* <= horizon`` and ``d* < R + R_q + margin`` (or when already that close
 and coming nearer). The robot then steps sideways, perpendicular to the person's walk on the side it is
 already on (``n``, with ``n . (r - q) >= 0``), forwards or backwards, whichever its heading is nearer
-to, turning on the way (``omega = K sin(e) cos(e)`` sign-corrected). Pure functions; the agent
-decides when.
+to, turning on the way (``omega = K sin(e) cos(e)`` sign-corrected). :func:`threat` and
+:func:`step_aside` are pure functions; :class:`SideStep` is the step aside and the way back to where it
+stood, which both coordination schemes use for a robot that stands.
 """
 
 from __future__ import annotations
@@ -19,9 +20,12 @@ from collections.abc import Iterable
 from typing import Protocol
 
 from control.unicycle import wrap_angle
+from robot.route import RouteDriver
+from world.models import Perception
 
 
 class Seen(Protocol):
+    id: str
     x: float
     y: float
     radius: float
@@ -54,14 +58,129 @@ def threat(x: float, y: float, radius: float, people: Iterable[Seen], *, horizon
     return soonest
 
 
-def step_aside(x: float, y: float, theta: float, person: Seen, v_max: float, omega_max: float,
-               k: float = 3.0) -> tuple[float, float]:
-    """``(v, omega)`` that takes the robot sideways out of ``person``'s walk (see the module's docstring)."""
+def room(x: float, y: float, radius: float, nx: float, ny: float,
+         statics: Iterable[tuple[float, float, float]]) -> float:
+    """How far [m] a robot of ``radius`` at ``(x, y)`` can go along the unit ``(nx, ny)`` before it touches
+    one of ``statics`` ``(x, y, r)`` (a wall's nearest point is ``r = 0``)."""
+    free = math.inf
+    for cx, cy, r in statics:
+        ahead = (cx - x) * nx + (cy - y) * ny
+        across = abs((cx - x) * ny - (cy - y) * nx)
+        reach = radius + r
+        if ahead > 0 and across < reach:
+            free = min(free, ahead - math.sqrt(reach * reach - across * across))
+    return max(free, 0.0)
+
+
+def aside_side(x: float, y: float, radius: float, person: Seen, statics: Iterable[tuple[float, float, float]],
+               enough: float = 0.6) -> float:
+    """+1 or -1: which perpendicular of ``person``'s walk to step to. Its own side (away from the walk's
+    line) unless there is less than ``enough`` room there and more on the other."""
     nx, ny = -person.vy, person.vx
-    if nx * (x - person.x) + ny * (y - person.y) < 0:
+    norm = math.hypot(nx, ny) or 1.0
+    nx, ny = nx / norm, ny / norm
+    own = 1.0 if nx * (x - person.x) + ny * (y - person.y) >= 0 else -1.0
+    statics = list(statics)
+    here = room(x, y, radius, own * nx, own * ny, statics)
+    if here >= enough:
+        return own
+    there = room(x, y, radius, -own * nx, -own * ny, statics)
+    return -own if there > here else own
+
+
+def step_aside(x: float, y: float, theta: float, person: Seen, v_max: float, omega_max: float,
+               k: float = 3.0, side: float | None = None) -> tuple[float, float]:
+    """``(v, omega)`` that takes the robot sideways out of ``person``'s walk (see the module's docstring);
+    ``side`` (+1 or -1, :func:`aside_side`) picks the perpendicular instead of the robot's own side."""
+    nx, ny = -person.vy, person.vx
+    if side is not None:
+        nx, ny = side * nx, side * ny
+    elif nx * (x - person.x) + ny * (y - person.y) < 0:
         nx, ny = -nx, -ny
     error = wrap_angle(math.atan2(ny, nx) - theta)
     forwards = math.cos(error)  # < 0: the side is behind it, reverse there
     v = v_max * forwards
     omega = max(-omega_max, min(omega_max, k * math.sin(error) * (1.0 if forwards >= 0 else -1.0)))
     return v, omega
+
+
+class SideStep:
+    """A standing robot out of a person's way and back: :meth:`away` steps aside while someone walks at it,
+    :meth:`go_back` then :meth:`homeward` take it back to where it stood (:class:`RouteDriver`)."""
+
+    def __init__(self, radius: float, v_max: float, omega_max: float):
+        self.radius, self.v_max, self.omega_max = radius, v_max, omega_max
+        self.back = RouteDriver(v_max, omega_max)
+        self._side: tuple[str, float] | None = None  # (the person, the side chosen for it)
+
+    def threat(self, x: float, y: float, obstacles: Iterable[Seen]) -> Seen | None:
+        return threat(x, y, self.radius, [o for o in obstacles if o.vx or o.vy])
+
+    def away(self, x: float, y: float, theta: float, obstacles: Iterable[Seen],
+             statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
+        """The step aside from whoever walks at it; None once nobody does. ``statics`` ``(x, y, r)``: what it
+        must not step into (discs, walls' nearest points, other robots); the side is chosen once per person."""
+        person = self.threat(x, y, obstacles)
+        if person is None:
+            self._side = None
+            return None
+        key = person.id
+        if self._side is None or self._side[0] != key:
+            self._side = (key, aside_side(x, y, self.radius, person, statics))
+        return step_aside(x, y, theta, person, self.v_max, self.omega_max, side=self._side[1])
+
+    def go_back(self, x: float, y: float, home: tuple[float, float]) -> None:
+        self.back.start(-1, (x, y))
+        self.back.extend(-1, 0, [home])
+
+    def homeward(self, x: float, y: float, theta: float, obstacles: Iterable[Seen],
+                 dt: float) -> tuple[tuple[float, float], bool] | None:
+        """``((v, omega), home)`` on the way back (``home``: it stands where it stood); None: someone walks
+        at it again (step aside)."""
+        if self.threat(x, y, obstacles) is not None:
+            return None
+        v, omega = self.back.command((x, y, theta), dt)
+        return (v, omega), self.back.at_end
+
+
+class GiveWay:
+    """The thesis' scheme's standing robot (waiting for a grant, delayed, parked): idle, ``aside`` while a
+    person walks at it, ``back`` to where it stood; :meth:`control` is None while idle."""
+
+    def __init__(self, radius: float, v_max: float, omega_max: float):
+        self.side = SideStep(radius, v_max, omega_max)
+        self.state = "idle"
+        self.home: tuple[float, float] = (0.0, 0.0)
+        self._t: float | None = None
+
+    def control(self, t: float, x: float, y: float, theta: float, obstacles: Iterable[Seen],
+                standing: bool, statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
+        dt = 0.0 if self._t is None else max(t - self._t, 0.0)
+        self._t = t
+        obstacles = list(obstacles)
+        if self.state == "idle":
+            if not standing or self.side.threat(x, y, obstacles) is None:
+                return None
+            self.state, self.home = "aside", (x, y)
+        statics = list(statics)
+        if self.state == "aside":
+            cmd = self.side.away(x, y, theta, obstacles, statics)
+            if cmd is not None:
+                return cmd
+            self.state = "back"
+            self.side.go_back(x, y, self.home)
+        out = self.side.homeward(x, y, theta, obstacles, dt)
+        if out is None:
+            self.state = "aside"
+            return self.side.away(x, y, theta, obstacles, statics)
+        (v, omega), home = out
+        if home:
+            self.state = "idle"
+        return v, omega
+
+
+def statics_of(p: Perception) -> list[tuple[float, float, float]]:
+    """What a robot stepping aside must not step into, from its perception: static discs, walls' nearest
+    points, other robots."""
+    return ([(o.x, o.y, o.radius) for o in p.obstacles if not (o.vx or o.vy)] + [(w.x, w.y, 0.0) for w in p.walls]
+            + [(r.x, r.y, r.radius) for r in p.robots])
