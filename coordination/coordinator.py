@@ -15,11 +15,11 @@ the same on every run:
    *m*") hold now are released, at most ``horizon`` ahead of what it has done. Requirements always
    point to earlier plan steps, so nobody waits for ever on a robot that keeps going; and a robot
    late or early never meets another closer than the plan's separation (the proof is in
-   :mod:`coordination.dependencies`). When the next move waits only for robots that are on the very
-   moves it waits for, the part of it that keeps ``separation`` from what they have left of those
-   moves is released as a *limit* (:meth:`Coordinator._partial`): a follower keeps its distance
-   behind a robot ahead instead of waiting for the end of its move. The others' remaining segments
-   only shrink, so a limit only grows.
+   :mod:`coordination.dependencies`). When the next move waits for others, the part of it that keeps
+   ``separation`` from what they have left to drive before they have progressed far enough is
+   released as a *limit* (:meth:`Coordinator._partial`): a follower keeps its distance behind a robot
+   ahead instead of waiting for the end of its move. What the others have left only shrinks, so a
+   limit only grows.
 
 **Re-solving.** Something the plan did not foresee (:meth:`Coordinator.replan_needed`: a robot left the
 roadmap to avoid an obstacle, an obstacle appeared, a robot died or joined late) stops further
@@ -286,28 +286,34 @@ class Coordinator:
         return xy is not None and math.dist(xy, self._limit_point(self._agents[k])) <= self.reach
 
     def _partial(self, k: int, unmet: list[int]) -> float:
-        """How far along its next move ``k`` may go before the robots it waits for are done: each of them is
-        on the very move it waits for (``i`` at ``p`` on ``[x_i(m-1), x_i(m)]``), and until that move is done it
-        stays on ``[p, x_i(m)]``; the prefix of ``k``'s move that keeps ``D`` from all of those is released
-        (a robot following another keeps ``D`` behind it instead of waiting for its whole move). 0: none.
-        ``p`` is taken along the leg, less ``reach``: a robot settling at the leg's start is still there."""
+        """How far along its next move ``k`` may go before the robots it waits for have progressed far enough.
+        Until ``i`` has done its moves up to step ``m`` it stays on what is left of them: the polyline from
+        where it is on its current leg (``p``) through their vertices.  The prefix of ``k``'s move that keeps
+        ``D`` from all of those polylines is released (a robot following another keeps ``D`` behind it instead
+        of waiting for the end of its move). 0: none worth driving.  ``p`` is taken along the leg, less
+        ``reach``: a robot settling at the leg's start is still there."""
         agent = self._agents[k]
         a, b = self._leg(agent, agent.released)
         u = 1.0
         for i in unmet:
             other = self._agents[i]
             m = agent.requirements[agent.released][i]
-            if other.done >= len(other.moves) or other.moves[other.done] != m or other.released <= other.done:
-                return 0.0
             p = self.where.get(self._names[i])
-            if p is None:
+            if p is None or other.done >= len(other.moves):
                 return 0.0
+            last = other.done
+            while last + 1 < len(other.moves) and other.moves[last + 1] <= m:
+                last += 1
             pa, q = self._leg(other, other.done)
-            # Where it is along its leg, less ``reach`` (it may still be settling at the leg's start).
             length = math.dist(pa, q)
             ux, uy = ((q[0] - pa[0]) / length, (q[1] - pa[1]) / length) if length > 1e-9 else (0.0, 0.0)
             s = min(max((p[0] - pa[0]) * ux + (p[1] - pa[1]) * uy - self.reach, 0.0), length)
-            u = min(u, prefix_clear(a, b, (pa[0] + s * ux, pa[1] + s * uy), q, self.separation))
+            start = (pa[0] + s * ux, pa[1] + s * uy)
+            for c in range(other.done, last + 1):
+                u = min(u, prefix_clear(a, b, start if c == other.done else other.targets[c - 1], other.targets[c],
+                                        self.separation))
+                if u <= 0.0:
+                    return 0.0
         return u if u * math.dist(a, b) >= 2 * self.reach else 0.0
 
     # -- releases --------------------------------------------------------------------------------------

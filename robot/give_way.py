@@ -137,9 +137,13 @@ class SideStep:
                  dt: float) -> tuple[tuple[float, float], bool] | None:
         """``((v, omega), home)`` on the way back (``home``: it stands where it stood); None: someone walks
         at it again (step aside)."""
+        obstacles = list(obstacles)
         if self.threat(x, y, obstacles) is not None:
             return None
         v, omega = self.back.command((x, y, theta), dt)
+        people = [o for o in obstacles if o.vx or o.vy]
+        if threat(x, y, self.radius, people, velocity=(v * math.cos(theta), v * math.sin(theta))) is not None:
+            return (0.0, 0.0), False  # going back now would catch up with someone walking away: not yet
         return (v, omega), self.back.at_end
 
 

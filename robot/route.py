@@ -37,7 +37,7 @@ class RouteDriver:
     ``origin`` (where the route starts); :meth:`extend` adds the next ones."""
 
     def __init__(self, v_max: float, omega_max: float, *, accel: float = 2.0, lead: float = 0.25,
-                 reached: float = 0.05, turn_tolerance: float = 0.08, k_turn: float = 4.0,
+                 reached: float = 0.05, turn_tolerance: float = 0.08, k_turn: float = 8.0,
                  gains: KanayamaGains = KanayamaGains(k_x=2.0, k_y=6.0, k_theta=3.0)):
         self.v_max, self.omega_max, self.accel, self.lead = v_max, omega_max, accel, lead
         self.reached, self.turn_tolerance, self.k_turn, self.gains = reached, turn_tolerance, k_turn, gains
