@@ -43,9 +43,12 @@ import numpy as np
 from coordination.conflicts import prefix_clear
 from coordination.dependencies import dependencies
 from coordination.mapf import solve
-from coordination.roadmap import build_roadmap
+from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
 
 Status = Literal["go", "wait", "done"]
+
+#: Clearances [m] tried, in turn, when a robot stands closer than ``clearance`` to an obstacle.
+CLEARANCE_FALLBACK = (0.1, 0.05, 0.02)
 
 
 @dataclass(frozen=True)
@@ -224,10 +227,7 @@ class Coordinator:
         self._waits.clear()
         reason = ""
         try:
-            roadmap, ids = build_roadmap(self.bounds, np.array(discs, float).reshape(-1, 3),
-                                         np.asarray(self.walls, float).reshape(-1, 4), radius,
-                                         clearance=self.clearance, separation=self.separation,
-                                         spacing=self.spacing, terminals=np.vstack([starts, goals]))
+            roadmap, ids = self._roadmap(np.array(discs, float).reshape(-1, 3), radius, np.vstack([starts, goals]))
         except ValueError as exc:
             solved = Solved(self.plan_id, self.t, len(names), False, 0.0, 0, 0, f"no roadmap: {exc}")
             self._set([], [])
@@ -252,6 +252,20 @@ class Coordinator:
                         int(len(roadmap.xy)), reason)
         self.solves.append(solved)
         return solved
+
+    def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray) -> tuple[Roadmap, np.ndarray]:
+        """The roadmap with ``clearance``; a robot that avoided something may stand closer to it than that, and
+        the roadmap is then built with less (:data:`CLEARANCE_FALLBACK`; the guard keeps its own gap)."""
+        walls = np.asarray(self.walls, float).reshape(-1, 4)
+        less = [c for c in CLEARANCE_FALLBACK if c < self.clearance]
+        for k, clearance in enumerate([self.clearance, *less]):
+            try:
+                return build_roadmap(self.bounds, discs, walls, radius, clearance=clearance,
+                                     separation=self.separation, spacing=self.spacing, terminals=terminals)
+            except TerminalInCollision:
+                if k == len(less):
+                    raise
+        raise AssertionError("unreachable")
 
     @staticmethod
     def _agents_of(xy: np.ndarray, paths: np.ndarray, deps: Sequence[Sequence[tuple[int, dict[int, int]]]]

@@ -181,6 +181,10 @@ def _largest_component(n: int, edges: NDArray[np.int64], alive: NDArray[np.bool_
     return alive & (label == int(np.argmax(counts)))
 
 
+class TerminalInCollision(ValueError):
+    """A start or goal closer to an obstacle than the robot's radius plus the clearance."""
+
+
 def build_roadmap(
     bounds: tuple[float, float, float, float],
     discs: ArrayLike,
@@ -217,7 +221,8 @@ module docstring).  Raises ``ValueError`` naming the
     d_term = clearance_of(term)
     for k in np.flatnonzero(d_term < m):
         x, y = term[k]
-        raise ValueError(f"terminal {k} at ({x:.3f}, {y:.3f}) is in collision: clearance {d_term[k]:.3f} < {m:.3f}")
+        raise TerminalInCollision(f"terminal {k} at ({x:.3f}, {y:.3f}) is in collision: clearance {d_term[k]:.3f} "
+                                  f"< {m:.3f}")
     rep = np.arange(len(term))
     if len(term):
         for a, b in sorted(cKDTree(term).query_pairs(MERGE)):

@@ -85,11 +85,12 @@ class Fleet:
         for name in sorted(self.pos):
             queue = self.queue[name]
             # It asks once it has nothing left to drive, or (as a robot on its last leg) once within
-            # reach of its last point, where the coordinator counts that move done.
+            # reach of its last point, where the coordinator counts that move done, or held at a limit.
             at_cap = len(queue) == 1 and self.cap[name] is not None and math.dist(self.pos[name], self.cap[name]) < 1e-9
-            if name in self.gone or (queue and math.dist(self.pos[name], queue[-1]) > self.c.reach and not at_cap):
+            last_leg_done = len(queue) == 1 and math.dist(self.pos[name], queue[0]) <= self.c.reach
+            if name in self.gone or (queue and not last_leg_done and not at_cap):
                 continue
-            settled = all(not q or math.dist(self.pos[n], q[-1]) <= self.c.reach
+            settled = all(not q or (len(q) == 1 and math.dist(self.pos[n], q[0]) <= self.c.reach)
                           or (len(q) == 1 and self.cap[n] is not None and math.dist(self.pos[n], self.cap[n]) < 1e-9)
                           for n, q in self.queue.items() if n not in self.gone)
             r = self.c.release(name)
@@ -307,3 +308,16 @@ def test_a_follower_keeps_the_separation_behind_a_robot_still_on_its_move():
     assert limited, "nobody followed: every move waited for the whole move ahead"
     assert fleet.min_gap_following >= c.separation - 1e-6, fleet.min_gap_following
     assert fleet.min_gap >= c.separation - 1e-6, fleet.min_gap
+
+
+def test_a_robot_standing_closer_to_an_obstacle_than_the_clearance_is_still_planned_for():
+    """It avoided an obstacle and stopped 0.23 m from it (radius 0.2 + the clearance 0.05 would need 0.25)."""
+    c = coordinator()
+    x, y = SWAPS["a"][0]
+    assert c.learn("rock", x, y + 0.23 + 0.3, 0.3)  # its centre 0.23 m from the rock's edge
+    c.observe(0.1, {n: (t.x, t.y) for n, t in c.tasks.items()})
+    c.release("a")
+    assert len(c.solves) == 2 and c.solves[-1].solved, c.solves[-1]
+    fleet = Fleet(c)
+    fleet.run(80.0)
+    fleet.assert_at_goals()
