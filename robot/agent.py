@@ -43,7 +43,7 @@ on its map, and asks again (t7; ``replan: true``).
 **Joint coordination** (``coordination: mapf``, the default; :mod:`robot.coordinated` has its states,
 events and transitions in one table): in tracking mode the robot does not plan itself. It asks the
 Supervisor which moves of the fleet's joint plan it may drive (``move-request``), drives the vertices
-released (:class:`~robot.route.RouteDriver`: straight legs, corners rounded or turned in place, Kanayama), asks again on
+released (:class:`~robot.route.RouteDriver`: turn in place, straight legs, Kanayama), asks again on
 its last leg, stands and asks again when told to wait, and once its plan is done at its goal it has
 arrived, and stays parked, asking now and then: a re-solved plan may ask it to step aside and come
 back. An unexpected static obstacle on its route is the spec's ``blocked`` event (or, without one, a

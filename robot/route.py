@@ -1,16 +1,13 @@
-"""Driving a route of released vertices (joint coordination): straight legs, corners rounded or turned in place.
+"""Driving a route of released vertices (joint coordination): turn in place, then straight along each leg.
 
 The Supervisor releases a robot's moves a few at a time (:class:`coordination.coordinator.Coordinator`);
-the plan keeps its separation only if the robot stays on the straight legs between those vertices (up
-to the few centimetres of the plan's tracking margin). Legs in line are driven through. A corner of at
-most :data:`ROUNDED` (the grid's 45 degrees) is rounded by the circular arc tangent to both legs that
-passes :data:`DEVIATION` inside the vertex::
+the plan keeps its separation only if the robot stays on the straight legs between those vertices. So
+the reference never cuts a corner: at a vertex where the route turns it stops, the robot turns in
+place towards the next leg (``omega = clip(K_turn e_theta)``), and the reference leaves along the leg
+again. Legs in line are driven through without stopping.
 
-    r = DEVIATION / (1 / cos(theta / 2) - 1),     tau = r tan(theta / 2)   (tangent points b - tau u1, b + tau u2)
-
-driven at no more than ``v_c = 0.6 omega_max r`` (the reference's heading turns with it, ``omega_r =
-v_r / r``). At a sharper corner the robot stops and turns in place towards the next leg (``omega =
-clip(K_turn e_theta)``), and the reference leaves along the leg again.
+Kanayama corrects a lateral error only while the reference moves: a robot left beside or beyond the
+end of its route (pushed, or by its own tracking) creeps there, turning towards it first.
 
 Along a leg the reference moves at
 
@@ -28,7 +25,6 @@ stop like the route's end; a later release moves it on or lifts it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,34 +33,6 @@ from control.unicycle import UnicycleLimits, wrap_angle
 
 #: A change of heading below this between two legs is driven through [rad].
 IN_LINE = math.radians(4.0)
-#: A corner up to this is rounded, not stopped at [rad].
-ROUNDED = math.radians(46.0)
-#: How far inside its vertex a rounded corner passes [m] (within the plan's tracking margin).
-DEVIATION = 0.03
-
-
-@dataclass(frozen=True)
-class _Arc:
-    """The arc rounding vertex ``b``: entered on heading ``h1``, turning by ``theta`` (signed), radius ``r``,
-    tangent ``tau`` before and after ``b``, driven at ``v_c`` at most."""
-
-    b: tuple[float, float]
-    h1: float
-    theta: float
-    r: float
-    tau: float
-    v_c: float
-
-    def at(self, f: float) -> tuple[float, float, float]:
-        """The point and heading a fraction ``f`` in [0, 1] of the way along the arc."""
-        ux, uy = math.cos(self.h1), math.sin(self.h1)
-        p1 = (self.b[0] - self.tau * ux, self.b[1] - self.tau * uy)
-        side = 1.0 if self.theta > 0 else -1.0
-        c = (p1[0] - side * self.r * uy, p1[1] + side * self.r * ux)
-        phi = f * self.theta
-        dx, dy = p1[0] - c[0], p1[1] - c[1]
-        cos_p, sin_p = math.cos(phi), math.sin(phi)
-        return c[0] + cos_p * dx - sin_p * dy, c[1] + sin_p * dx + cos_p * dy, self.h1 + phi
 
 
 class RouteDriver:
@@ -86,14 +54,12 @@ class RouteDriver:
         self.origin: tuple[float, float] = (0.0, 0.0)
         self.turning = True
         self.limit: float | None = None  # arc length on the last leg not to go beyond (None: to its vertex)
-        self._rounded: dict[int, _Arc | None] = {}  # vertex index -> its arc, decided as the robot gets there
         self.controller = "waiting"
 
     def start(self, plan: int, origin: tuple[float, float]) -> None:
         """A new plan, from ``origin``: nothing released yet."""
         self.plan, self.origin, self.points, self.first, self.leg = plan, origin, [], 0, 0
         self.s_ref, self.v_ref, self.turning, self.limit = 0.0, 0.0, True, None
-        self._rounded = {}
 
     def extend(self, plan: int, first: int, points: list[tuple[float, float]],
                limit: tuple[float, float] | None = None) -> None:
@@ -145,54 +111,16 @@ class RouteDriver:
 
     def _stop_distance(self, leg: int, s: float) -> float:
         """From arc length ``s`` on ``leg`` to the next place the route stops (a turn or its end)."""
+        a, b = self._from(leg), self.points[leg]
         d = self._end_of(leg) - s
-        while leg + 1 < len(self.points) and self._passes(leg):
+        while leg + 1 < len(self.points):
+            nxt = self.points[leg + 1]
+            turn = abs(wrap_angle(math.atan2(nxt[1] - b[1], nxt[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0])))
+            if turn > IN_LINE:
+                break
             d += self._end_of(leg + 1)
-            leg += 1
+            leg, a, b = leg + 1, b, nxt
         return max(d, 0.0)
-
-    def _speed_cap(self, leg: int, s: float) -> float:
-        """The most the reference may drive at arc length ``s`` on ``leg``: an arc it is on, and the rounded
-        corners ahead (up to the next stop) reached at their ``v_c``, braking at ``accel``."""
-        cap = self.v_max
-        prev = self._rounded.get(leg - 1) if leg > 0 else None
-        if prev is not None and s < prev.tau:
-            cap = prev.v_c
-        d = -s
-        while leg + 1 < len(self.points) and self._passes(leg):
-            length = math.dist(self._from(leg), self.points[leg])
-            arc = self._arc(leg)
-            if arc is not None:
-                cap = min(cap, math.sqrt(arc.v_c ** 2 + 2 * self.accel * max(d + length - arc.tau, 0.0)))
-            d += length
-            leg += 1
-        return cap
-
-    def _arc(self, k: int) -> _Arc | None:
-        """The arc rounding vertex ``k`` (the end of leg ``k``), or None (a stop, in line, or the route's end)."""
-        if k in self._rounded:
-            return self._rounded[k]
-        if k + 1 >= len(self.points):
-            return None
-        a, b, c = self._from(k), self.points[k], self.points[k + 1]
-        h1 = math.atan2(b[1] - a[1], b[0] - a[0])
-        theta = wrap_angle(math.atan2(c[1] - b[1], c[0] - b[0]) - h1)
-        if not IN_LINE < abs(theta) <= ROUNDED:
-            return None
-        half = 0.5 * abs(theta)
-        r = DEVIATION / (1.0 / math.cos(half) - 1.0)
-        tau = r * math.tan(half)
-        room = 0.4 * min(math.dist(a, b), math.dist(b, c))
-        if tau > room:
-            tau, r = room, room / math.tan(half)
-        v_c = min(self.v_max, 0.6 * self.omega_max * r)
-        if self._end_of(k + 1) < tau + v_c ** 2 / (2 * self.accel) + 0.05:
-            return None  # no room after it to stop (a limit just beyond the corner)
-        return _Arc(b, h1, theta, r, tau, v_c)
-
-    def _passes(self, k: int) -> bool:
-        """Vertex ``k`` is driven through (in line or rounded), not stopped at."""
-        return k + 1 < len(self.points) and (self._in_line(k) or self._arc(k) is not None)
 
     def command(self, pose: tuple[float, float, float], dt: float) -> tuple[float, float]:
         """``(v, omega)`` for the robot at ``pose`` (x, y, theta) for the next ``dt`` seconds."""
@@ -221,15 +149,10 @@ class RouteDriver:
         ux, uy = math.cos(heading), math.sin(heading)
         s_robot = (x - a[0]) * ux + (y - a[1]) * uy
         self.v_ref = min(self.v_max, self.v_ref + self.accel * dt,
-                         math.sqrt(2 * self.accel * self._stop_distance(self.leg, self.s_ref)),
-                         self._speed_cap(self.leg, self.s_ref))
+                         math.sqrt(2 * self.accel * self._stop_distance(self.leg, self.s_ref)))
         self.s_ref = min(self.s_ref + self.v_ref * dt, s_robot + self.lead)
-        arc = self._arc(self.leg)
-        if arc is not None and self.s_ref > length - arc.tau:
-            self._rounded[self.leg] = arc  # on it: it stays rounded whatever comes next
-        if self.s_ref >= length and self._passes(self.leg):
-            self._rounded.setdefault(self.leg, arc)
-            self.s_ref -= length  # through the vertex onto the next leg
+        if self.s_ref >= length and self.leg + 1 < len(self.points) and self._in_line(self.leg):
+            self.s_ref -= length  # through the vertex onto the next leg in line
             self.leg += 1
             return self.command(pose, 0.0)
         end = self._end_of(self.leg)
@@ -238,10 +161,9 @@ class RouteDriver:
             settle = self._settle(x, y, theta, (a[0] + end * ux, a[1] + end * uy), (ux, uy))
             if settle is not None:
                 return settle
+        ref = (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy, heading)
         v_r = self.v_ref if self.s_ref < end else 0.0
-        ref, rate = self._reference(self.leg, self.s_ref)
-        v, omega = kanayama(np.array([x, y, theta]), np.array(ref), v_r * rate[0], v_r * rate[1], self.gains,
-                            self.limits)
+        v, omega = kanayama(np.array([x, y, theta]), np.array(ref), v_r, 0.0, self.gains, self.limits)
         self.controller = "tracking"
         return max(float(v), 0.0), float(omega)
 
@@ -265,23 +187,6 @@ class RouteDriver:
         self.controller = "tracking"
         return v, omega
 
-    def _reference(self, leg: int, s: float) -> tuple[tuple[float, float, float], tuple[float, float]]:
-        """The reference pose at arc length ``s`` of ``leg`` (on a rounded corner's arc near either end), and
-        its speed and turn rate per unit of the reference's speed along the legs."""
-        a, b = self._from(leg), self.points[leg]
-        length = math.dist(a, b)
-        arc = self._rounded.get(leg) or self._arc(leg)
-        f = None
-        if arc is not None and s > length - arc.tau:
-            f = (s - (length - arc.tau)) / (2 * arc.tau)
-        elif leg > 0 and (arc := self._rounded.get(leg - 1)) is not None and s < arc.tau:
-            f = 0.5 + s / (2 * arc.tau)
-        if arc is not None and f is not None:
-            # The legs' 2 tau become the arc's r |theta|: speed and turn rate scale with that.
-            return arc.at(f), (arc.r * abs(arc.theta) / (2 * arc.tau), arc.theta / (2 * arc.tau))
-        heading = math.atan2(b[1] - a[1], b[0] - a[0])
-        return (a[0] + s * math.cos(heading), a[1] + s * math.sin(heading), heading), (1.0, 0.0)
-
     def _in_line(self, leg: int) -> bool:
         a, b, c = self._from(leg), self.points[leg], self.points[leg + 1]
         turn = wrap_angle(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0]))
@@ -289,7 +194,6 @@ class RouteDriver:
 
     def _next_leg(self) -> None:
         in_line = self.leg + 1 < len(self.points) and self._in_line(self.leg)
-        self._rounded[self.leg] = None  # stood at it: the next leg starts there
         self.leg += 1
         self.s_ref = 0.0
         self.turning = not in_line

@@ -153,26 +153,6 @@ def test_a_limit_holds_it_short_of_its_vertex_until_lifted():
     assert d.at_end and d.done == 2 and math.dist(log[-1][0][:2], (3.0, 0.0)) < 0.05
 
 
-@pytest.mark.parametrize("left", [True, False])
-def test_a_45_degree_corner_is_rounded_without_stopping_and_close_to_the_legs(left):
-    """The grid's 45-degree corner: driven through at speed, never further than DEVIATION (plus tracking)
-    from the legs, and the robot ends standing at the last vertex."""
-    from robot.route import DEVIATION
-
-    sign = 1.0 if left else -1.0
-    points = [(1.0, 0.0), (1.85, sign * 0.85), (2.7, sign * 1.7)]
-    d = new_driver(points)
-    controllers = []
-    log = drive(d, (0.0, 0.0, 0.0), 8.0, each=lambda k, p, drv: controllers.append(drv.controller))
-    vertices = [(0.0, 0.0), *points]
-    worst = max(off_route(p[:2], vertices) for p, _, _ in log)
-    assert worst < DEVIATION + 0.02, f"{worst:.3f} m off the legs"
-    near_corner = [v for p, v, _ in log if math.dist(p[:2], (1.0, 0.0)) < 0.15]
-    assert near_corner and min(near_corner) > 0.3, "it stopped at the corner"
-    assert "turning" not in controllers
-    assert d.at_end and math.dist(log[-1][0][:2], points[-1]) < 0.05
-
-
 def test_a_robot_off_its_end_point_is_brought_there():
     """Pushed sideways at the end of its route (Kanayama corrects sideways only while moving), it creeps in."""
     d = new_driver([(1.0, 0.0)])
