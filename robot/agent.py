@@ -146,8 +146,10 @@ class RobotAgent(OrgMember):
             if formation and not self.leader else None
         self.transitions = Transitions(load_spec(c.spec)) if c.spec else None
         self.coordinated = Coordinated(self) if c.coordination == "mapf" else None
-        # The thesis' scheme: a robot standing (for a grant, a delayed start, parked) gives way to people.
-        self.give_way = GiveWay(radius, self.v_max, omega_max) if self.coordinated is None else None
+        # The thesis' scheme: a robot standing (for a grant, a delayed start, parked) gives way to people;
+        # not in a formation, whose followers hold their slots round the leader.
+        self.give_way = GiveWay(radius, self.v_max, omega_max) \
+            if self.coordinated is None and self.formation is None else None
         self.navigation_mode = "stop"
         self.controller = "stop"
         self.sim_time: float | None = None  # of the last perception
