@@ -1,0 +1,63 @@
+"""A standing robot under the thesis' scheme (:class:`robot.give_way.GiveWay`): a person walking at it
+is let through, without contact, and the robot comes back to where it stood; a robot that is not
+standing is left to its controller."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from control.unicycle import step
+from robot.give_way import GiveWay
+
+DT = 0.05
+RADIUS = 0.2
+
+
+@dataclass
+class Walker:
+    x: float
+    y: float
+    vx: float
+    vy: float
+    radius: float = 0.25
+    id: str = "person-1"
+
+
+def walk_through(standing: bool, seconds: float = 14.0, statics=(), y: float = 0.05):
+    gw = GiveWay(RADIUS, 1.0, 2.0)
+    pose = (0.0, 0.0, 0.3)
+    person = Walker(-4.0, y, 0.8, 0.0)  # straight through where the robot stands
+    gaps, states, t = [], set(), 0.0
+    for _ in range(round(seconds / DT)):
+        seen = [person] if math.hypot(person.x - pose[0], person.y - pose[1]) < 5.0 else []
+        cmd = gw.control(t, *pose, seen, standing=standing, statics=statics)
+        states.add(gw.state)
+        if cmd is not None:
+            pose = tuple(float(c) for c in step(pose, cmd[0], cmd[1], DT))
+        person.x += person.vx * DT
+        t += DT
+        gaps.append(math.hypot(person.x - pose[0], person.y - pose[1]) - person.radius - RADIUS)
+        for cx, cy, r in statics:
+            gaps.append(math.hypot(cx - pose[0], cy - pose[1]) - r - RADIUS)
+    return pose, gaps, states, gw
+
+
+def test_a_person_walking_at_a_standing_robot_passes_and_it_comes_back():
+    pose, gaps, states, gw = walk_through(standing=True)
+    assert {"aside", "back"} <= states, states
+    assert min(gaps) > 0.0, min(gaps)
+    assert gw.state == "idle" and math.hypot(pose[0], pose[1]) < 0.1, pose
+
+
+def test_a_robot_that_is_not_standing_is_left_alone():
+    pose, _, states, gw = walk_through(standing=False)
+    assert states == {"idle"} and pose == (0.0, 0.0, 0.3)
+
+
+def test_it_steps_to_the_other_side_when_its_own_is_taken():
+    """A rack just below it, the person walking just above its centre: its own side (down) has no room."""
+    rack = (0.0, -0.75, 0.5)
+    pose, gaps, states, gw = walk_through(standing=True, statics=[rack], y=0.1)
+    assert "aside" in states and min(gaps) > 0.0, min(gaps)
+    assert gw.state == "idle" and math.hypot(pose[0], pose[1]) < 0.1, pose
