@@ -257,15 +257,18 @@ class Coordinator:
         """The roadmap with ``clearance``; a robot that avoided something may stand closer to it than that, and
         the roadmap is then built with less (:data:`CLEARANCE_FALLBACK`; the guard keeps its own gap)."""
         walls = np.asarray(self.walls, float).reshape(-1, 4)
-        less = [c for c in CLEARANCE_FALLBACK if c < self.clearance]
-        for k, clearance in enumerate([self.clearance, *less]):
+        *first, last = [self.clearance, *(c for c in CLEARANCE_FALLBACK if c < self.clearance)]
+
+        def build(clearance: float) -> tuple[Roadmap, np.ndarray]:
+            return build_roadmap(self.bounds, discs, walls, radius, clearance=clearance, separation=self.separation,
+                                 spacing=self.spacing, terminals=terminals)
+
+        for clearance in first:
             try:
-                return build_roadmap(self.bounds, discs, walls, radius, clearance=clearance,
-                                     separation=self.separation, spacing=self.spacing, terminals=terminals)
+                return build(clearance)
             except TerminalInCollision:
-                if k == len(less):
-                    raise
-        raise AssertionError("unreachable")
+                continue
+        return build(last)
 
     @staticmethod
     def _agents_of(xy: np.ndarray, paths: np.ndarray, deps: Sequence[Sequence[tuple[int, dict[int, int]]]]
@@ -394,4 +397,3 @@ class Coordinator:
                 path.append(nxt[0])
                 seen.add(nxt[0])
         return []
-
