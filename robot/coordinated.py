@@ -126,7 +126,7 @@ class Coordinated:
             self.on("rejoin")
             self.next_ask = p.t
         if self.state in ("holding", "parked") or (self.state == "asking" and not self.driving_on):
-            person = threat(p.x, p.y, robot.tracking.radius, [o for o in p.obstacles if o.vx or o.vy])
+            person = self.side.threat(p.x, p.y, p.obstacles)
             if person is not None and self.state != "asking":
                 self.standing_at = self.standing_at or (p.x, p.y)
                 self.on("person")
