@@ -34,6 +34,7 @@ since when, so that a run which does not complete can say who waited for whom.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -41,9 +42,11 @@ from typing import Literal
 import numpy as np
 
 from coordination.conflicts import prefix_clear
-from coordination.dependencies import dependencies
+from coordination.dependencies import Dependencies, dependencies, makespan_estimate
 from coordination.mapf import solve
+from coordination.prioritised import plan as prioritised_plan
 from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
+from coordination.smoothing import SegmentsFree, segments_free, straighten
 
 Status = Literal["go", "wait", "done"]
 
@@ -89,6 +92,8 @@ class Solved:
     makespan: int  # plan steps
     vertices: int
     reason: str = ""
+    planner: str = ""  # whose plan was kept: "lacam" or "prioritised"
+    estimate_s: float = 0.0  # its expected makespan (coordination.dependencies.makespan_estimate)
 
 
 @dataclass
@@ -125,6 +130,8 @@ class Coordinator:
     settle: float = 10.0
     time_limit: float = 10.0
     seed: int = 0
+    prioritised: bool = True  # also try prioritised planning (coordination.prioritised), keep the faster plan
+    smooth: bool = True  # pull each robot's runs of moves tight (coordination.smoothing)
     tasks: dict[str, Task] = field(default_factory=dict)
     where: dict[str, tuple[float, float]] = field(default_factory=dict)  # latest observed centres
     learned: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # obstacles met: id -> x, y, r
@@ -225,15 +232,16 @@ class Coordinator:
         self.plan_id += 1
         self._pending = None
         self._waits.clear()
-        reason = ""
         try:
-            roadmap, ids = self._roadmap(np.array(discs, float).reshape(-1, 3), radius, np.vstack([starts, goals]))
+            roadmap, ids, clearance = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
+                                                    np.vstack([starts, goals]))
         except ValueError as exc:
             solved = Solved(self.plan_id, self.t, len(names), False, 0.0, 0, 0, f"no roadmap: {exc}")
             self._set([], [])
             self.solves.append(solved)
             return solved
         n = len(names)
+        started = time.perf_counter()
         try:
             solution = solve(roadmap, ids[:n].tolist(), ids[n:].tolist(), time_limit=self.time_limit, seed=self.seed)
         except ValueError as exc:  # goals too close to each other, or one cut off from its start
@@ -241,27 +249,51 @@ class Coordinator:
             self._set([], [])
             self.solves.append(solved)
             return solved
-        if not solution.solved:
-            reason = f"no joint plan for {n} robots within {self.time_limit:.0f} s"
+        free = segments_free(np.array(discs, float).reshape(-1, 3), self.walls, radius + clearance)
+        best = self._best(roadmap, np.asarray(solution.paths) if solution.solved else None, ids[:n].tolist(),
+                          ids[n:].tolist(), free)
+        elapsed = time.perf_counter() - started
+        if best is None:
+            solved = Solved(self.plan_id, self.t, n, False, elapsed, 0, int(len(roadmap.xy)),
+                            f"no joint plan for {n} robots within {self.time_limit:.0f} s")
             self._set([], [])
         else:
-            paths = np.asarray(solution.paths)
-            self._set(names, self._agents_of(roadmap.xy, paths, dependencies(roadmap, paths)))
-        solved = Solved(self.plan_id, self.t, n, bool(solution.solved), float(solution.time_s),
-                        int(np.asarray(solution.paths).shape[1] - 1) if solution.solved else 0,
-                        int(len(roadmap.xy)), reason)
+            road, paths, deps, planner, estimate = best
+            self._set(names, self._agents_of(road.xy, paths, deps))
+            solved = Solved(self.plan_id, self.t, n, True, elapsed, int(paths.shape[1] - 1), int(len(roadmap.xy)),
+                            planner=planner, estimate_s=round(estimate, 3))
         self.solves.append(solved)
         return solved
 
-    def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray) -> tuple[Roadmap, np.ndarray]:
+    def _best(self, roadmap: Roadmap, lacam: np.ndarray | None, starts: list[int], goals: list[int],
+              free: SegmentsFree) -> tuple[Roadmap, np.ndarray, Dependencies, str, float] | None:
+        """Of LaCAM's plan (None: not found in time) and the prioritised one (when that succeeds), each
+        straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
+        LaCAM's on a tie. None if neither exists."""
+        plans = [("lacam", lacam)] if lacam is not None else []
+        if self.prioritised:
+            other = prioritised_plan(roadmap, starts, goals)
+            if other is not None:
+                plans.append(("prioritised", other))
+        best: tuple[Roadmap, np.ndarray, Dependencies, str, float] | None = None
+        for planner, P in plans:
+            road, Q = straighten(roadmap, P, free) if self.smooth else (roadmap, P)
+            deps = dependencies(road, Q)
+            estimate = makespan_estimate(road.xy, Q, deps)
+            if best is None or estimate < best[4] - 1e-9:
+                best = (road, Q, deps, planner, estimate)
+        return best
+
+    def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray
+                 ) -> tuple[Roadmap, np.ndarray, float]:
         """The roadmap with ``clearance``; a robot that avoided something may stand closer to it than that, and
         the roadmap is then built with less (:data:`CLEARANCE_FALLBACK`; the guard keeps its own gap)."""
         walls = np.asarray(self.walls, float).reshape(-1, 4)
         *first, last = [self.clearance, *(c for c in CLEARANCE_FALLBACK if c < self.clearance)]
 
-        def build(clearance: float) -> tuple[Roadmap, np.ndarray]:
-            return build_roadmap(self.bounds, discs, walls, radius, clearance=clearance, separation=self.separation,
-                                 spacing=self.spacing, terminals=terminals)
+        def build(clearance: float) -> tuple[Roadmap, np.ndarray, float]:
+            return (*build_roadmap(self.bounds, discs, walls, radius, clearance=clearance,
+                                   separation=self.separation, spacing=self.spacing, terminals=terminals), clearance)
 
         for clearance in first:
             try:

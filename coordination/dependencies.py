@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from control.geometry import point_segment_distance
+from control.geometry import Array, point_segment_distance
 from coordination.conflicts import close_starts, exemption_ends, paired_segment_distances, segment_distances
 from coordination.roadmap import Roadmap
 
@@ -176,3 +176,54 @@ def dependencies(roadmap: Roadmap, paths: NDArray[np.int64]) -> Dependencies:
                     if mm >= 1:
                         out[j][c][1][i] = int(mm)
     return out
+
+
+def makespan_estimate(xy: Array, paths: NDArray[np.int64], deps: Dependencies, *, v_max: float = 1.0,
+                      omega_max: float = 2.0, in_line: float = 0.07) -> float:
+    """The time the plan takes when every robot drives as soon as its requirements allow: the longest path
+    of the dependency graph, a move lasting ``|leg| / v_max`` plus, where its leg turns from the robot's
+    previous one by more than ``in_line`` rad, ``|turn| / omega_max`` (the route driver turns in place).
+
+    A move ``(j, l)`` starts once ``j``'s previous move is done and, for each requirement ``(i, m)``, ``i``'s
+    last move at a step ``<= m``; moves are taken by step, and within a step along follow chains (the order
+    the module docstring proves acyclic), so one pass of repeated relaxation per step settles them."""
+    P = np.asarray(paths, dtype=np.int64)
+    X = np.asarray(xy, dtype=float)
+    N = len(P)
+    steps = [[s for s, _ in moves] for moves in deps]
+    done: list[list[float]] = [[0.0] * len(m) for m in steps]
+    duration: list[list[float]] = []
+    for j in range(N):
+        row, heading = [], None
+        for s in steps[j]:
+            d = X[P[j, s]] - X[P[j, s - 1]]
+            h = float(np.arctan2(d[1], d[0]))
+            t = float(np.hypot(*d)) / v_max
+            if heading is not None:
+                turn = abs((h - heading + np.pi) % (2 * np.pi) - np.pi)
+                t += turn / omega_max if turn > in_line else 0.0
+            heading = h
+            row.append(t)
+        duration.append(row)
+    by_step: dict[int, list[tuple[int, int]]] = {}
+    for j in range(N):
+        for c, s in enumerate(steps[j]):
+            by_step.setdefault(s, []).append((j, c))
+
+    def finished(i: int, m: int) -> float:
+        c = int(np.searchsorted(steps[i], m, side="right")) - 1  # i's last move at a step <= m
+        return done[i][c] if c >= 0 else 0.0
+
+    for s in sorted(by_step):
+        for _ in range(len(by_step[s]) + 1):
+            changed = False
+            for j, c in by_step[s]:
+                start = done[j][c - 1] if c > 0 else 0.0
+                for i, m in deps[j][c][1].items():
+                    start = max(start, finished(i, m))
+                end = start + duration[j][c]
+                if end > done[j][c]:
+                    done[j][c], changed = end, True
+            if not changed:
+                break
+    return max((row[-1] for row in done if row), default=0.0)

@@ -268,6 +268,8 @@ class Solve(BaseModel):
     makespan: int  # plan steps
     vertices: int
     reason: str = ""
+    planner: str = ""  # whose plan was kept: "lacam" or "prioritised"
+    estimate_s: float = 0.0  # its expected makespan [simulated s] (coordination.dependencies.makespan_estimate)
 
 
 class CoordinationReport(BaseModel):

@@ -22,8 +22,11 @@ SWAPS = {"a": ((2.0, 5.0), (8.0, 5.0)), "b": ((8.0, 5.0), (2.0, 5.0)),
          "c": ((5.0, 2.0), (5.0, 8.0)), "d": ((5.0, 8.0), (5.0, 2.0))}
 
 
-def coordinator() -> Coordinator:
-    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05, spacing=0.85)  # the layout the tests read off
+def coordinator(lacam_grid_plan: bool = False) -> Coordinator:
+    """``lacam_grid_plan``: LaCAM's plan on the grid itself (neither prioritised nor straightened), for the tests
+    that read its timeline off (who waits where)."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05, spacing=0.85,  # the layout the tests read off
+                    smooth=not lacam_grid_plan, prioritised=not lacam_grid_plan)
     for name, (start, goal) in SWAPS.items():
         c.add(Task(name, *start, goal))
     solved = c.plan()
@@ -186,7 +189,7 @@ def legs_clear_of(legs, xy) -> float:
 
 
 def test_a_robot_that_left_is_an_obstacle_to_the_re_solved_plan():
-    fleet = Fleet(coordinator())
+    fleet = Fleet(coordinator(lacam_grid_plan=True))
     # b stands waiting at an inner vertex after about 3.5 s (see the swap's plan): it leaves there.
     while not (fleet.t > 3.0 and not fleet.queue["b"] and fleet.last["b"].status == "wait"):
         fleet.tick()
@@ -265,7 +268,7 @@ def test_leaving_before_anything_is_released_re_solves_at_once(name):
 def test_a_robot_stopped_just_short_of_its_vertex_is_not_passed_too_close():
     # A move counts done within `reach` (0.05 m) of its vertex: a robot stopped there costs at most that much
     # of the plan's separation, which keeps the safety radius plus a margin larger than it.
-    fleet = Fleet(coordinator())
+    fleet = Fleet(coordinator(lacam_grid_plan=True))
     # b stops short of its 4th point, within reach (counted done there), for 5 s, then goes on.
     while not (fleet.given["b"] - len(fleet.queue["b"]) == 3 and fleet.queue["b"]
                and 1e-6 < math.dist(fleet.pos["b"], fleet.queue["b"][0]) <= fleet.c.reach):
@@ -280,9 +283,10 @@ def test_a_robot_stopped_just_short_of_its_vertex_is_not_passed_too_close():
 
 
 def test_a_robot_that_left_is_not_reported_waiting():
-    fleet = Fleet(coordinator())
+    fleet = Fleet(coordinator(lacam_grid_plan=True))
     while not (fleet.t > 3.0 and not fleet.queue["b"] and fleet.last["b"].status == "wait"):
         fleet.tick()
+        assert fleet.t < 20.0
     assert "b" in {w["robot"] for w in fleet.c.waits()}
     fleet.c.leave("b")
     fleet.gone.add("b")

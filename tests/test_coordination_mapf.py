@@ -7,12 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coordination import prioritised
 from coordination.conflicts import points_to_segment, segment_distances
-from coordination.dependencies import dependencies
+from coordination.dependencies import dependencies, makespan_estimate
 from coordination.execution import execute, validate
 from coordination.instances import antipodal, random_points, rectangle_walls, warehouse
 from coordination.mapf import UnreachableGoal, solve
-from coordination.roadmap import build_roadmap
+from coordination.roadmap import Roadmap, build_roadmap
+from coordination.smoothing import segments_free, straighten
 
 RADIUS = 0.2
 D = 0.7
@@ -33,7 +35,41 @@ def plan_and_run(bounds, discs, walls, starts, goals, seed=0, min_distance=D):
     res = execute(road, sol.paths, deps, np.random.default_rng(seed), dt=0.04)
     assert res.completed
     assert res.min_distance >= min_distance - 1e-6
+    check_straightened(road, sol.paths, discs, walls, vid[n:], seed, min_distance)
+    pp = prioritised.plan(road, vid[:n], vid[n:])
+    if pp is not None:  # it may fail (it is incomplete); when it does not, its plan holds as LaCAM's does
+        check_plan(road, pp, vid[:n], vid[n:], seed, min_distance)
+        check_straightened(road, pp, discs, walls, vid[n:], seed, min_distance)
     return road, sol
+
+
+def check_plan(road, paths, starts, goals, seed, min_distance):
+    assert validate(road, paths, goals) == []
+    assert (paths[:, 0] == np.asarray(starts)).all()
+    res = execute(road, paths, dependencies(road, paths), np.random.default_rng(seed), dt=0.04)
+    assert res.completed
+    assert res.min_distance >= min_distance - 1e-6
+
+
+def check_straightened(road, paths, discs, walls, goals, seed, min_distance):
+    """The straightened plan is valid, starts and ends where the grid plan does, never longer, its new legs
+    clear of the map, and runs to the end with random delays without two robots closer than allowed."""
+    free = segments_free(discs, walls, RADIUS + 0.05)
+    smooth, spaths = straighten(road, paths, free)
+    assert validate(smooth, spaths, goals) == []
+    np.testing.assert_allclose(smooth.xy[spaths[:, [0, -1]]], road.xy[paths[:, [0, -1]]])
+    legs = np.stack([spaths[:, :-1].ravel(), spaths[:, 1:].ravel()], axis=1)
+    legs = legs[legs[:, 0] != legs[:, 1]]
+    assert free(smooth.xy[legs[:, 0]], smooth.xy[legs[:, 1]]).all()
+
+    def length(r, p):
+        return np.hypot(*np.diff(r.xy[p], axis=1).transpose(2, 0, 1)).sum(axis=1)
+
+    assert (length(smooth, spaths) <= length(road, paths) + 1e-9).all()
+    res = execute(smooth, spaths, dependencies(smooth, spaths), np.random.default_rng(seed + 1), dt=0.04)
+    assert res.completed
+    assert res.min_distance >= min_distance - 1e-6
+    return int((spaths != paths).any(axis=1).sum())
 
 
 NO_DISCS, NO_WALLS = np.zeros((0, 3)), np.zeros((0, 4))
@@ -65,7 +101,12 @@ def test_random_crossings_among_discs(seed):
     discs = np.column_stack([rng.uniform(2, 8, (5, 2)), rng.uniform(0.3, 0.7, 5)])
     s = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
     g = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
-    plan_and_run(bounds, discs, NO_WALLS, s, g, seed=seed)
+    road, sol = plan_and_run(bounds, discs, NO_WALLS, s, g, seed=seed)
+    g_ids = sol.paths[:, -1]
+    pp = prioritised.plan(road, sol.paths[:, 0], g_ids)
+    assert pp is not None, "robots that hardly meet, planned one after the other"
+    assert pp.shape[1] <= sol.paths.shape[1]
+    assert check_straightened(road, sol.paths, discs, NO_WALLS, g_ids, seed, D) >= 3, "hardly a staircase pulled tight"
 
 
 def test_a_robot_parked_in_a_one_lane_aisle_steps_out_and_comes_back():
@@ -176,6 +217,22 @@ def test_a_small_warehouse_with_one_lane_aisles(seed, aisle):
     assert validate(road, sol.paths, vid[24:]) == []
     res = execute(road, sol.paths, dependencies(road, sol.paths), np.random.default_rng(seed), dt=0.05)
     assert res.completed and res.min_distance >= 0.8 - 1e-6
+
+
+def test_the_makespan_estimate_adds_legs_turns_and_waits():
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, -3.0]])
+    edges = [(0, 1), (1, 2), (2, 3), (1, 4)]
+    nbrs = [sorted([b for a, b in edges if a == v] + [a for a, b in edges if b == v]) for v in range(len(xy))]
+    indptr = np.cumsum([0] + [len(n) for n in nbrs])
+    road = Roadmap(xy, indptr, np.array(sum(nbrs, []), np.int64), separation=0.7, spacing=1.0, n_grid=0)
+    alone = np.array([[0, 1, 2, 3]])
+    # Two legs in line (2 m), a quarter turn at 2 rad/s, one more metre.
+    assert makespan_estimate(xy, alone, dependencies(road, alone)) == pytest.approx(3.0 + np.pi / 4)
+    # Robot 1 drives 3 m into (1, 0), which robot 0 leaves with its step-2 move (done at 2 s): 2 + 3 = 5 s.
+    both = np.array([[0, 1, 2, 3, 3], [4, 4, 4, 4, 1]])
+    deps = dependencies(road, both)
+    assert deps[1] == [(4, {0: 2})]
+    assert makespan_estimate(xy, both, deps) == pytest.approx(5.0)
 
 
 def test_prefix_clear_is_the_first_point_closer_than_d():
