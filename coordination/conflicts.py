@@ -276,6 +276,69 @@ def follow_cycle(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.in
     return None
 
 
+#: A rotation (a cycle of follows) is driven as a train -- each robot released up to the separation from what the
+#: one ahead has left of its move (:meth:`coordination.coordinator.Coordinator.release`) -- if, whatever the
+#: progress, the robot furthest behind may always go ``TRAIN_ADVANCE`` further [m], the one ahead being taken
+#: ``TRAIN_BACK`` behind where it is (the Coordinator's ``reach``).
+TRAIN_ADVANCE, TRAIN_BACK, TRAIN_SAMPLES = 0.15, 0.05, 20
+
+
+def trainable(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float], q: tuple[float, float],
+              D: float) -> bool:
+    """Whether a robot moving ``a -> b`` can follow one moving ``p -> q`` in a train: for every fraction ``f``
+    of the leader's move done, the follower's move up to ``f`` (plus ``TRAIN_ADVANCE``) keeps ``D`` from the
+    rest of the leader's (from ``f``, less ``TRAIN_BACK``).  Checked on ``f_k = k / TRAIN_SAMPLES``, pairing
+    the follower's end at ``f_{k+1}`` with the leader's start at ``f_k``: the distance only grows as the
+    follower's prefix shrinks or the leader's rest does, so this covers every ``f`` in between."""
+    lj, li = hypot(b[0] - a[0], b[1] - a[1]), hypot(q[0] - p[0], q[1] - p[1])
+    if lj < 1e-9 or li < 1e-9:
+        return False
+    for k in range(TRAIN_SAMPLES):
+        u = min(1.0, (k + 1) / TRAIN_SAMPLES + TRAIN_ADVANCE / lj)
+        w = max(0.0, k / TRAIN_SAMPLES - TRAIN_BACK / li)
+        end = (a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]))
+        rest = (p[0] + w * (q[0] - p[0]), p[1] + w * (q[1] - p[1]))
+        if segment_segment(a, end, rest, q) < D:
+            return False
+    return True
+
+
+def tight_rotation(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.int64],
+                   pair_D: PairThresholds | None = None) -> list[int] | None:
+    """Agents of a cycle of follows in one step that cannot be driven as a train (None if there is none).
+
+    A rotation can, if it is a simple ring (each member follows exactly one other member), none of its pairs
+    is exempt (``pair_D``), and each member can follow the one ahead (:func:`trainable`): then the one
+    furthest behind can always go on, so the ring never stops for good."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ahead = follows(xy, D, np.asarray(cur), np.asarray(nxt), pair_D)
+    edges = [(j, i) for j, lead in enumerate(ahead) for i in lead]
+    if not edges:
+        return None
+    N = len(ahead)
+    src, dst = np.array(edges).T
+    graph = coo_matrix((np.ones(len(edges)), (src, dst)), shape=(N, N))
+    _, label = connected_components(graph, directed=True, connection="strong")
+    pts = np.asarray(xy, dtype=float)
+    for comp in np.unique(label):
+        members = np.flatnonzero(label == comp).tolist()
+        if len(members) < 2:
+            continue
+        inside = set(members)
+        for j in members:
+            lead = [i for i in ahead[j] if i in inside]
+            key = (min(j, lead[0]), max(j, lead[0])) if lead else None
+            if len(lead) != 1 or (pair_D and key in pair_D):
+                return members
+            i = lead[0]
+            a, b, p, q = pts[cur[j]], pts[nxt[j]], pts[cur[i]], pts[nxt[i]]
+            if not trainable((a[0], a[1]), (b[0], b[1]), (p[0], p[1]), (q[0], q[1]), D):
+                return members
+    return None
+
+
 def prefix_clear(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float], q: tuple[float, float],
                  D: float, iterations: int = 40) -> float:
     """The largest ``u`` in [0, 1] such that every point of ``[a, a + u (b - a)]`` is at least ``D`` from the

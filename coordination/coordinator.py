@@ -46,7 +46,7 @@ from coordination.dependencies import Dependencies, dependencies, makespan_estim
 from coordination.mapf import solve
 from coordination.prioritised import plan as prioritised_plan
 from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
-from coordination.smoothing import SegmentsFree, segments_free, straighten
+from coordination.smoothing import SegmentsFree, segments_free, straight_plan, straighten
 
 Status = Literal["go", "wait", "done"]
 
@@ -92,7 +92,7 @@ class Solved:
     makespan: int  # plan steps
     vertices: int
     reason: str = ""
-    planner: str = ""  # whose plan was kept: "lacam" or "prioritised"
+    planner: str = ""  # whose plan was kept: "lacam", "prioritised" or "straight"
     estimate_s: float = 0.0  # its expected makespan (coordination.dependencies.makespan_estimate)
 
 
@@ -267,17 +267,22 @@ class Coordinator:
 
     def _best(self, roadmap: Roadmap, lacam: np.ndarray | None, starts: list[int], goals: list[int],
               free: SegmentsFree) -> tuple[Roadmap, np.ndarray, Dependencies, str, float] | None:
-        """Of LaCAM's plan (None: not found in time) and the prioritised one (when that succeeds), each
-        straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
-        LaCAM's on a tie. None if neither exists."""
-        plans = [("lacam", lacam)] if lacam is not None else []
+        """Of LaCAM's plan (None: not found in time), the prioritised one and the straight one (each robot
+        straight to its goal at once; :func:`coordination.smoothing.straight_plan`), when those succeed, the
+        first two straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
+        the earlier on a tie. None if none exists."""
+        plans: list[tuple[str, Roadmap, np.ndarray]] = [("lacam", roadmap, lacam)] if lacam is not None else []
         if self.prioritised:
             other = prioritised_plan(roadmap, starts, goals)
             if other is not None:
-                plans.append(("prioritised", other))
+                plans.append(("prioritised", roadmap, other))
+        if self.smooth:
+            direct = straight_plan(roadmap, np.asarray(starts), np.asarray(goals), free)
+            if direct is not None:
+                plans.append(("straight", *direct))
         best: tuple[Roadmap, np.ndarray, Dependencies, str, float] | None = None
-        for planner, P in plans:
-            road, Q = straighten(roadmap, P, free) if self.smooth else (roadmap, P)
+        for planner, base, P in plans:
+            road, Q = straighten(base, P, free) if self.smooth and planner != "straight" else (base, P)
             deps = dependencies(road, Q)
             estimate = makespan_estimate(road.xy, Q, deps)
             if best is None or estimate < best[4] - 1e-9:
@@ -383,10 +388,12 @@ class Coordinator:
             while agent.released < len(agent.moves) and agent.released - agent.done < self.horizon:
                 unmet = [i for i, m in agent.requirements[agent.released].items() if self._progress(i) < m]
                 if unmet:
-                    blockers = tuple(sorted(self._names[i] for i in unmet))
-                    # What others have left of their moves only shrinks: the limit only grows.
+                    # What others have left of their moves only shrinks: the limit only grows. Once the
+                    # whole move keeps the separation from it, the move is released (a train's last metres).
                     agent.limit = max(agent.limit, self._partial(k, unmet))
-                    break
+                    if agent.limit < 1.0:
+                        blockers = tuple(sorted(self._names[i] for i in unmet))
+                        break
                 agent.released += 1
                 agent.limit = 0.0
         limit = self._limit_point(agent) if agent.limit > 0.0 else None
@@ -415,8 +422,11 @@ class Coordinator:
         return sorted(rows, key=lambda r: (r["since"], r["robot"]))
 
     def cycle(self) -> list[str]:
-        """A cycle in the wait-for graph, if any (robots each waiting for the next): a deadlock."""
-        graph = {name: set(w.on) for name, w in self._waits.items()}
+        """A cycle in the wait-for graph, if any (robots each waiting for the next): a deadlock. Robots standing
+        at a limit are left out: they follow the one ahead, and in a train (a rotation the plan keeps loose
+        enough, :func:`coordination.conflicts.tight_rotation`) the one furthest behind can always go on."""
+        following = {self._names[k] for k, a in enumerate(self._agents) if a.limit > 0.0}
+        graph = {name: set(w.on) for name, w in self._waits.items() if name not in following}
         for start in sorted(graph):
             path, seen = [start], {start}
             while True:

@@ -23,11 +23,16 @@ and, with the symmetric requirement, deadlock.  Here ``m = k* + 1`` happens only
 maximality of ``k*``; for ``k* = l - 1`` the conflict rule at step ``l`` keeps ``x_i(l-1)`` at ``>= D`` from
 ``s_j(l)`` unless ``j`` follows ``i``.)  Requirements with ``m >= 1`` are kept (``m = 0`` is always met).
 
-Acyclic
--------
+Acyclic, but for trains
+-----------------------
 Every requirement of ``(j, l)`` is on a move of ``i`` at a step ``<= l - 1``, except ``m = l`` when ``j``
-follows ``i`` at ``l``.  A valid plan has no swap and no cycle of follows within a step (the solver forbids
-rotations), so the order "by step, then along follow chains" is a topological order: no cycle.
+follows ``i`` at ``l``.  A valid plan has no swap, so the order "by step, then along follow chains" is a
+topological order -- except in a *rotation*, a ring of robots each following the next at one step, which
+the validator accepts only when it is loose enough to drive as a train
+(:func:`coordination.conflicts.tight_rotation`).  Such a ring's requirements form a cycle; its members are
+released the part of their moves that keeps ``D`` from what the one ahead has left
+(:meth:`coordination.coordinator.Coordinator.release`), and the one furthest behind can always go on, so
+the ring moves as one and no wait is for ever.
 
 Separation under any timing
 ---------------------------
@@ -215,15 +220,47 @@ def makespan_estimate(xy: Array, paths: NDArray[np.int64], deps: Dependencies, *
         return done[i][c] if c >= 0 else 0.0
 
     for s in sorted(by_step):
+        rings = _trains(by_step[s], deps, s)
         for _ in range(len(by_step[s]) + 1):
             changed = False
             for j, c in by_step[s]:
                 start = done[j][c - 1] if c > 0 else 0.0
+                ring = rings.get(j)
                 for i, m in deps[j][c][1].items():
-                    start = max(start, finished(i, m))
+                    if ring is None or i not in ring:
+                        start = max(start, finished(i, m))
                 end = start + duration[j][c]
                 if end > done[j][c]:
                     done[j][c], changed = end, True
+            for ring in {id(r): r for r in rings.values()}.values():  # a train arrives with its last robot
+                last = max(done[j][steps[j].index(s)] for j in ring)
+                for j in ring:
+                    c = steps[j].index(s)
+                    if done[j][c] < last:
+                        done[j][c], changed = last, True
             if not changed:
                 break
     return max((row[-1] for row in done if row), default=0.0)
+
+
+def _trains(moves: list[tuple[int, int]], deps: Dependencies, s: int) -> dict[int, set[int]]:
+    """The rotations among the moves of step ``s`` (strongly connected "waits for the other's step-``s``
+    move"): for each agent in one, its ring."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    agents = sorted({j for j, _ in moves})
+    index = {j: k for k, j in enumerate(agents)}
+    edges = [(index[j], index[i]) for j, c in moves for i, m in deps[j][c][1].items() if m == s and i in index]
+    if not edges:
+        return {}
+    src, dst = np.array(edges).T
+    graph = coo_matrix((np.ones(len(edges)), (src, dst)), shape=(len(agents), len(agents)))
+    _, label = connected_components(graph, directed=True, connection="strong")
+    rings: dict[int, set[int]] = {}
+    for comp in np.unique(label):
+        ring = {agents[k] for k in np.flatnonzero(label == comp)}
+        if len(ring) > 1:
+            for j in ring:
+                rings[j] = ring
+    return rings

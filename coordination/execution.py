@@ -1,7 +1,9 @@
-"""Checking a plan: the validator (edges, the conflict rule at every step, no rotation, goals) and an
-asynchronous executor that runs the plan in continuous time at random speeds with random pauses,
-releasing each move only when its dependencies (:mod:`coordination.dependencies`) are met, and measures the
-closest approach of any two robot centres."""
+"""Checking a plan: the validator (edges, the conflict rule at every step, no rotation but a train's, goals)
+and an asynchronous executor that runs the plan in continuous time at random speeds with random pauses,
+releasing each move only when its dependencies (:mod:`coordination.dependencies`) are met -- or, as the
+Supervisor does, the part of it that keeps the separation from what the robots it waits for have left to
+drive until they have progressed far enough (a follower, a train) -- and measures the closest approach of
+any two robot centres."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import pdist, squareform
 
-from coordination.conflicts import close_starts, exemption_ends, follow_cycle, moves_conflict
+from coordination.conflicts import close_starts, exemption_ends, moves_conflict, prefix_clear, tight_rotation
 from coordination.dependencies import Dependencies
 from coordination.roadmap import Roadmap
 
@@ -47,9 +49,9 @@ def validate(roadmap: Roadmap, paths: NDArray[np.int64], goals: Sequence[int] | 
             if moves_conflict(pts, now.get((i, j), D), int(P[i, t - 1]), int(P[i, t]), int(P[j, t - 1]),
                               int(P[j, t])):
                 errors.append(f"agents {i} and {j} conflict at step {t}")
-        cyc = follow_cycle(roadmap.xy, D, P[:, t - 1], P[:, t], now)
+        cyc = tight_rotation(roadmap.xy, D, P[:, t - 1], P[:, t], now)
         if cyc is not None:
-            errors.append(f"agents {cyc} rotate at step {t}")
+            errors.append(f"agents {cyc} rotate at step {t}, too tight to drive as a train")
     if goals is not None:
         for g in np.flatnonzero(P[:, -1] != np.asarray(goals, dtype=np.int64)).tolist():
             errors.append(f"agent {g} ends at {P[g, -1]}, not at its goal {goals[g]}")
@@ -81,6 +83,24 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
     vel = np.zeros(N)
     hold = np.asarray(rng.uniform(0.0, 1.0, N), dtype=float)  # a pause or start delay still to elapse (s)
     pos = xy[P[:, 0]].astype(float).copy()
+    cap = np.zeros(N)  # metres of the current move released so far
+    D = roadmap.separation
+
+    def prefix(j: int, a: NDArray[np.float64], b: NDArray[np.float64], unmet: list[tuple[int, int]]) -> float:
+        """The fraction of ``j``'s move ``a -> b`` that keeps ``D`` from what each unmet ``(i, m)`` has left of
+        its moves up to step ``m``: from where it is, through their ends."""
+        u = 1.0
+        for i, m in unmet:
+            here = pos[i]
+            for step, _, _, end in moves[i][nxt[i]:]:
+                if step > m:
+                    break
+                u = min(u, prefix_clear((a[0], a[1]), (b[0], b[1]), (here[0], here[1]), (end[0], end[1]), D))
+                here = end
+                if u <= 0.0:
+                    return 0.0
+        return u
+
     if max_time is None:
         max_time = 20.0 + 4.0 * T * roadmap.longest_edge / (0.2 * speed)
     pair = pdist(pos) if N > 1 else np.zeros(0)
@@ -106,18 +126,20 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
                 active = True
                 continue
             _, req, a, b = moves[j][nxt[j]]
-            if along[j] < 0.0:
-                if all(progress[i] >= m for i, m in req.items()):
-                    along[j] = 0.0
-                    vel[j] = speed * rng.uniform(0.2, 1.5)
-                else:
-                    continue
-            active = True
             length = float(np.hypot(*(b - a)))
-            along[j] = min(length, along[j] + vel[j] * dt)
+            unmet = [(i, m) for i, m in req.items() if progress[i] < m]
+            allowed = length if not unmet else min(length * prefix(j, a, b, unmet), length)
+            if along[j] < 0.0:
+                if allowed <= 1e-9:
+                    continue
+                along[j] = 0.0
+                vel[j] = speed * rng.uniform(0.2, 1.5)
+            cap[j] = max(cap[j], allowed)  # what the others have left only shrinks
+            active = active or along[j] < cap[j] - 1e-12 or not unmet
+            along[j] = min(cap[j], along[j] + vel[j] * dt)
             pos[j] = a + (b - a) * (along[j] / length if length > 0 else 1.0)
-            if along[j] >= length:
-                along[j] = -1.0
+            if along[j] >= length - 1e-12:
+                along[j], cap[j] = -1.0, 0.0
                 nxt[j] += 1
                 if rng.random() < 0.3:
                     hold[j] = rng.uniform(0.0, 1.0)

@@ -59,8 +59,10 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, expan
     by_length = sorted(range(N), key=lambda a: (-hops[a][s[a]], a))
     left = [budget]  # expansions left, shared by every search
     for reserve in (False, True):
-        order = _ordered(rule, s, g, by_length) if reserve else by_length
-        for _ in range(restarts if order is not None else 0):
+        order: list[int] | None = _ordered(rule, s, g, by_length) if reserve else by_length
+        for _ in range(restarts):
+            if order is None:
+                break
             paths, failed = _plan_in_order(roadmap, rule, s, g, hops, order, expansions, reserve, left)
             if paths is not None:
                 P = _padded(paths)
@@ -71,8 +73,6 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, expan
                 return None
             order = [failed] + [a for a in order if a != failed]
             order = _ordered(rule, s, g, order) if reserve else order
-            if order is None:
-                break
     return None
 
 
@@ -198,7 +198,8 @@ def _search(roadmap: Roadmap, res: _Reservations, start: int, goal: int, h: NDAr
     while heap and count < expansions and left[0] > 0:
         _, length, t, v, _tie = heapq.heappop(heap)
         if v == goal and t >= ready:
-            path, node = [], (v, t)
+            path: list[int] = []
+            node: tuple[int, int] | None = (v, t)
             while node is not None:
                 path.append(node[0])
                 node = parent[node]

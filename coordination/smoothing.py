@@ -11,7 +11,8 @@ the run's length as before,
 so that the robot drives the whole run as one leg, in as many plan steps as before. It is kept only if
 the segment is free (clearance ``margin`` to the map) and the plan stays valid: at every step ``i < t <= j``
 the new move meets the rule of :mod:`coordination.conflicts` with every other robot's move (the pair
-thresholds of robots that started closer than the separation included) and closes no cycle of follows.
+thresholds of robots that started closer than the separation included) and closes no cycle of follows
+too tight to drive as a train (:func:`coordination.conflicts.tight_rotation`).
 Runs are tried greedily from their first vertex, the longest shortcut first (string pulling); agents in
 name order; a few passes, until nothing changes. Everything is a function of the plan, so the result is
 the same on every run. The dependencies (:mod:`coordination.dependencies`) of the straightened plan are
@@ -28,7 +29,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from control.geometry import Circle, obstacle_set, segment_clearance, wall
-from coordination.conflicts import close_starts, exemption_ends, moves_conflict, pair_threshold, point_segment
+from coordination.conflicts import (
+    close_starts,
+    exemption_ends,
+    moves_conflict,
+    pair_threshold,
+    point_segment,
+    tight_rotation,
+)
 from coordination.roadmap import Roadmap
 
 #: ``free(p0, p1)``: whether the segments ``[p0, p1]`` (``(S, 2)`` each) are clear of the map.
@@ -118,6 +126,22 @@ def straighten(roadmap: Roadmap, paths: NDArray[np.int64], free: SegmentsFree, *
     return _with_vertices(roadmap, buf[:len(pts)].copy(), P), P
 
 
+def straight_plan(roadmap: Roadmap, starts: NDArray[np.int64], goals: NDArray[np.int64], free: SegmentsFree
+                  ) -> tuple[Roadmap, NDArray[np.int64]] | None:
+    """The straightest plan of all: every robot straight to its goal in one step, if its leg is free and the
+    plan is valid (a ring of robots each taking the next one's place is, when it is loose enough to drive as
+    a train); None otherwise. The legs become edges of a copy of the roadmap."""
+    from coordination.execution import validate
+
+    s, g = np.asarray(starts, dtype=np.int64), np.asarray(goals, dtype=np.int64)
+    moving = s != g
+    if not moving.any() or not free(roadmap.xy[s[moving]], roadmap.xy[g[moving]]).all():
+        return None
+    P = np.stack([s, g], axis=1)
+    road = _with_vertices(roadmap, np.asarray(roadmap.xy, dtype=float), P)
+    return (road, P) if not validate(road, P, g.tolist()) else None
+
+
 def _candidates(t: int, end: int) -> list[int]:
     """Ends of the shortcuts tried from ``t``: the whole run first, then a few ever shorter ones."""
     return sorted({t + 2 + round((end - t - 2) * f) for f in TRIES}, reverse=True)
@@ -166,38 +190,19 @@ def _valid(pts: list[tuple[float, float]], X: NDArray[np.float64], P: NDArray[np
             ahead = ahead or (bu != bv and point_segment(*pts[bu], ux, uy, vx, vy) < threshold)
             behind = behind or (u != v and point_segment(ux, uy, *pts[bu], *pts[bv]) < threshold)
         # A rotation through ``a`` needs ``a`` to follow someone and someone to follow ``a``.
-        if ahead and behind and _rotates(pts, X, P, a, row, t, exempt, ends, D):
+        if ahead and behind and _rotates(X, P, a, row, t, exempt, ends, D):
             return False
     return True
 
 
-def _rotates(pts: list[tuple[float, float]], X: NDArray[np.float64], P: NDArray[np.int64], a: int,
-             row: NDArray[np.int64], t: int, exempt: dict[tuple[int, int], float], ends: dict[tuple[int, int], int],
-             D: float) -> bool:
-    """Whether ``a`` on ``row`` closes a cycle of follows at step ``t`` (the rule of
-    :func:`coordination.conflicts.follows`): a depth-first search from ``a`` along "follows"."""
+def _rotates(X: NDArray[np.float64], P: NDArray[np.int64], a: int, row: NDArray[np.int64], t: int,
+             exempt: dict[tuple[int, int], float], ends: dict[tuple[int, int], int], D: float) -> bool:
+    """Whether ``a`` on ``row`` makes step ``t`` a rotation too tight to drive as a train
+    (:func:`coordination.conflicts.tight_rotation`)."""
     cur, nxt = P[:, t - 1].copy(), P[:, t].copy()
     cur[a], nxt[a] = row[t - 1], row[t]
-    p0 = X[cur]
-    moving = cur != nxt
-
-    def ahead_of(j: int) -> list[int]:
-        (ux, uy), (vx, vy) = pts[int(cur[j])], pts[int(nxt[j])]
-        box = moving & (p0[:, 0] >= min(ux, vx) - D) & (p0[:, 0] <= max(ux, vx) + D) \
-            & (p0[:, 1] >= min(uy, vy) - D) & (p0[:, 1] <= max(uy, vy) + D)
-        box[j] = False
-        return [i for i in np.flatnonzero(box).tolist()
-                if point_segment(p0[i, 0], p0[i, 1], ux, uy, vx, vy) < pair_threshold(exempt, ends, D, i, j, t, t)]
-
-    seen, stack = {a}, [a]
-    while stack:
-        for i in ahead_of(stack.pop()):
-            if i == a:
-                return True
-            if i not in seen:
-                seen.add(i)
-                stack.append(i)
-    return False
+    now = {pair: d0 for pair, d0 in exempt.items() if t <= ends[pair]}
+    return tight_rotation(X, D, cur, nxt, now) is not None
 
 
 def _with_vertices(roadmap: Roadmap, xy: NDArray[np.float64], P: NDArray[np.int64]) -> Roadmap:

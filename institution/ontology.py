@@ -268,7 +268,7 @@ class Solve(BaseModel):
     makespan: int  # plan steps
     vertices: int
     reason: str = ""
-    planner: str = ""  # whose plan was kept: "lacam" or "prioritised"
+    planner: str = ""  # whose plan was kept: "lacam", "prioritised" or "straight"
     estimate_s: float = 0.0  # its expected makespan [simulated s] (coordination.dependencies.makespan_estimate)
 
 

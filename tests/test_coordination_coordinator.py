@@ -325,3 +325,25 @@ def test_a_robot_standing_closer_to_an_obstacle_than_the_clearance_is_still_plan
     fleet = Fleet(c)
     fleet.run(80.0)
     fleet.assert_at_goals()
+
+
+def test_a_ring_of_robots_each_taking_the_next_place_moves_as_one_train():
+    """Eight robots in a ring, each going to the next one's place: one straight step for all, a cycle of
+    follows. Each is released up to the separation behind what the one ahead has left, so they all set off
+    at once and arrive together, never closer than the separation."""
+    ang = 2 * np.pi * np.arange(8) / 8
+    places = [(5.0 + 2.5 * math.cos(a), 5.0 + 2.5 * math.sin(a)) for a in ang]
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    for k, p in enumerate(places):
+        c.add(Task(f"r{k}", *p, places[(k + 1) % 8]))
+    solved = c.plan()
+    assert solved.solved and solved.planner == "straight" and solved.makespan == 1, solved
+    fleet = Fleet(c)
+    fleet.run(30.0)
+    assert fleet.finished()
+    for k in range(8):
+        assert math.dist(fleet.pos[f"r{k}"], places[(k + 1) % 8]) < 1e-9
+    chord = math.dist(places[0], places[1])
+    assert fleet.t < 1.5 * chord / SPEED, fleet.t  # together: one by one would take 8 chords
+    assert fleet.min_gap >= c.separation - 0.02, fleet.min_gap
+    assert fleet.min_gap_following >= c.separation - 0.02

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from coordination import prioritised
-from coordination.conflicts import points_to_segment, segment_distances
+from coordination.conflicts import follow_cycle, points_to_segment, segment_distances, tight_rotation, trainable
 from coordination.dependencies import dependencies, makespan_estimate
 from coordination.execution import execute, validate
 from coordination.instances import antipodal, random_points, rectangle_walls, warehouse
 from coordination.mapf import UnreachableGoal, solve
 from coordination.roadmap import Roadmap, build_roadmap
-from coordination.smoothing import segments_free, straighten
+from coordination.smoothing import segments_free, straight_plan, straighten
 
 RADIUS = 0.2
 D = 0.7
@@ -85,6 +85,44 @@ def test_ring_rotation_each_goal_is_the_next_start():
     ang = 2 * np.pi * np.arange(6) / 6
     s = np.stack([4 + 1.5 * np.cos(ang), 4 + 1.5 * np.sin(ang)], axis=1)
     plan_and_run((0, 0, 8, 8), NO_DISCS, NO_WALLS, s, np.roll(s, -1, axis=0))
+
+
+def ring(n, radius, centre=5.0):
+    ang = 2 * np.pi * np.arange(n) / n
+    return np.stack([centre + radius * np.cos(ang), centre + radius * np.sin(ang)], axis=1)
+
+
+@pytest.mark.parametrize("n,radius", [(6, 1.5), (12, 2.0), (24, 4.0)])
+def test_a_loose_ring_rotates_in_one_step_as_a_train(n, radius):
+    """Each robot straight into the next one's place, all at once: a cycle of follows, driven as a train
+    (each up to the separation behind what the one ahead has left). Random speeds and pauses: it completes,
+    never closer than the separation."""
+    s = ring(n, radius)
+    road, vid = build_roadmap((0, 0, 10, 10), NO_DISCS, NO_WALLS, RADIUS, separation=D,
+                              terminals=np.concatenate([s, np.roll(s, -1, axis=0)]))
+    straight = straight_plan(road, vid[:n], vid[n:], segments_free(NO_DISCS, NO_WALLS, RADIUS + 0.05))
+    assert straight is not None
+    road1, P = straight
+    assert P.shape == (n, 2)
+    assert tight_rotation(road1.xy, D, P[:, 0], P[:, 1]) is None
+    assert follow_cycle(road1.xy, D, P[:, 0], P[:, 1]) is not None  # a rotation indeed
+    deps = dependencies(road1, P)
+    estimate = makespan_estimate(road1.xy, P, deps)
+    assert estimate == pytest.approx(float(np.hypot(*(s[1] - s[0]))))  # the ring moves as one
+    for seed in range(3):
+        res = execute(road1, P, deps, np.random.default_rng(seed), dt=0.02)
+        assert res.completed
+        assert res.min_distance >= D - 1e-6
+
+
+def test_a_ring_too_tight_to_move_as_a_train_is_refused():
+    # 16 places 0.82 m apart, separation 0.7 m: the one behind could never go 0.15 m further.
+    s = ring(16, 0.82 / (2 * np.sin(np.pi / 16)))
+    P = np.stack([np.arange(16), np.roll(np.arange(16), -1)], axis=1)
+    assert tight_rotation(s, D, P[:, 0], P[:, 1]) is not None
+    assert not trainable(tuple(s[0]), tuple(s[1]), tuple(s[1]), tuple(s[2]), D)
+    loose = ring(8, 2.0)
+    assert trainable(tuple(loose[0]), tuple(loose[1]), tuple(loose[1]), tuple(loose[2]), D)
 
 
 def test_two_groups_swap_sides_through_a_door():
