@@ -340,32 +340,44 @@ def tight_rotation(xy: Array, D: float, cur: NDArray[np.int64], nxt: NDArray[np.
 
 
 def prefix_clear(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float], q: tuple[float, float],
-                 D: float, iterations: int = 40) -> float:
+                 D: float) -> float:
     """The largest ``u`` in [0, 1] such that every point of ``[a, a + u (b - a)]`` is at least ``D`` from the
-    segment ``[p, q]`` (0 if ``a`` itself is not).  ``f(u) = d(a + u (b - a), [p, q])`` is convex (the distance
-    to a convex set along a line), so ``{u: f(u) < D}`` is an interval: its lower end, by bisection."""
-    def f(u: float) -> float:
-        x, y = a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])
-        return point_segment(x, y, p[0], p[1], q[0], q[1])
-
-    if f(0.0) < D:
+    segment ``[p, q]`` (0 if ``a`` itself is not).  The points closer than ``D`` form a capsule: the discs of
+    radius ``D`` round ``p`` and ``q`` and the rectangle between them.  ``u`` is where the line ``a + u (b - a)``
+    first enters one of the three (each convex: a quadratic for a disc, slab clipping for the rectangle)."""
+    if point_segment(a[0], a[1], p[0], p[1], q[0], q[1]) < D:
         return 0.0
-    # The minimum of f on [0, 1] by ternary search, then the first crossing of D before it.
-    lo, hi = 0.0, 1.0
-    for _ in range(iterations):
-        m1, m2 = lo + (hi - lo) / 3, hi - (hi - lo) / 3
-        if f(m1) <= f(m2):
-            hi = m2
-        else:
-            lo = m1
-    u_min = 0.5 * (lo + hi)
-    if f(u_min) >= D:
-        return 1.0
-    lo, hi = 0.0, u_min
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        if f(mid) >= D:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    enter = 1.0
+    for cx, cy in (p, q):
+        # |a + u d - c|^2 = D^2
+        fx, fy = a[0] - cx, a[1] - cy
+        A = dx * dx + dy * dy
+        B = 2.0 * (fx * dx + fy * dy)
+        C = fx * fx + fy * fy - D * D
+        disc = B * B - 4.0 * A * C
+        if A > 1e-18 and disc > 0.0:
+            root = (-B - disc ** 0.5) / (2.0 * A)
+            if 0.0 <= root < enter:
+                enter = root
+    ex, ey = q[0] - p[0], q[1] - p[1]
+    L = hypot(ex, ey)
+    if L > 1e-12:
+        ux, uy = ex / L, ey / L
+        # Along the segment s in [0, L], across it |t| < D: clip u in [0, enter] to both slabs.
+        s0, s1 = (a[0] - p[0]) * ux + (a[1] - p[1]) * uy, dx * ux + dy * uy
+        t0, t1 = -(a[0] - p[0]) * uy + (a[1] - p[1]) * ux, -dx * uy + dy * ux
+        lo, hi = 0.0, enter
+        for v0, v1, low, high in ((s0, s1, 0.0, L), (t0, t1, -D, D)):
+            if abs(v1) < 1e-18:
+                if not (low <= v0 <= high):
+                    lo, hi = 1.0, 0.0
+                    break
+                continue
+            u_a, u_b = (low - v0) / v1, (high - v0) / v1
+            if u_a > u_b:
+                u_a, u_b = u_b, u_a
+            lo, hi = max(lo, u_a), min(hi, u_b)
+        if lo < hi:
+            enter = min(enter, lo)
+    return max(0.0, min(1.0, enter))

@@ -50,6 +50,9 @@ from coordination.smoothing import SegmentsFree, segments_free, straight_plan, s
 
 Status = Literal["go", "wait", "done"]
 
+#: Above this many robots the prioritised plan is not tried: its count budget rarely suffices, and LaCAM's scales.
+PRIORITISED_MAX = 64
+
 #: Clearances [m] tried, in turn, when a robot stands closer than ``clearance`` to an obstacle.
 CLEARANCE_FALLBACK = (0.1, 0.05, 0.02)
 
@@ -272,7 +275,7 @@ class Coordinator:
         first two straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
         the earlier on a tie. None if none exists."""
         plans: list[tuple[str, Roadmap, np.ndarray]] = [("lacam", roadmap, lacam)] if lacam is not None else []
-        if self.prioritised:
+        if self.prioritised and len(starts) <= PRIORITISED_MAX:
             other = prioritised_plan(roadmap, starts, goals)
             if other is not None:
                 plans.append(("prioritised", roadmap, other))

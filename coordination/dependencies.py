@@ -64,6 +64,8 @@ those pairs only, and ``k*`` is the largest step of a close item before ``l`` (`
 
 from __future__ import annotations
 
+from bisect import bisect_right
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -216,7 +218,7 @@ def makespan_estimate(xy: Array, paths: NDArray[np.int64], deps: Dependencies, *
             by_step.setdefault(s, []).append((j, c))
 
     def finished(i: int, m: int) -> float:
-        c = int(np.searchsorted(steps[i], m, side="right")) - 1  # i's last move at a step <= m
+        c = bisect_right(steps[i], m) - 1  # i's last move at a step <= m
         return done[i][c] if c >= 0 else 0.0
 
     for s in sorted(by_step):

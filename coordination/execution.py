@@ -84,6 +84,7 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
     hold = np.asarray(rng.uniform(0.0, 1.0, N), dtype=float)  # a pause or start delay still to elapse (s)
     pos = xy[P[:, 0]].astype(float).copy()
     cap = np.zeros(N)  # metres of the current move released so far
+    refresh = max(1, round(0.1 / dt))  # ticks between limit updates (the robots' poll)
     D = roadmap.separation
 
     def prefix(j: int, a: NDArray[np.float64], b: NDArray[np.float64], unmet: list[tuple[int, int]]) -> float:
@@ -128,14 +129,21 @@ def execute(roadmap: Roadmap, paths: NDArray[np.int64], deps: Dependencies, rng:
             _, req, a, b = moves[j][nxt[j]]
             length = float(np.hypot(*(b - a)))
             unmet = [(i, m) for i, m in req.items() if progress[i] < m]
-            allowed = length if not unmet else min(length * prefix(j, a, b, unmet), length)
+            if not unmet:
+                allowed = length
+            elif ticks % refresh == 0:
+                allowed = length * prefix(j, a, b, unmet)
+            else:  # taken from where the others stood a few ticks ago it is smaller: never unsafe
+                allowed = cap[j]
             if along[j] < 0.0:
                 if allowed <= 1e-9:
+                    active = active or ticks % refresh != 0  # idle only once its limit is up to date
                     continue
                 along[j] = 0.0
                 vel[j] = speed * rng.uniform(0.2, 1.5)
             cap[j] = max(cap[j], allowed)  # what the others have left only shrinks
-            active = active or along[j] < cap[j] - 1e-12 or not unmet
+            # Standing at its limit it is idle only if that limit was just brought up to date.
+            active = active or along[j] < cap[j] - 1e-12 or not unmet or ticks % refresh != 0
             along[j] = min(cap[j], along[j] + vel[j] * dt)
             pos[j] = a + (b - a) * (along[j] / length if length > 0 else 1.0)
             if along[j] >= length - 1e-12:

@@ -37,8 +37,8 @@ from coordination.conflicts import ConflictRule, close_starts
 from coordination.execution import validate
 from coordination.roadmap import Roadmap
 
-EXPANSIONS = 20_000  #: A* states expanded per agent at most
-BUDGET = 40_000  #: A* states expanded in all at most (about 2 s on a slow core)
+EXPANSIONS = 10_000  #: A* states expanded per agent at most
+BUDGET = 20_000  #: A* states expanded in all at most (about 1.5 s on a slow core for 32 robots)
 RESTARTS = 3  #: orders tried at most
 
 

@@ -190,17 +190,41 @@ def _valid(pts: list[tuple[float, float]], X: NDArray[np.float64], P: NDArray[np
             ahead = ahead or (bu != bv and point_segment(*pts[bu], ux, uy, vx, vy) < threshold)
             behind = behind or (u != v and point_segment(ux, uy, *pts[bu], *pts[bv]) < threshold)
         # A rotation through ``a`` needs ``a`` to follow someone and someone to follow ``a``.
-        if ahead and behind and _rotates(X, P, a, row, t, exempt, ends, D):
+        if ahead and behind and _rotates(pts, X, P, a, row, t, exempt, ends, D):
             return False
     return True
 
 
-def _rotates(X: NDArray[np.float64], P: NDArray[np.int64], a: int, row: NDArray[np.int64], t: int,
-             exempt: dict[tuple[int, int], float], ends: dict[tuple[int, int], int], D: float) -> bool:
+def _rotates(pts: list[tuple[float, float]], X: NDArray[np.float64], P: NDArray[np.int64], a: int,
+             row: NDArray[np.int64], t: int, exempt: dict[tuple[int, int], float], ends: dict[tuple[int, int], int],
+             D: float) -> bool:
     """Whether ``a`` on ``row`` makes step ``t`` a rotation too tight to drive as a train
-    (:func:`coordination.conflicts.tight_rotation`)."""
+    (:func:`coordination.conflicts.tight_rotation`). A depth-first search along "follows" from ``a`` first
+    (the rule of :func:`coordination.conflicts.follows`): most steps have no cycle through ``a`` at all."""
     cur, nxt = P[:, t - 1].copy(), P[:, t].copy()
     cur[a], nxt[a] = row[t - 1], row[t]
+    p0 = X[cur]
+    moving = cur != nxt
+
+    def ahead_of(j: int) -> list[int]:
+        (ux, uy), (vx, vy) = pts[int(cur[j])], pts[int(nxt[j])]
+        box = moving & (p0[:, 0] >= min(ux, vx) - D) & (p0[:, 0] <= max(ux, vx) + D) \
+            & (p0[:, 1] >= min(uy, vy) - D) & (p0[:, 1] <= max(uy, vy) + D)
+        box[j] = False
+        return [i for i in np.flatnonzero(box).tolist()
+                if point_segment(p0[i, 0], p0[i, 1], ux, uy, vx, vy) < pair_threshold(exempt, ends, D, i, j, t, t)]
+
+    seen, stack, through = {a}, [a], False
+    while stack and not through:
+        for i in ahead_of(stack.pop()):
+            if i == a:
+                through = True
+                break
+            if i not in seen:
+                seen.add(i)
+                stack.append(i)
+    if not through:
+        return False
     now = {pair: d0 for pair, d0 in exempt.items() if t <= ends[pair]}
     return tight_rotation(X, D, cur, nxt, now) is not None
 

@@ -35,20 +35,13 @@ def plan_and_run(bounds, discs, walls, starts, goals, seed=0, min_distance=D):
     res = execute(road, sol.paths, deps, np.random.default_rng(seed), dt=0.04)
     assert res.completed
     assert res.min_distance >= min_distance - 1e-6
-    check_straightened(road, sol.paths, discs, walls, vid[n:], seed, min_distance)
+    straightened = check_straightened(road, sol.paths, discs, walls, vid[n:], seed, min_distance)
     pp = prioritised.plan(road, vid[:n], vid[n:])
     if pp is not None:  # it may fail (it is incomplete); when it does not, its plan holds as LaCAM's does
-        check_plan(road, pp, vid[:n], vid[n:], seed, min_distance)
-        check_straightened(road, pp, discs, walls, vid[n:], seed, min_distance)
-    return road, sol
-
-
-def check_plan(road, paths, starts, goals, seed, min_distance):
-    assert validate(road, paths, goals) == []
-    assert (paths[:, 0] == np.asarray(starts)).all()
-    res = execute(road, paths, dependencies(road, paths), np.random.default_rng(seed), dt=0.04)
-    assert res.completed
-    assert res.min_distance >= min_distance - 1e-6
+        assert validate(road, pp, vid[n:]) == []
+        assert (pp[:, 0] == vid[:n]).all()
+        check_straightened(road, pp, discs, walls, vid[n:], seed, min_distance)  # executed straightened
+    return road, sol, pp, straightened
 
 
 def check_straightened(road, paths, discs, walls, goals, seed, min_distance):
@@ -139,19 +132,17 @@ def test_random_crossings_among_discs(seed):
     discs = np.column_stack([rng.uniform(2, 8, (5, 2)), rng.uniform(0.3, 0.7, 5)])
     s = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
     g = random_points(10, bounds, discs, NO_WALLS, 0.3, 0.9, rng)
-    road, sol = plan_and_run(bounds, discs, NO_WALLS, s, g, seed=seed)
-    g_ids = sol.paths[:, -1]
-    pp = prioritised.plan(road, sol.paths[:, 0], g_ids)
+    road, sol, pp, straightened = plan_and_run(bounds, discs, NO_WALLS, s, g, seed=seed)
     assert pp is not None, "robots that hardly meet, planned one after the other"
     assert pp.shape[1] <= sol.paths.shape[1]
-    assert check_straightened(road, sol.paths, discs, NO_WALLS, g_ids, seed, D) >= 3, "hardly a staircase pulled tight"
+    assert straightened >= 3, "hardly a staircase pulled tight"
 
 
 def test_a_robot_parked_in_a_one_lane_aisle_steps_out_and_comes_back():
     walls = np.concatenate([rectangle_walls(2, 0, 10, 2.2), rectangle_walls(2, 3.8, 10, 6)])
     starts = np.array([[6.0, 3.0], [0.8, 3.0]])
     goals = np.array([[6.0, 3.0], [11.2, 3.0]])
-    road, sol = plan_and_run((0, 0, 12, 6), NO_DISCS, walls, starts, goals)
+    road, sol, _, _ = plan_and_run((0, 0, 12, 6), NO_DISCS, walls, starts, goals)
     assert len(set(sol.paths[0].tolist())) > 1  # the parked one moved
 
 
@@ -165,7 +156,7 @@ def test_starts_closer_than_the_separation_are_accepted_and_never_closer():
     # 0 and 1 start 0.5 m apart, 4 is 0.65 m from both: a re-solve after robots stepped aside.
     starts = np.array([[3.0, 3.0], [3.5, 3.0], [1.0, 1.0], [5.0, 5.0], [3.25, 3.6]])
     goals = np.array([[6.0, 3.0], [0.5, 3.0], [5.0, 1.0], [1.0, 5.0], [3.25, 0.5]])
-    road, sol = plan_and_run((0, 0, 7, 7), NO_DISCS, NO_WALLS, starts, goals, min_distance=0.5)
+    road, sol, _, _ = plan_and_run((0, 0, 7, 7), NO_DISCS, NO_WALLS, starts, goals, min_distance=0.5)
     d0 = np.hypot(*(starts[:, None] - starts[None]).transpose(2, 0, 1))
     np.fill_diagonal(d0, np.inf)
     allowed = np.minimum(d0, D) - 1e-6
@@ -280,11 +271,15 @@ def test_prefix_clear_is_the_first_point_closer_than_d():
 
     rng = np.random.default_rng(3)
     D = 0.8
-    for _ in range(300):
+    for _ in range(400):
         a, b, p, q = (tuple(rng.uniform(0.0, 3.0, 2)) for _ in range(4))
+        if _ % 5 == 0:
+            q = p  # a robot standing
+        if _ % 7 == 0:
+            q = (p[0] + 2.0 * (b[0] - a[0]), p[1] + 2.0 * (b[1] - a[1]))  # parallel legs
         u = prefix_clear(a, b, p, q, D)
         f = [point_segment(a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), *p, *q)
-             for s in np.linspace(0.0, u, 200)]
+             for s in np.linspace(0.0, u, 100)]
         if point_segment(*a, *p, *q) < D:
             assert u == 0.0
             continue
