@@ -147,15 +147,23 @@ class SideStep:
         return (v, omega), self.back.at_end
 
 
+#: A robot on its way back that has come no closer for this long [s] gives up going back.
+BACK_PATIENCE = 4.0
+
+
 class GiveWay:
     """The thesis' scheme's standing robot (waiting for a grant, delayed, parked): idle, ``aside`` while a
-    person walks at it, ``back`` to where it stood; :meth:`control` is None while idle."""
+    person walks at it, ``back`` to where it stood; :meth:`control` is None while idle. A way back that gets
+    no closer for ``patience`` seconds (another robot stands there, the guard holds it) is given up: the
+    robot is idle again where it is, and its own mission (the Supervisor's grants, its re-plans) goes on."""
 
-    def __init__(self, radius: float, v_max: float, omega_max: float):
+    def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE):
         self.side = SideStep(radius, v_max, omega_max)
         self.state = "idle"
         self.home: tuple[float, float] = (0.0, 0.0)
+        self.patience = patience
         self._t: float | None = None
+        self._closest = (math.inf, 0.0)  # on the way back: the least distance home so far, and since when
 
     def control(self, t: float, x: float, y: float, theta: float, obstacles: Iterable[Seen],
                 standing: bool, statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
@@ -173,6 +181,14 @@ class GiveWay:
                 return cmd
             self.state = "back"
             self.side.go_back(x, y, self.home)
+            self._closest = (math.inf, t)
+        left = math.dist((x, y), self.home)
+        if left < self._closest[0] - 0.02:
+            self._closest = (left, t)
+        elif t - self._closest[1] > self.patience:
+            # Its place is taken or the guard holds it: it resumes its own mission from here instead.
+            self.state = "idle"
+            return None
         out = self.side.homeward(x, y, theta, obstacles, dt)
         if out is None:
             self.state = "aside"

@@ -61,3 +61,27 @@ def test_it_steps_to_the_other_side_when_its_own_is_taken():
     pose, gaps, states, gw = walk_through(standing=True, statics=[rack], y=0.1)
     assert "aside" in states and min(gaps) > 0.0, min(gaps)
     assert gw.state == "idle" and math.hypot(pose[0], pose[1]) < 0.1, pose
+
+
+def test_a_way_back_that_gets_no_closer_is_given_up():
+    """Held where it stepped aside (its place taken, the guard pinning it): after ``patience`` seconds of no
+    progress it is idle again, and its own mission goes on from there."""
+    gw = GiveWay(RADIUS, 1.0, 2.0, patience=4.0)
+    pose, t = (0.0, 0.0, 0.3), 0.0
+    person = Walker(-4.0, 0.05, 0.8, 0.0)
+    while gw.state != "back":
+        seen = [person] if math.hypot(person.x - pose[0], person.y - pose[1]) < 5.0 else []
+        cmd = gw.control(t, *pose, seen, standing=True)
+        if cmd is not None and gw.state == "aside":
+            pose = tuple(float(c) for c in step(pose, cmd[0], cmd[1], DT))
+        person.x += person.vx * DT
+        t += DT
+        assert t < 20.0
+    assert math.hypot(pose[0], pose[1]) > 0.2  # it did step aside
+    started = t
+    while gw.state == "back":  # every command it gives is ignored: it never gets closer
+        assert gw.control(t, *pose, [], standing=True) is not None or gw.state == "idle"
+        t += DT
+        assert t < started + 10.0
+    assert 4.0 <= t - started <= 4.5, t - started
+    assert gw.control(t, *pose, [], standing=True) is None  # idle: the mission's controller drives again
