@@ -119,6 +119,7 @@ class Supervisor(Agent):
         self.contact_radius = float(self.config.get("contact_radius", 0.45))
         self.standing: dict[str, tuple[float, float]] = {}  # robot -> where it is (world/poses)
         self.waiting: dict[str, set[str]] = {}  # robot refused -> the standing robots that were in its way
+        self.refused: dict[str, tuple[list[str], float]] = {}  # robot refused -> every robot in its way, since
         self.sim_time: float | None = None  # of the latest world/poses
         self._observed = asyncio.Event()  # set at every world/poses
         self.coordinator = self._coordinator() if self.config.get("coordination", "fifo") == "mapf" else None
@@ -247,10 +248,14 @@ class Supervisor(Agent):
         return self.report
 
     def refresh_coordination(self) -> None:
-        """Who waits for whom now, in the report."""
+        """Who waits for whom now, in the report. The thesis' scheme: every robot whose last path was refused
+        because robots stand (or will stand, at their goals) on it, since its first such refusal."""
         if self.coordinator is not None:
             self.report.coordination.waiting = [Wait(**w) for w in self.coordinator.waits()]
             self.report.coordination.deadlock = self.coordinator.cycle()
+        else:
+            self.report.coordination.waiting = [Wait(robot=r, waiting_for=names, since=since)
+                                                for r, (names, since) in sorted(self.refused.items())]
 
     async def authorise(self, content: PathRequest, message: Message) -> PathGrant:
         """FIFO supervision of one path: the largest safe speed against every authorised path."""
@@ -282,9 +287,13 @@ class Supervisor(Agent):
             # It waits where it is, for now (not for good): from world/poses, as a robot standing there.
             self.paths.pop(robot, None)
             self.waiting[robot] = {b.robot for b in blocked if b.standing}
+            names = sorted({b.robot for b in blocked})
+            before = self.refused.get(robot)
+            self.refused[robot] = (names, before[1] if before and before[0] == names else t)
         else:
             self.paths[robot] = _shifted(grant.trajectory, t)
             self.waiting.pop(robot, None)
+            self.refused.pop(robot, None)
         self.report.authorisations.append(Authorisation(
             agent=robot, t=t, replan=content.replan, status=grant.status, speed=grant.speed, v_max=content.v_max,
             delay=grant.delay, conflicts=zones, blocked_by=blocked))
@@ -341,6 +350,7 @@ class Supervisor(Agent):
                                                     reason=f"{agent} left the run (its presence vanished)"))
         self.paths.pop(agent, None)
         self.waiting.pop(agent, None)
+        self.refused.pop(agent, None)
         if self.coordinator is not None:
             self.coordinator.leave(agent)
         await self.topic.notify(self.report)
@@ -458,10 +468,9 @@ class _Stream(TickerBehaviour):
         self.sup = supervisor
 
     async def run(self) -> None:
-        if self.sup.coordinator is not None:
-            before = self.sup.report.coordination.waiting
-            self.sup.refresh_coordination()
-            self.sup._report_changed |= before != self.sup.report.coordination.waiting
+        before = self.sup.report.coordination.waiting
+        self.sup.refresh_coordination()
+        self.sup._report_changed |= before != self.sup.report.coordination.waiting
         if self.sup._report_changed:
             self.sup._report_changed = False
             await self.sup.topic.notify(self.sup.report)

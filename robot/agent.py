@@ -157,6 +157,7 @@ class RobotAgent(OrgMember):
         self.answered = -1  # the last step a command was sent for
         self.steps_driven = 0
         self.held_for = 0.0  # sim seconds the guard has held it still (see _held)
+        self._v = 0.0  # the forward speed it last drove at (a person's threat is judged with it)
         self._progress: tuple[float, float, float] | None = None  # where and since when it stands (_no_progress)
         self._guard_t: float | None = None
         self.requests = 0  # path requests sent (the first is a plan, the others re-plans)
@@ -356,7 +357,7 @@ class RobotAgent(OrgMember):
         v, omega = self._control(p)
         safe = self._guard(p, v)
         self._held(p, v, safe)
-        v = safe
+        v = self._v = safe
         if self.formation is not None and self.leader:
             self.formation.on_perception(p, arrived=self.arrived)
         return v, omega
@@ -390,7 +391,7 @@ class RobotAgent(OrgMember):
             return self.coordinated.control(p)
         if self.give_way is not None:
             cmd = self.give_way.control(p.t, p.x, p.y, p.theta, p.obstacles, standing=self._standing(),
-                                        statics=statics_of(p))
+                                        statics=statics_of(p), speed=self._v)
             if cmd is not None:
                 self.controller = "giving-way"
                 return cmd

@@ -43,17 +43,12 @@ from typing import TYPE_CHECKING
 from agents.protocols import ProtocolError, request
 from control.geometry import point_segment_distance
 from institution.ontology import MoveRelease, MoveRequest
-from robot.give_way import SideStep, statics_of, threat
+from robot.give_way import SideStep, driving_threat, statics_of
 from robot.route import RouteDriver
 from world.models import Perception
 
 if TYPE_CHECKING:
     from robot.agent import RobotAgent
-
-#: While driving, a person who will come too close within this many seconds makes it leave its leg [s].
-DRIVING_HORIZON = 1.5
-#: ... within this gap of it [m] (standing, it keeps the wider default of :func:`robot.give_way.threat`).
-DRIVING_MARGIN = 0.15
 
 #: (state, event) -> next state: the table of the module's docstring, checked at every change.
 TRANSITIONS: dict[tuple[str, str], str] = {
@@ -151,12 +146,7 @@ class Coordinated:
             # The guard would stop it in a person's way, and people who do not give way walk on: leave the leg.
             # Only someone who would reach it whether it drives on or stops: else driving on (or the guard's
             # braking) lets the person pass.
-            people = [o for o in p.obstacles if o.vx or o.vy]
-            moving = (self._v * math.cos(p.theta), self._v * math.sin(p.theta))
-            person = threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON, margin=DRIVING_MARGIN,
-                            velocity=moving)
-            if person is not None and threat(p.x, p.y, robot.tracking.radius, people, horizon=DRIVING_HORIZON,
-                                             margin=DRIVING_MARGIN):
+            if driving_threat(p.x, p.y, p.theta, self._v, robot.tracking.radius, p.obstacles) is not None:
                 self.standing_at, self.resume = (p.x, p.y), True
                 self.on("person")
                 return self._give_way(p, dt)

@@ -1,4 +1,4 @@
-"""Giving way to a person: a robot that stands gets out of the way of someone walking at it.
+"""Giving way to a person: a robot gets out of the way of someone walking at it.
 
 People do not give way; the robot does. For a robot standing at ``r`` and a person at ``q`` walking at
 ``u``, the person passes closest at
@@ -6,11 +6,13 @@ People do not give way; the robot does. For a robot standing at ``r`` and a pers
     t* = -(r_q . u) / |u|^2,    d* = |r_q + t* u|,      r_q = q - r,
 
 and is a threat when ``0 <= t* <= horizon`` and ``d* < R + R_q + margin`` (or when already that close
-and coming nearer). The robot then steps sideways, perpendicular to the person's walk on the side it is
-already on (``n``, with ``n . (r - q) >= 0``), forwards or backwards, whichever its heading is nearer
-to, turning on the way (``omega = K sin(e) cos(e)`` sign-corrected). :func:`threat` and
-:func:`step_aside` are pure functions; :class:`SideStep` is the step aside and the way back to where it
-stood, which both coordination schemes use for a robot that stands.
+and coming nearer). The robot then steps aside (:func:`escape`): of the directions it could drive,
+forwards or backwards, the one that keeps everyone walking near furthest away over the next seconds,
+within the room that static things leave; the perpendicular of the walk on its own side when that is
+as good (``n``, with ``n . (r - q) >= 0``). :func:`threat` and :func:`escape` are pure functions;
+:class:`SideStep` is the step aside and the way back to where it stood, which both coordination schemes
+use. A robot that drives judges the threat with its own velocity ``v`` as well (``u - v`` replaces
+``u``): it gives way only to someone who would reach it both ways (:func:`driving_threat`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from typing import Protocol
+
+import numpy as np
 
 from control.unicycle import wrap_angle
 from robot.route import RouteDriver
@@ -58,50 +62,107 @@ def threat(x: float, y: float, radius: float, people: Iterable[Seen], *, horizon
     return soonest
 
 
-def room(x: float, y: float, radius: float, nx: float, ny: float,
-         statics: Iterable[tuple[float, float, float]]) -> float:
-    """How far [m] a robot of ``radius`` at ``(x, y)`` can go along the unit ``(nx, ny)`` before it touches
-    one of ``statics`` ``(x, y, r)`` (a wall's nearest point is ``r = 0``)."""
-    free = math.inf
-    for cx, cy, r in statics:
-        ahead = (cx - x) * nx + (cy - y) * ny
-        across = abs((cx - x) * ny - (cy - y) * nx)
-        reach = radius + r
-        if ahead > 0 and across < reach:
-            free = min(free, ahead - math.sqrt(reach * reach - across * across))
-    return max(free, 0.0)
+#: A robot that drives gives way to a person who will come too close within this many seconds [s] ...
+DRIVING_HORIZON = 1.5
+#: ... within this gap of it [m] (standing, it keeps the wider default of :func:`threat`).
+DRIVING_MARGIN = 0.15
 
 
-def aside_side(x: float, y: float, radius: float, person: Seen, statics: Iterable[tuple[float, float, float]],
-               enough: float = 0.6) -> float:
-    """+1 or -1: which perpendicular of ``person``'s walk to step to. Its own side (away from the walk's
-    line) unless there is less than ``enough`` room there and more on the other."""
-    nx, ny = -person.vy, person.vx
-    norm = math.hypot(nx, ny) or 1.0
-    nx, ny = nx / norm, ny / norm
-    own = 1.0 if nx * (x - person.x) + ny * (y - person.y) >= 0 else -1.0
-    statics = list(statics)
-    here = room(x, y, radius, own * nx, own * ny, statics)
-    if here >= enough:
-        return own
-    there = room(x, y, radius, -own * nx, -own * ny, statics)
-    return -own if there > here else own
+def driving_threat(x: float, y: float, theta: float, v: float, radius: float, people: Iterable[Seen]) -> Seen | None:
+    """The person a robot driving at ``v`` along ``theta`` must give way to: one who would reach it
+    (:data:`DRIVING_MARGIN` within :data:`DRIVING_HORIZON`) whether it drives on or stops. Anyone else
+    is let past by driving on, or by the collision guard's braking."""
+    people = [o for o in people if o.vx or o.vy]
+    moving = (v * math.cos(theta), v * math.sin(theta))
+    person = threat(x, y, radius, people, horizon=DRIVING_HORIZON, margin=DRIVING_MARGIN, velocity=moving)
+    if person is None or threat(x, y, radius, people, horizon=DRIVING_HORIZON, margin=DRIVING_MARGIN) is None:
+        return None
+    return person
 
 
-def step_aside(x: float, y: float, theta: float, person: Seen, v_max: float, omega_max: float,
-               k: float = 3.0, side: float | None = None) -> tuple[float, float]:
-    """``(v, omega)`` that takes the robot sideways out of ``person``'s walk (see the module's docstring);
-    ``side`` (+1 or -1, :func:`aside_side`) picks the perpendicular instead of the robot's own side."""
-    nx, ny = -person.vy, person.vx
-    if side is not None:
-        nx, ny = side * nx, side * ny
-    elif nx * (x - person.x) + ny * (y - person.y) < 0:
-        nx, ny = -nx, -ny
-    error = wrap_angle(math.atan2(ny, nx) - theta)
-    forwards = math.cos(error)  # < 0: the side is behind it, reverse there
-    v = v_max * forwards
+#: Stepping aside: how many directions are tried, how far ahead they are judged [s], the clearance from
+#: people that is enough [m] (more is no safer), and what it keeps from static things [m].
+ESCAPE_DIRECTIONS = 32
+ESCAPE_HORIZON = 3.0
+ESCAPE_ENOUGH = 0.5
+STATIC_GAP = 0.05
+
+
+def room(x: float, y: float, radius: float, directions: np.ndarray,
+         statics: Iterable[tuple[float, float, float]]) -> np.ndarray:
+    """How far [m] a robot of ``radius`` at ``(x, y)`` can go along each unit row of ``directions`` ``(K, 2)``
+    before it touches one of ``statics`` ``(x, y, r)`` (a wall's nearest point is ``r = 0``)::
+
+        free_k = min_s  a_ks - sqrt((R + r_s)^2 - c_ks^2)   over a_ks > 0, |c_ks| < R + r_s
+
+    with ``a`` the static's distance ahead along the direction and ``c`` across it."""
+    s = np.asarray(list(statics), float).reshape(-1, 3)
+    if not len(s):
+        return np.full(len(directions), np.inf)
+    rel = s[None, :, :2] - np.array([x, y])[None, None, :]
+    ahead = rel[..., 0] * directions[:, None, 0] + rel[..., 1] * directions[:, None, 1]
+    across = rel[..., 0] * directions[:, None, 1] - rel[..., 1] * directions[:, None, 0]
+    reach = radius + s[None, :, 2]
+    hit = (ahead > 0) & (np.abs(across) < reach)
+    free = np.where(hit, ahead - np.sqrt(np.maximum(reach ** 2 - across ** 2, 0.0)), np.inf)
+    return np.maximum(free.min(axis=1), 0.0)
+
+
+def escape(x: float, y: float, theta: float, radius: float, people: Iterable[Seen],
+           statics: Iterable[tuple[float, float, float]], v_max: float, omega_max: float,
+           prefer: float, walk: float | None = None) -> float:
+    """The direction [rad] to step along out of the way of every person walking near, people at constant
+    velocity. Each direction ``phi`` is driven straight at ``v_max`` once the robot faces it (forwards or
+    backwards, after turning ``|e| / omega_max``), as far as ``statics`` leave room (:func:`room`), and
+    is judged by its least clearance over :data:`ESCAPE_HORIZON`::
+
+        c(phi) = min_{t, j} |p_phi(t) - q_j - t u_j| - R - R_j
+
+    The most clearance wins, counted up to :data:`ESCAPE_ENOUGH`. Among equals, the direction most
+    across the threat's ``walk`` (people walk on along it) and then nearest ``prefer`` (its own side of
+    the walk, or the direction it already steps along: no dithering). A cornered robot takes the way
+    that lets the people come least close."""
+    walking = [o for o in people if o.vx or o.vy]
+    phi = np.arange(ESCAPE_DIRECTIONS) * (2 * math.pi / ESCAPE_DIRECTIONS)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    e = np.abs((phi - theta + math.pi) % (2 * math.pi) - math.pi)
+    turn = np.minimum(e, math.pi - e) / omega_max
+    t = np.linspace(0.0, ESCAPE_HORIZON, 31)
+    far = np.maximum(room(x, y, radius, u, statics) - STATIC_GAP, 0.0)
+    travel = np.clip((t[None, :] - turn[:, None]) * v_max, 0.0, far[:, None])  # (K, T)
+    if walking:
+        q = np.array([(o.x, o.y) for o in walking])
+        w = np.array([(o.vx, o.vy) for o in walking])
+        r = np.array([o.radius for o in walking])
+        at = q[None, :, :] + t[:, None, None] * w[None, :, :]  # (T, J, 2)
+        px = x + travel * u[:, None, 0]
+        py = y + travel * u[:, None, 1]
+        gap = np.hypot(px[:, :, None] - at[None, :, :, 0], py[:, :, None] - at[None, :, :, 1]) - radius - r
+        score = np.minimum(gap.min(axis=(1, 2)), ESCAPE_ENOUGH)
+    else:
+        score = np.full(len(phi), ESCAPE_ENOUGH)
+    key = 0.5 * np.cos(phi - prefer) + (0.0 if walk is None else np.abs(np.sin(phi - walk)))
+    key[score < score.max() - 0.01] = -np.inf
+    return float(phi[np.argmax(key)])
+
+
+def along(theta: float, phi: float, v_max: float, omega_max: float, k: float = 3.0) -> tuple[float, float]:
+    """``(v, omega)`` that drives along the direction ``phi``, forwards or backwards, whichever the heading
+    is nearer to, turning on the way::
+
+        e = phi - theta,    v = v_max cos(e),    omega = K sin(e) sign(cos e)   (clipped to omega_max)"""
+    error = wrap_angle(phi - theta)
+    forwards = math.cos(error)  # < 0: the direction is behind it, reverse there
     omega = max(-omega_max, min(omega_max, k * math.sin(error) * (1.0 if forwards >= 0 else -1.0)))
-    return v, omega
+    return v_max * forwards, omega
+
+
+def own_side(x: float, y: float, person: Seen) -> float:
+    """The direction [rad] perpendicular to ``person``'s walk on the robot's own side of it."""
+    nx, ny = -person.vy, person.vx
+    if nx * (x - person.x) + ny * (y - person.y) < 0:
+        nx, ny = -nx, -ny
+    return math.atan2(ny, nx)
 
 
 class SideStep:
@@ -111,7 +172,7 @@ class SideStep:
     def __init__(self, radius: float, v_max: float, omega_max: float):
         self.radius, self.v_max, self.omega_max = radius, v_max, omega_max
         self.back = RouteDriver(v_max, omega_max)
-        self._side: tuple[str, float] | None = None  # (the person, the side chosen for it)
+        self._along: float | None = None  # the direction it steps along [rad]
 
     def threat(self, x: float, y: float, obstacles: Iterable[Seen]) -> Seen | None:
         return threat(x, y, self.radius, [o for o in obstacles if o.vx or o.vy])
@@ -119,15 +180,18 @@ class SideStep:
     def away(self, x: float, y: float, theta: float, obstacles: Iterable[Seen],
              statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
         """The step aside from whoever walks at it; None once nobody does. ``statics`` ``(x, y, r)``: what it
-        must not step into (discs, walls' nearest points, other robots); the side is chosen once per person."""
+        must not step into (discs, walls' nearest points, other robots). The direction (:func:`escape`)
+        is judged against everyone walking near, first preferring its own side of the threat's walk, then
+        the direction it already steps along."""
+        obstacles = list(obstacles)
         person = self.threat(x, y, obstacles)
         if person is None:
-            self._side = None
+            self._along = None
             return None
-        key = person.id
-        if self._side is None or self._side[0] != key:
-            self._side = (key, aside_side(x, y, self.radius, person, statics))
-        return step_aside(x, y, theta, person, self.v_max, self.omega_max, side=self._side[1])
+        prefer = own_side(x, y, person) if self._along is None else self._along
+        self._along = escape(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max, prefer,
+                             walk=math.atan2(person.vy, person.vx))
+        return along(theta, self._along, self.v_max, self.omega_max)
 
     def go_back(self, x: float, y: float, home: tuple[float, float]) -> None:
         self.back.start(-1, (x, y))
@@ -152,33 +216,46 @@ BACK_PATIENCE = 4.0
 
 
 class GiveWay:
-    """The thesis' scheme's standing robot (waiting for a grant, delayed, parked): idle, ``aside`` while a
-    person walks at it, ``back`` to where it stood; :meth:`control` is None while idle. A way back that gets
-    no closer for ``patience`` seconds (another robot stands there, the guard holds it) is given up: the
-    robot is idle again where it is, and its own mission (the Supervisor's grants, its re-plans) goes on."""
+    """The thesis' scheme's robot and people: idle, ``aside`` while a person walks at it, ``back`` to where it
+    stood; :meth:`control` is None while idle. A standing robot (waiting for a grant, delayed, parked) steps
+    aside from anyone walking at it (:func:`threat`) and goes back. A driving one (tracking a grant, avoiding
+    reactively) steps aside from whoever would reach it whether it drives on or stops
+    (:func:`driving_threat`) and then drives on from there: its controller takes it back to its way. A way
+    back that gets no closer for ``patience`` seconds (another robot stands there, the guard holds it) is
+    given up: the robot is idle again where it is, and its own mission (the Supervisor's grants, its
+    re-plans) goes on."""
 
     def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE):
         self.side = SideStep(radius, v_max, omega_max)
         self.state = "idle"
         self.home: tuple[float, float] = (0.0, 0.0)
+        self.returns = True  # it stood there: it goes back once the person has passed
         self.patience = patience
         self._t: float | None = None
         self._closest = (math.inf, 0.0)  # on the way back: the least distance home so far, and since when
 
     def control(self, t: float, x: float, y: float, theta: float, obstacles: Iterable[Seen],
-                standing: bool, statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
+                standing: bool, statics: Iterable[tuple[float, float, float]] = (),
+                speed: float = 0.0) -> tuple[float, float] | None:
+        """``(v, omega)`` while it gives way, None while idle; ``speed``: what it drives at when not ``standing``."""
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
         obstacles = list(obstacles)
         if self.state == "idle":
-            if not standing or self.side.threat(x, y, obstacles) is None:
+            if standing:
+                if self.side.threat(x, y, obstacles) is None:
+                    return None
+            elif driving_threat(x, y, theta, speed, self.side.radius, obstacles) is None:
                 return None
-            self.state, self.home = "aside", (x, y)
+            self.state, self.home, self.returns = "aside", (x, y), standing
         statics = list(statics)
         if self.state == "aside":
             cmd = self.side.away(x, y, theta, obstacles, statics)
             if cmd is not None:
                 return cmd
+            if not self.returns:
+                self.state = "idle"  # it was driving: its controller takes it on from here
+                return None
             self.state = "back"
             self.side.go_back(x, y, self.home)
             self._closest = (math.inf, t)

@@ -54,9 +54,10 @@ def institution_fields(report: InstitutionReport | None) -> dict[str, Any]:
 
 
 def coordination_why(report: InstitutionReport | None) -> str:
-    """Why robots stand, from the Supervisor's joint coordination: a cycle of waits, who waits for whom
-    and since when, a plan that could not be solved. Empty when there is nothing to say."""
-    if report is None or report.coordination.kind != "mapf":
+    """Why robots stand, from the Supervisor: a cycle of waits, who waits for whom and since when (under
+    the thesis' scheme too: whose refused path others stand on), a joint plan that could not be solved.
+    Empty when there is nothing to say."""
+    if report is None:
         return ""
     c, parts = report.coordination, []
     if c.deadlock:

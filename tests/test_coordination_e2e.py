@@ -97,3 +97,16 @@ def test_the_centralised_organisation_replans_jointly(tmp_path, run_id):
     log = [t["transition"] for t in report["transitions"] if t["transition"]]
     assert any(t.startswith("obstacle") for t in log) and any(t.startswith("replanned") for t in log), log
     assert len(report["coordination"]["solves"]) >= 2
+
+
+@pytest.mark.slow
+def test_under_fifo_people_who_do_not_give_way_are_never_touched_and_a_wait_is_named(tmp_path, run_id):
+    """The thesis' scheme with people who walk on: robots that drive (tracking, reactive avoidance) step
+    aside as standing ones do (3 contacts before). Robot-6's goal is 1.23 m from robot-1's: FIFO keeps
+    2 r_s = 1.4 m between centres, so it is never granted, and the report names whom it waits for."""
+    report = _run(tmp_path, run_id, "crossing", 6, seed=1, coordination="fifo", people=2, give_way=False)
+    assert report["collisions"] == 0, report["contacts"]
+    waits = {w["robot"]: w["waiting_for"] for w in report["coordination"]["waiting"]}
+    for robot in (n for n, r in report["robots"].items() if not r["reached_goal"]):
+        assert waits.get(robot), (robot, report["reason"])
+        assert f"{robot} for " in report["reason"]

@@ -160,3 +160,31 @@ def test_the_supervisor_breaks_cycles_of_robots_standing_in_each_others_way():
     assert s._waits_for("B", "A") and s._waits_for("C", "A")  # B waits for C, who waits for A
     assert not s._waits_for("E", "D")  # E waits for nobody: D must go round it
     assert not s._waits_for("D", "A")
+
+
+async def test_a_fifo_refusal_is_a_wait_in_the_report_until_the_robot_is_granted():
+    """A path ending next to where another robot stands at its goal is refused; the report's
+    ``coordination.waiting`` names who waits for whom since the first refusal, until a grant."""
+    import numpy as np
+
+    from agents.acl import Message, Performative
+    from control.planning import time_parameterise
+    from institution.ontology import Distribution, InstitutionReport, PathRequest, RolePlayed
+    from institution.supervisor import Supervisor
+
+    s = Supervisor("supervisor", "r")
+    s.report, s.coordinator, s.safety_radius, s.contact_radius = InstitutionReport(spec="x"), None, 0.7, 0.45
+    s.distribution = Distribution(complete=True, assignment=[RolePlayed(agent=a, role="r", group="g")
+                                                             for a in ("a", "b")])
+    s.paths = {"a": time_parameterise(np.array([[0.0, 0.0], [5.0, 0.0]]), 1.0, t0=0.0)}  # a will stand at (5, 0)
+    s.standing, s.waiting, s.refused = {}, {}, {}
+    ask = Message(performative=Performative.REQUEST, sender="b", receivers=["supervisor"], content={})
+    for t in (1.0, 2.0):
+        grant = await s.authorise(PathRequest(points=[(5.0, 4.0), (5.0, 1.0)], v_max=1.0, t=t), ask)
+        assert grant.status == "refused" and [z.robot for z in grant.blocked_by] == ["a"]
+    s.refresh_coordination()
+    assert [(w.robot, w.waiting_for, w.since) for w in s.report.coordination.waiting] == [("b", ["a"], 1.0)]
+    grant = await s.authorise(PathRequest(points=[(5.0, 4.0), (3.0, 4.0)], v_max=1.0, t=3.0), ask)
+    assert grant.status != "refused"
+    s.refresh_coordination()
+    assert s.report.coordination.waiting == []

@@ -1,4 +1,4 @@
-"""Giving way: who is a threat to a standing robot, and stepping aside out of a person's walk."""
+"""Giving way: who is a threat to a robot, and stepping aside out of people's walks (:class:`SideStep`)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import pytest
 
 from control.unicycle import step
-from robot.give_way import step_aside, threat
+from robot.give_way import SideStep, driving_threat, escape, threat
 
 DT = 0.05
 RADIUS = 0.2
@@ -21,6 +21,7 @@ class Person:
     vx: float
     vy: float
     radius: float = 0.25
+    id: str = "person-1"
 
 
 def test_a_person_walking_straight_at_a_standing_robot_is_a_threat():
@@ -59,31 +60,80 @@ def line_distance(x, y, person: Person) -> float:
     return (person.vx * (y - person.y) - person.vy * (x - person.x)) / speed
 
 
+def walk(pose, people, seconds, statics=()):
+    """Drive :meth:`SideStep.away` for ``seconds`` with the people walking on; the least gap to any of them."""
+    side = SideStep(RADIUS, 1.0, 2.0)
+    least = math.inf
+    for _ in range(round(seconds / DT)):
+        cmd = side.away(*pose, people, statics)
+        if cmd is not None:
+            v, omega = cmd
+            assert abs(v) <= 1.0 + 1e-9 and abs(omega) <= 2.0 + 1e-9
+            pose = tuple(float(c) for c in step(pose, v, omega, DT))
+        for person in people:
+            person.x += person.vx * DT
+            person.y += person.vy * DT
+            least = min(least, math.hypot(person.x - pose[0], person.y - pose[1]) - person.radius - RADIUS)
+        for cx, cy, r in statics:
+            assert math.hypot(cx - pose[0], cy - pose[1]) - r - RADIUS > 0.0, "it stepped into a static disc"
+    return pose, least
+
+
 @pytest.mark.parametrize("side", [1.0, -1.0], ids=["left", "right"])
 @pytest.mark.parametrize("theta", [0.0, math.pi / 2, math.pi, -math.pi / 2, 2.5, -0.7])
 def test_stepping_aside_moves_out_of_the_walk_on_its_own_side(side, theta):
     start = Person(3.0, 0.0, -1.0, 0.0)  # walking along y = 0 towards -x
     x, y = 0.0, 0.1 * -side  # the walk's left is -y here (it walks towards -x)
-    pose = (x, y, theta)
     d0 = line_distance(x, y, start)
     assert threat(x, y, RADIUS, [start]) is start
-    person = Person(start.x, start.y, start.vx, start.vy)
-    for _ in range(round(2.0 / DT)):
-        v, omega = step_aside(*pose, person, 1.0, 2.0)
-        assert abs(v) <= 1.0 and abs(omega) <= 2.0
-        pose = tuple(float(c) for c in step(pose, v, omega, DT))
-        person.x += person.vx * DT
-        person.y += person.vy * DT
+    pose, least = walk((x, y, theta), [Person(start.x, start.y, start.vx, start.vy)], 2.0)
     d1 = line_distance(pose[0], pose[1], start)
     assert abs(d1) > abs(d0) + 0.5, f"from {d0:.2f} m to {d1:.2f} m off the walk"
     assert math.copysign(1.0, d1) == math.copysign(1.0, d0), "it crossed the person's walk"
     # It went sideways: its progress along the walk is small next to its step aside.
     assert abs(pose[0]) < abs(d1)
+    assert least > 0.0
 
 
 def test_stepping_aside_reverses_when_the_side_is_behind_it():
     person = Person(3.0, 0.0, -1.0, 0.0)
-    v, _ = step_aside(0.0, 0.1, -math.pi / 2, person, 1.0, 2.0)  # facing away from its side (+y)
+    v, _ = SideStep(RADIUS, 1.0, 2.0).away(0.0, 0.1, -math.pi / 2, [person])  # facing away from its side (+y)
     assert v < -0.9
-    v, omega = step_aside(0.0, 0.1, math.pi / 2, person, 1.0, 2.0)  # facing its side
+    v, omega = SideStep(RADIUS, 1.0, 2.0).away(0.0, 0.1, math.pi / 2, [person])  # facing its side
     assert v > 0.9 and abs(omega) < 1e-9
+
+
+def test_with_too_little_room_on_its_own_side_it_does_not_cross_in_front_of_the_person():
+    """A disc 0.58 m beyond it on its own side, plenty of room on the far side of the walk: crossing the
+    person's walk to get there would meet the person. It steps the little it can on its own side, or
+    along the walk, and is never touched (a FIFO crossing run had this contact)."""
+    person = Person(3.5, 5.15, -0.58, 0.12, radius=0.3)
+    disc = (3.41, 7.35, 0.8)
+    pose, least = walk((2.74, 5.94, -1.07), [person], 4.0, statics=[disc])
+    assert least > 0.05, least
+
+
+def test_between_two_people_it_keeps_clear_of_both():
+    """Two people converging on it from either side: stepping perpendicular to one walks into the other."""
+    people = [Person(-2.5, 0.0, 0.8, 0.0), Person(0.5, -2.5, 0.0, 0.8)]
+    _, least = walk((0.0, 0.0, 0.0), people, 5.0)
+    assert least > 0.05, least
+
+
+def test_escape_prefers_its_own_side_and_stays_out_of_statics():
+    person = Person(3.0, 0.0, -1.0, 0.0)
+    phi = escape(0.0, -0.1, 0.0, RADIUS, [person], [], 1.0, 2.0, prefer=-math.pi / 2)
+    assert math.sin(phi) < -0.9  # straight down, its own side
+    # A wall point right below it: down is no good any more, it does not cross the walk either.
+    phi = escape(0.0, -0.1, 0.0, RADIUS, [person], [(0.0, -0.35, 0.0)], 1.0, 2.0, prefer=-math.pi / 2)
+    assert math.sin(phi) < 0.5
+
+
+def test_a_driving_robot_gives_way_only_to_who_would_reach_it_either_way():
+    head_on = Person(1.2, 0.0, -0.6, 0.0)
+    assert driving_threat(0.0, 0.0, 0.0, 1.0, RADIUS, [head_on]) is head_on  # stopping does not help either
+    crossing_behind = Person(0.3, -1.2, 0.0, 0.8)  # where it stands now, but it will have driven on
+    assert threat(0.0, 0.0, RADIUS, [crossing_behind], horizon=1.5, margin=0.15) is crossing_behind
+    assert driving_threat(0.0, 0.0, 0.0, 1.0, RADIUS, [crossing_behind]) is None
+    standing = Person(1.0, 0.0, 0.0, 0.0)  # an obstacle, the guard's and the planner's business
+    assert driving_threat(0.0, 0.0, 0.0, 1.0, RADIUS, [standing]) is None

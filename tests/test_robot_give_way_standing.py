@@ -1,6 +1,6 @@
 """A standing robot under the thesis' scheme (:class:`robot.give_way.GiveWay`): a person walking at it
-is let through, without contact, and the robot comes back to where it stood; a robot that is not
-standing is left to its controller."""
+is let through, without contact, and the robot comes back to where it stood; a driving robot steps
+aside only from someone who would reach it either way, and drives on from there."""
 
 from __future__ import annotations
 
@@ -24,18 +24,21 @@ class Walker:
     id: str = "person-1"
 
 
-def walk_through(standing: bool, seconds: float = 14.0, statics=(), y: float = 0.05):
+def walk_through(standing: bool, seconds: float = 14.0, statics=(), y: float = 0.05, speed: float = 0.0,
+                 person: Walker | None = None):
     gw = GiveWay(RADIUS, 1.0, 2.0)
     pose = (0.0, 0.0, 0.3)
-    person = Walker(-4.0, y, 0.8, 0.0)  # straight through where the robot stands
+    person = person or Walker(-4.0, y, 0.8, 0.0)  # straight through where the robot stands
     gaps, states, t = [], set(), 0.0
     for _ in range(round(seconds / DT)):
         seen = [person] if math.hypot(person.x - pose[0], person.y - pose[1]) < 5.0 else []
-        cmd = gw.control(t, *pose, seen, standing=standing, statics=statics)
+        cmd = gw.control(t, *pose, seen, standing=standing, statics=statics, speed=speed)
         states.add(gw.state)
-        if cmd is not None:
-            pose = tuple(float(c) for c in step(pose, cmd[0], cmd[1], DT))
+        if cmd is not None or speed:  # idle: its own controller drives it on at ``speed``
+            v, omega = cmd if cmd is not None else (speed, 0.0)
+            pose = tuple(float(c) for c in step(pose, v, omega, DT))
         person.x += person.vx * DT
+        person.y += person.vy * DT
         t += DT
         gaps.append(math.hypot(person.x - pose[0], person.y - pose[1]) - person.radius - RADIUS)
         for cx, cy, r in statics:
@@ -50,9 +53,23 @@ def test_a_person_walking_at_a_standing_robot_passes_and_it_comes_back():
     assert gw.state == "idle" and math.hypot(pose[0], pose[1]) < 0.1, pose
 
 
-def test_a_robot_that_is_not_standing_is_left_alone():
-    pose, _, states, gw = walk_through(standing=False)
-    assert states == {"idle"} and pose == (0.0, 0.0, 0.3)
+def test_a_driving_robot_the_person_would_miss_is_left_alone():
+    """The person walks through where it is now, 1.5 s from now; driving on at 1 m/s it is long gone."""
+    crossing = Walker(0.0, -1.2, 0.0, 0.8)
+    pose, gaps, states, gw = walk_through(standing=False, speed=1.0, seconds=4.0, person=crossing)
+    assert states == {"idle"} and min(gaps) > 0.3
+    _, _, states, _ = walk_through(standing=False, speed=0.0, seconds=1.0, person=Walker(0.0, -1.2, 0.0, 0.8))
+    assert "aside" in states  # braked to a stop, the same person is one to give way to
+
+
+def test_a_driving_robot_the_person_would_reach_either_way_steps_aside_and_drives_on():
+    """No way back for a robot that was driving: once the person has passed it is idle where it is, and
+    its controller (the timed reference, the limit cycles) takes it on from there."""
+    head_on = Walker(4.0, 0.05, -0.8, 0.0)
+    pose, gaps, states, gw = walk_through(standing=False, speed=0.3, seconds=10.0, person=head_on)
+    assert states == {"idle", "aside"}, states
+    assert min(gaps) > 0.0, min(gaps)
+    assert gw.state == "idle" and math.hypot(pose[0], pose[1]) > 0.3, pose
 
 
 def test_it_steps_to_the_other_side_when_its_own_is_taken():
