@@ -21,8 +21,9 @@ class Dispatch(RequestResponder):
     changes in the order the messages came, and none is lost.
     """
 
-    def __init__(self, handlers: dict[type[BaseModel], Handler]):
-        super().__init__(Template(ontology=institution.name))
+    def __init__(self, handlers: dict[type[BaseModel], Handler], template: Template | None = None):
+        mine = Template(ontology=institution.name)
+        super().__init__(mine if template is None else mine & template)
         self.handlers = handlers
 
     async def handle_request(self, request: Message) -> BaseModel:

@@ -182,12 +182,15 @@ class PathRequest(BaseModel):
 
     ``t`` is the simulated time of the robot's perception when it asks: the Supervisor's answer is
     relative to it (the robot starts at ``t + delay``). ``replan`` is true from the second request on.
+    ``step`` is the world's step of that perception in a lock-step run: the Supervisor then serves the
+    requests of a step in the order of the robots' names, whatever order they arrive in.
     """
 
     points: list[tuple[float, float]] = Field(min_length=2)
     v_max: float = Field(gt=0)
     t: float = Field(ge=0)
     replan: bool = False
+    step: int | None = Field(default=None, ge=0)
 
 
 class ConflictZone(BaseModel):

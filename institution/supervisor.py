@@ -4,7 +4,9 @@ Config (JSON, ``--config``): ``spec`` (path, required); ``spawn_managers``
 (default true: start the three managers as separate processes joined to the
 same router, else find them running); ``connect`` (router endpoints for the
 spawned managers); ``plays`` (roles it wants, default ``["rSupervisor"]``);
-``timeout`` (s, bound on every wait, default 30); ``obligation_timeout``.
+``timeout`` (s, bound on every wait, default 30); ``obligation_timeout``; ``coordination`` (``fifo``
+or ``mapf``); ``map_file``; ``lockstep`` (serve path requests in simulated-time order) and
+``robots`` (the run's robots, ``{name: [x, y]}`` where each starts: who may ask at a step).
 
 On every context change it computes the obligations in force (norms x
 contexts x role distribution) and tells each agent concerned with a
@@ -12,8 +14,8 @@ FIPA-Request; a refusal, failure or silence is recorded as a violation.
 ``query-ref report-query`` returns the institution report.
 
 **Supervision of paths** (thesis §7.1, goal gSupervise): a robot requests ``path-request`` (its
-planned polyline, its v_max, the simulated time it asks at); requests are served one at a time in
-arrival order (FIFO) by :func:`control.conflicts.authorise` against every path already authorised
+planned polyline, its v_max, the simulated time it asks at); requests are served one at a time,
+first come first served (FIFO), by :func:`control.conflicts.authorise` against every path already authorised
 (the robot's own previous one is replaced: it re-planned), and answered ``path-grant`` (speed,
 delay, or refused). A path through a place where an authorised robot will stand for good (its goal)
 is refused at once with ``blocked_by`` (:func:`control.conflicts.parked_on`): the robot plans around.
@@ -23,7 +25,10 @@ robots that stand in each other's way (A refused for B, B for A; or round a long
 wait for ever: a robot standing there because it waits for the requester is not in its way, so
 the first of them to ask again goes (the wait-for graph of the refusals is broken there).
 Every answer is in the report's ``authorisations``; the conflicts found (the thesis' yellow zones)
-are published on ``world/conflicts`` for the recording and the picture.
+are published on ``world/conflicts`` for the recording and the picture. In lock-step "first" is by
+simulated time, then by name: the requests of one step are served in the order of the robots'
+names once every other robot asks too or has answered that step (its ``world/cmd``), so a lock-step
+run is the same on every run (:mod:`institution.step_order`); in real time, by arrival.
 
 **Joint coordination** (``coordination: mapf`` in the config; the default for scenarios that do not
 ask for the thesis' FIFO): the Supervisor reads the robots' map (``map_file``), every member robot asks
@@ -53,9 +58,9 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import Agent, Message, OneShotBehaviour, TickerBehaviour, ZenohOptions
+from agents import Agent, Message, OneShotBehaviour, Template, TickerBehaviour, ZenohOptions
 from agents.processes import ProcessGroup
-from agents.protocols import ProtocolError, Refuse, request, subscribe
+from agents.protocols import ProtocolError, Refuse, RequestResponder, request, subscribe
 from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
 from coordination.coordinator import Coordinator, Task
@@ -87,6 +92,7 @@ from institution.ontology import (
 )
 from institution.scenes import joins_due
 from institution.spec.validate import validate
+from institution.step_order import StepOrder
 from world import keys as wkeys
 from world.models import Conflict, Conflicts
 
@@ -129,8 +135,19 @@ class Supervisor(Agent):
         self.plan_wait = float(self.config.get("plan_wait", 10.0))
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
-        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, PathRequest: self.authorise,
-                                     MoveRequest: self.release}))
+        paths = Template(content_type="path-request")
+        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, MoveRequest: self.release}, template=~paths))
+        # Lock-step FIFO: requests in (step, robot) order; the robots' commands say who is done with a step.
+        self.lockstep = bool(self.config.get("lockstep", False)) and self.coordinator is None
+        self.order: StepOrder[Message] = StepOrder()
+        # The run's robots and where they start (else: those seen in the world): where they stand before the
+        # first poses come (the world may have published them before this subscribed).
+        starts = self.config.get("robots", {})
+        self.robots: set[str] = set(starts)
+        self.standing.update({name: (float(xy[0]), float(xy[1])) for name, xy in dict(starts).items()})
+        self._commands = self.bus.subscribe(wkeys.command(self.run_id, None), self._on_commands) \
+            if self.lockstep else None
+        self.add_behaviour(_Paths(self, Template(ontology=institution.name) & paths))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
         # Subscribers see every enforcement, but coalesced: with many robots the report is large and
         # obligations change several times a second; phases, departures and the end go at once.
@@ -164,6 +181,15 @@ class Supervisor(Agent):
             if self.coordinator is not None:
                 self.coordinator.observe(self.sim_time, self.standing)
         self._observed.set()
+
+    def _on_commands(self, batch: list[tuple[str, bytes]]) -> None:
+        for key, payload in batch:
+            try:
+                step = json.loads(payload).get("step")
+            except (ValueError, AttributeError):
+                continue  # the world reports malformed commands itself
+            if isinstance(step, int):
+                self.order.answer(key.rsplit("/", 1)[-1], step)
 
     async def _caught_up(self, t: float, timeout: float = 5.0) -> None:
         """Until the world's poses of simulated time ``t`` are in (a robot asks from its perception of
@@ -240,6 +266,8 @@ class Supervisor(Agent):
 
     async def takedown(self) -> None:
         self._poses.undeclare()
+        if self._commands is not None:
+            self._commands.undeclare()
         if self.processes is not None:
             await asyncio.to_thread(self.processes.stop)
 
@@ -400,6 +428,50 @@ def _still(xy: np.ndarray) -> Trajectory:
 
 def _shifted(tr: Trajectory, by: float) -> Trajectory:
     return Trajectory(tr.t + by, tr.x, tr.y, tr.theta, tr.v, tr.omega)
+
+
+#: Lock-step FIFO: how often [wall s] a request waiting for its turn looks again, and how long at most
+#: it waits for robots that neither ask nor answer the step (a robot stopped, a machine overloaded).
+ORDER_POLL = 0.005
+ORDER_PATIENCE = 5.0
+
+
+class _Paths(RequestResponder):
+    """Path requests. In lock-step, those of a step in the order of the robots' names, once every other
+    robot asks too or has answered the step (:class:`institution.step_order.StepOrder`): the same
+    authorisations on every run. Otherwise, as they come."""
+
+    def __init__(self, supervisor: Supervisor, template: Template):
+        super().__init__(template)
+        self.sup = supervisor
+        self._since: float | None = None  # wall time the head began to wait
+
+    async def handle_request(self, request: Message) -> PathGrant:
+        return await self.sup.authorise(request.content, request)
+
+    async def run(self) -> None:
+        order, loop = self.sup.order, asyncio.get_running_loop()
+        message = await self.receive(timeout=None if order.head() is None else ORDER_POLL)
+        if message is not None:
+            step = getattr(message.content, "step", None)
+            if not self.sup.lockstep or step is None or message.sender is None:
+                await self.answer(message)
+                return
+            order.add(step, message.sender, message)
+        while (head := order.head()) is not None:
+            gone = {d.agent for d in self.sup.report.departures}
+            robots = self.sup.robots or set(self.sup.standing) | set(order.answered)
+            others = (self.sup._members() & robots) - gone - {head[1]}
+            if not order.ready(others):
+                self._since = self._since or loop.time()
+                if loop.time() - self._since < ORDER_PATIENCE:
+                    return
+                self.sup.log.warning("serving %s's path request of step %d without %s, silent for %.0f s",
+                                     head[1], head[0], order.blocking(others), ORDER_PATIENCE)
+            self._since = None
+            order.pop()
+            await self.sup._caught_up(head[2].content.t)  # the poses the robot saw: who stands where
+            await self.answer(head[2])
 
 
 class _Institute(OneShotBehaviour):

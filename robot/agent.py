@@ -267,7 +267,7 @@ class RobotAgent(OrgMember):
         try:
             answer = await request(self, self.supervisor, PathRequest(
                 points=[(float(x), float(y)) for x, y in points], v_max=self.v_max, t=p.t,
-                replan=self.requests > 0), timeout=10)
+                replan=self.requests > 0, step=p.step if self.lockstep else None), timeout=10)
         except ProtocolError as exc:
             self.report_error("path-not-authorised", f"the Supervisor did not authorise the path: {exc}")
             self.retry_at = p.t + RETRY_S

@@ -63,8 +63,9 @@ def robot_configs(entry: Entry, organisation: OrganisationSpec | None = None, ru
             omega_max=r.omega_max or s.omega_max or 2.0, goal_tolerance=s.expected.goal_tolerance,
             wants=[role] if role in playable else [], spec=spec, map=world_map, map_file=where,
             lockstep=lockstep, planner_resolution=resolution, coordination=s.coordination,
-            # Joint coordination: the clock is held for the Supervisor's answer, the first plan included.
-            **({"hold": 30.0} if s.coordination == "mapf" else {}),
+            # The clock is held for the organisation's answers (the first joint plan included), however long a
+            # loaded machine takes: a lock-step run is the same on every run, under either scheme.
+            hold=30.0,
             formation=formation_of(s, r.name))  # None outside a formation
     return configs
 

@@ -70,7 +70,7 @@ DEFAULT_TIMEOUT_S = 180.0
 DEPARTURE_WAIT_S = 5.0
 #: Bound on the questions asked at the end of a run (Supervisor report, ContextManager contexts).
 QUERY_TIMEOUT_S = 3.0
-#: Lock-step under joint coordination: wall seconds a step waits for a robot's command (see _world_flags).
+#: Lock-step: wall seconds a step waits for a robot's command (see _world_flags).
 LOCKSTEP_DEADLINE = 60.0
 
 
@@ -255,7 +255,8 @@ class _Run:
                 group.spawn_agent(SUPERVISOR, "institution.supervisor:Supervisor", run_id, options,
                                   json.dumps({"spec": str(spec_file), "connect": [router], "timeout": 60,
                                               "log_dir": str(out / "logs" / "managers"),
-                                              "coordination": s.coordination,
+                                              "coordination": s.coordination, "lockstep": self.realtime is None,
+                                              "robots": {r.name: [r.start.x, r.start.y] for r in s.robots},
                                               "map_file": str((out / "map.json").resolve())}))
                 self._write_pids()
                 await me.presence.wait_for("world", timeout=min(30, self._remaining()))
@@ -278,11 +279,11 @@ class _Run:
             bus.close()
 
     def _world_flags(self) -> list[str]:
-        # Joint coordination holds the clock while the Supervisor answers, however long a loaded machine takes
-        # (a lock-step run must be the same on every run); a robot that stops answering stops being waited
-        # for when its presence goes.
-        deadline = "2" if self.entry.scenario.coordination == "fifo" else str(LOCKSTEP_DEADLINE)
-        clock = ["--lockstep", "--deadline", deadline] if self.realtime is None else ["--realtime", str(self.realtime)]
+        # The clock is held while the organisation answers, however long a loaded machine takes (a lock-step
+        # run must be the same on every run); a robot that stops answering stops being waited for when its
+        # presence goes.
+        clock = ["--lockstep", "--deadline", str(LOCKSTEP_DEADLINE)] if self.realtime is None \
+            else ["--realtime", str(self.realtime)]
         if self.viewer:
             sink = ["--viewer"]
         elif self.rerun_url:

@@ -72,6 +72,18 @@ def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
     assert a == b
 
 
+def test_lockstep_under_fifo_gives_the_same_report_twice(tmp_path, run_id):
+    """The thesis' scheme is first come, first served: in lock-step, "first" is by step and then by name,
+    never by arrival, and the clock waits for the organisation however long it takes."""
+    first = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-a", coordination="fifo")
+    second = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-b", coordination="fifo")
+    assert first["completed"], first["reason"]
+    assert first["collisions"] == 0, first["contacts"]
+    a, b = _without_wall_clock(first), _without_wall_clock(second)
+    assert a["institution"]["authorisations"] == b["institution"]["authorisations"]
+    assert a == b
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["circle", "rotation", "swap", "crossing", "warehouse"])
 def test_16_robots_of_every_kind_complete(tmp_path, run_id, kind):

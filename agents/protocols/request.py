@@ -96,8 +96,12 @@ class RequestResponder(CyclicBehaviour):
 
     async def run(self) -> None:
         request = await self.receive()
-        if request is None:
-            return
+        if request is not None:
+            await self.answer(request)
+
+    async def answer(self, request: Message) -> None:
+        """Handle one request and send its reply (``inform``, ``refuse`` or ``failure``): for a subclass
+        whose :meth:`run` decides when each request it received is served."""
         if expired(request):
             await self.send(request.create_reply(Performative.REFUSE, "reply_by has passed"))
             return
