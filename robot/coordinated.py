@@ -24,6 +24,7 @@ state           event                           next state      what it does
 ``returning``   ``person``                      ``giving-way``
 ``driving``     ``person`` walking into it      ``giving-way``  leaves its leg for it, comes back to drive on
 ``returning``   ``resume`` (back on its leg)    ``driving``
+``returning``   ``give-up`` (no closer in 4 s)  ``blocked``     its place is taken: it rejoins from here
 ``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
 ==============  ==============================  ==============  ==============================================
 
@@ -43,7 +44,7 @@ from typing import TYPE_CHECKING
 from agents.protocols import ProtocolError, request
 from control.geometry import point_segment_distance
 from institution.ontology import MoveRelease, MoveRequest
-from robot.give_way import SideStep, driving_threat, statics_of
+from robot.give_way import BACK_PATIENCE, SideStep, driving_threat, statics_of
 from robot.route import RouteDriver
 from world.models import Perception
 
@@ -67,6 +68,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("returning", "person"): "giving-way",
     ("driving", "person"): "giving-way",
     ("returning", "resume"): "driving",
+    ("returning", "give-up"): "blocked",
     ("blocked", "rejoin"): "holding",
 }
 
@@ -90,6 +92,7 @@ class Coordinated:
         self.standing_at: tuple[float, float] | None = None
         self.resume = False  # it left its leg for a person: back there, it drives on
         self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
+        self._closest = (math.inf, 0.0)  # on the way back: the least distance to where it stood, and since when
         self._t: float | None = None
 
     # -- the table -----------------------------------------------------------------------------
@@ -272,6 +275,7 @@ class Coordinated:
         if cmd is None:
             self.on("clear")
             self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y))
+            self._closest = (math.inf, p.t)
             return self._return(p, dt)
         return cmd
 
@@ -280,6 +284,18 @@ class Coordinated:
         if out is None:
             self.on("person")
             return self._give_way(p, dt)
+        standing_at = self.standing_at or (p.x, p.y)
+        left = math.dist((p.x, p.y), standing_at)
+        if left < self._closest[0] - 0.02 or out[0] == (0.0, 0.0):  # closer, or waiting for a person on purpose
+            self._closest = (min(left, self._closest[0]), p.t)
+        elif p.t - self._closest[1] > BACK_PATIENCE:
+            # Another robot or a disc is in the way back (it stepped far, round something): a plan from here.
+            self.robot.log.info("gave up going back to (%.2f, %.2f) at t=%.2f, %.2f m away: rejoining from here",
+                                *standing_at, p.t, left)
+            self.on("give-up")
+            self.rejoin, self.standing_at, self.resume = True, None, False
+            self.robot.controller = "waiting"
+            return 0.0, 0.0
         (v, omega), home = out
         self.robot.controller = "giving-way"
         if home:

@@ -6,13 +6,15 @@ People do not give way; the robot does. For a robot standing at ``r`` and a pers
     t* = -(r_q . u) / |u|^2,    d* = |r_q + t* u|,      r_q = q - r,
 
 and is a threat when ``0 <= t* <= horizon`` and ``d* < R + R_q + margin`` (or when already that close
-and coming nearer). The robot then steps aside (:func:`escape`): of the directions it could drive,
-forwards or backwards, the one that keeps everyone walking near furthest away over the next seconds,
-within the room that static things leave; the perpendicular of the walk on its own side when that is
-as good (``n``, with ``n . (r - q) >= 0``). :func:`threat` and :func:`escape` are pure functions;
-:class:`SideStep` is the step aside and the way back to where it stood, which both coordination schemes
-use. A robot that drives judges the threat with its own velocity ``v`` as well (``u - v`` replaces
-``u``): it gives way only to someone who would reach it both ways (:func:`driving_threat`).
+and coming nearer). The robot then steps sideways, perpendicular to the person's walk, forwards or
+backwards, whichever its heading is nearer to: on the side it is already on (``n``, with
+``n . (r - q) >= 0``) unless the other keeps everyone walking near further away over the next
+seconds, within the room static things leave (:func:`escape`): a rack on its own side and the person
+still far, it crosses; the person close, it does not cross in front of them. :func:`threat` and
+:func:`escape` are pure functions; :class:`SideStep` is the step aside and the way back to where it
+stood, which both coordination schemes use. A robot that drives judges the threat with its own velocity
+``v`` as well (``u - v`` replaces ``u``): it gives way only to someone who would reach it both ways
+(:func:`driving_threat`).
 """
 
 from __future__ import annotations
@@ -80,12 +82,13 @@ def driving_threat(x: float, y: float, theta: float, v: float, radius: float, pe
     return person
 
 
-#: Stepping aside: how many directions are tried, how far ahead they are judged [s], the clearance from
-#: people that is enough [m] (more is no safer), and what it keeps from static things [m].
-ESCAPE_DIRECTIONS = 32
+#: Stepping aside: how far ahead a side is judged [s], how far it steps at most [m] (a step aside, not a
+#: run ahead of the person), the clearance from people that is enough [m] (more is no safer; a little more
+#: than what makes a :func:`threat`), what it keeps from static things [m] (its turn on the way drifts).
 ESCAPE_HORIZON = 3.0
-ESCAPE_ENOUGH = 0.5
-STATIC_GAP = 0.05
+ESCAPE_REACH = 1.0
+ESCAPE_ENOUGH = 0.4
+STATIC_GAP = 0.15
 
 
 def room(x: float, y: float, radius: float, directions: np.ndarray,
@@ -110,25 +113,24 @@ def room(x: float, y: float, radius: float, directions: np.ndarray,
 
 def escape(x: float, y: float, theta: float, radius: float, people: Iterable[Seen],
            statics: Iterable[tuple[float, float, float]], v_max: float, omega_max: float,
-           prefer: float, walk: float | None = None) -> float:
-    """The direction [rad] to step along out of the way of every person walking near, people at constant
-    velocity. Each direction ``phi`` is driven straight at ``v_max`` once the robot faces it (forwards or
-    backwards, after turning ``|e| / omega_max``), as far as ``statics`` leave room (:func:`room`), and
-    is judged by its least clearance over :data:`ESCAPE_HORIZON`::
+           directions: Iterable[float], prefer: float) -> float:
+    """Of ``directions`` [rad], the one to step along out of the way of every person walking near, people at
+    constant velocity. Each direction ``phi`` is driven straight at ``v_max`` once the robot faces it
+    (forwards or backwards, after turning ``|e| / omega_max``), as far as ``statics`` leave room
+    (:func:`room`) and :data:`ESCAPE_REACH` at most, and is judged by its least clearance over
+    :data:`ESCAPE_HORIZON`::
 
         c(phi) = min_{t, j} |p_phi(t) - q_j - t u_j| - R - R_j
 
-    The most clearance wins, counted up to :data:`ESCAPE_ENOUGH`. Among equals, the direction most
-    across the threat's ``walk`` (people walk on along it) and then nearest ``prefer`` (its own side of
-    the walk, or the direction it already steps along: no dithering). A cornered robot takes the way
-    that lets the people come least close."""
+    The most clearance wins, counted up to :data:`ESCAPE_ENOUGH`; among equals, the direction nearest
+    ``prefer``."""
     walking = [o for o in people if o.vx or o.vy]
-    phi = np.arange(ESCAPE_DIRECTIONS) * (2 * math.pi / ESCAPE_DIRECTIONS)
+    phi = np.asarray(list(directions), float)
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     e = np.abs((phi - theta + math.pi) % (2 * math.pi) - math.pi)
     turn = np.minimum(e, math.pi - e) / omega_max
     t = np.linspace(0.0, ESCAPE_HORIZON, 31)
-    far = np.maximum(room(x, y, radius, u, statics) - STATIC_GAP, 0.0)
+    far = np.clip(room(x, y, radius, u, statics) - STATIC_GAP, 0.0, ESCAPE_REACH)
     travel = np.clip((t[None, :] - turn[:, None]) * v_max, 0.0, far[:, None])  # (K, T)
     if walking:
         q = np.array([(o.x, o.y) for o in walking])
@@ -141,7 +143,7 @@ def escape(x: float, y: float, theta: float, radius: float, people: Iterable[See
         score = np.minimum(gap.min(axis=(1, 2)), ESCAPE_ENOUGH)
     else:
         score = np.full(len(phi), ESCAPE_ENOUGH)
-    key = 0.5 * np.cos(phi - prefer) + (0.0 if walk is None else np.abs(np.sin(phi - walk)))
+    key = np.cos(phi - prefer)
     key[score < score.max() - 0.01] = -np.inf
     return float(phi[np.argmax(key)])
 
@@ -172,7 +174,7 @@ class SideStep:
     def __init__(self, radius: float, v_max: float, omega_max: float):
         self.radius, self.v_max, self.omega_max = radius, v_max, omega_max
         self.back = RouteDriver(v_max, omega_max)
-        self._along: float | None = None  # the direction it steps along [rad]
+        self._along: tuple[str, float] | None = None  # (the person, the direction it steps along [rad])
 
     def threat(self, x: float, y: float, obstacles: Iterable[Seen]) -> Seen | None:
         return threat(x, y, self.radius, [o for o in obstacles if o.vx or o.vy])
@@ -180,18 +182,21 @@ class SideStep:
     def away(self, x: float, y: float, theta: float, obstacles: Iterable[Seen],
              statics: Iterable[tuple[float, float, float]] = ()) -> tuple[float, float] | None:
         """The step aside from whoever walks at it; None once nobody does. ``statics`` ``(x, y, r)``: what it
-        must not step into (discs, walls' nearest points, other robots). The direction (:func:`escape`)
-        is judged against everyone walking near, first preferring its own side of the threat's walk, then
-        the direction it already steps along."""
+        must not step into (discs, walls' nearest points, other robots). It steps perpendicular to the walk
+        of the person who threatens it: on its own side, unless the other side keeps everyone walking near
+        further away (:func:`escape` between the two), e.g. a rack on its own side and the person still
+        far; chosen once per person, so that it does not dither."""
         obstacles = list(obstacles)
         person = self.threat(x, y, obstacles)
         if person is None:
             self._along = None
             return None
-        prefer = own_side(x, y, person) if self._along is None else self._along
-        self._along = escape(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max, prefer,
-                             walk=math.atan2(person.vy, person.vx))
-        return along(theta, self._along, self.v_max, self.omega_max)
+        if self._along is None or self._along[0] != person.id:
+            own = own_side(x, y, person)
+            side = escape(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max,
+                          directions=(own, own + math.pi), prefer=own)
+            self._along = (person.id, side)
+        return along(theta, self._along[1], self.v_max, self.omega_max)
 
     def go_back(self, x: float, y: float, home: tuple[float, float]) -> None:
         self.back.start(-1, (x, y))

@@ -100,3 +100,29 @@ def test_from_every_state_a_robot_can_hold_again():
     assert {s for s, _ in TRANSITIONS} == states
     for state in states:
         assert "holding" in reachable(state) or state == "holding", f"from {state!r} a robot never holds again"
+
+
+def test_a_way_back_that_gets_no_closer_is_given_up_and_the_robot_rejoins_from_where_it_is():
+    """Stepped aside far (round a disc, a second person) and held on the way back: after ``BACK_PATIENCE``
+    of no progress it stops trying, and its next ask asks for a plan from where it is (``rejoin``)."""
+    import logging
+    from types import SimpleNamespace
+
+    from robot.give_way import BACK_PATIENCE
+    from world.models import Perception
+
+    robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
+                            tracking=SimpleNamespace(radius=0.2), log=logging.getLogger("test"), controller="")
+    c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
+    c.state, c.standing_at, c.resume = "returning", (0.0, 0.0), True
+    c.side.go_back(2.0, 0.0, (0.0, 0.0))
+    t, commanded = 0.0, False
+    while c.state == "returning":  # every command ignored: it stays 2 m from where it stood
+        seen = Perception.model_validate({"t": t, "step": round(t / 0.05), "robot": "r", "x": 2.0, "y": 0.0,
+                                          "theta": 0.0, "range": 2.0, "robots": [], "obstacles": [], "walls": []})
+        v, omega = c.control(seen)
+        commanded |= abs(v) + abs(omega) > 0
+        t += 0.05
+        assert t < BACK_PATIENCE + 1.0
+    assert commanded and t >= BACK_PATIENCE  # it did try to go back, for the whole patience
+    assert c.state == "blocked" and c.rejoin and c.standing_at is None and not c.resume

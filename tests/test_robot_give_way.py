@@ -120,13 +120,16 @@ def test_between_two_people_it_keeps_clear_of_both():
     assert least > 0.05, least
 
 
-def test_escape_prefers_its_own_side_and_stays_out_of_statics():
-    person = Person(3.0, 0.0, -1.0, 0.0)
-    phi = escape(0.0, -0.1, 0.0, RADIUS, [person], [], 1.0, 2.0, prefer=-math.pi / 2)
-    assert math.sin(phi) < -0.9  # straight down, its own side
-    # A wall point right below it: down is no good any more, it does not cross the walk either.
-    phi = escape(0.0, -0.1, 0.0, RADIUS, [person], [(0.0, -0.35, 0.0)], 1.0, 2.0, prefer=-math.pi / 2)
-    assert math.sin(phi) < 0.5
+def test_escape_keeps_its_own_side_unless_the_other_is_better():
+    person = Person(3.0, 0.0, -1.0, 0.0)  # walking along y = 0 towards -x; the robot is just below
+    sides = (-math.pi / 2, math.pi / 2)
+    assert escape(0.0, -0.1, 0.0, RADIUS, [person], [], 1.0, 2.0, sides, prefer=-math.pi / 2) == -math.pi / 2
+    # A wall point right below it: no room on its own side, and the person is 3 m away: it crosses.
+    wall = [(0.0, -0.35, 0.0)]
+    assert escape(0.0, -0.1, 0.0, RADIUS, [person], wall, 1.0, 2.0, sides, prefer=-math.pi / 2) == math.pi / 2
+    # The person 0.6 m away: crossing in front of them is worse than the little room below.
+    near = Person(0.6, 0.0, -1.0, 0.0)
+    assert escape(0.0, -0.1, 0.0, RADIUS, [near], wall, 1.0, 2.0, sides, prefer=-math.pi / 2) == -math.pi / 2
 
 
 def test_a_driving_robot_gives_way_only_to_who_would_reach_it_either_way():
