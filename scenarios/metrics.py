@@ -285,9 +285,16 @@ class Metrics:
         x, y = (message.x, message.y) if message.x is not None and message.y is not None else \
             self.last.get(robot, (math.nan, math.nan))
         t = message.t if message.t is not None else self.t
-        self.switches[robot].append({"t": round(t, 6), "mode": controller,
-                                     "x": None if math.isnan(x) else round(x, 4),
-                                     "y": None if math.isnan(y) else round(y, 4)})
+        switch = {"t": round(t, 6), "mode": controller, "x": None if math.isnan(x) else round(x, 4),
+                  "y": None if math.isnan(y) else round(y, 4)}
+        seen = self.switches[robot]
+        if seen and seen[-1]["t"] == switch["t"]:
+            # The mode at a time is the last one said for it: how many came before depends on when this
+            # subscribed (a robot says "waiting" as it starts), not on the run.
+            seen.pop()
+            if seen and seen[-1]["mode"] == controller:
+                return
+        seen.append(switch)
 
     def _gaps(self, xy: np.ndarray) -> tuple[np.ndarray, list[str]]:
         """The gap from each centre (rows) to each obstacle, wall and polygon (columns), and what each column is:

@@ -99,6 +99,19 @@ def test_mode_switches_carry_the_time_and_the_pose_of_the_switch():
                                                       {"t": 2.5, "mode": "avoidance", "x": 3.0, "y": 4.0}]
 
 
+def test_the_mode_at_a_time_is_the_last_one_said_for_it():
+    """Whether the runner hears the "waiting" a robot says as it starts depends on when it subscribed: at one
+    simulated time only the last mode counts, so a lock-step run reports the same switches every time."""
+    heard, missed = Metrics(load("distributed").scenario, "r"), Metrics(load("distributed").scenario, "r")
+    heard.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "waiting", "t": 0.0}')
+    for m in (heard, missed):
+        m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "tracking", "t": 0.0, "x": 1.0, "y": 2.0}')
+        m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "waiting", "t": 1.5, "x": 1.0, "y": 2.0}')
+        m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "tracking", "t": 1.5, "x": 1.0, "y": 2.0}')
+    assert heard.robots()["robot-1"]["mode_switches"] == missed.robots()["robot-1"]["mode_switches"] == [
+        {"t": 0.0, "mode": "tracking", "x": 1.0, "y": 2.0}]
+
+
 # -- end to end ------------------------------------------------------------------------------------------------
 
 
