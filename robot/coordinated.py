@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 from agents.protocols import ProtocolError, request
 from control.geometry import point_segment_distance
 from institution.ontology import MoveRelease, MoveRequest
-from robot.give_way import BACK_PATIENCE, SideStep, driving_threat, statics_of
+from robot.give_way import SideStep, driving_threat, statics_of
 from robot.route import RouteDriver
 from world.models import Perception
 
@@ -92,7 +92,6 @@ class Coordinated:
         self.standing_at: tuple[float, float] | None = None
         self.resume = False  # it left its leg for a person: back there, it drives on
         self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
-        self._closest = (math.inf, 0.0)  # on the way back: the least distance to where it stood, and since when
         self._t: float | None = None
 
     # -- the table -----------------------------------------------------------------------------
@@ -274,31 +273,26 @@ class Coordinated:
         cmd = self.side.away(p.x, p.y, p.theta, p.obstacles, statics_of(p))
         if cmd is None:
             self.on("clear")
-            self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y))
-            self._closest = (math.inf, p.t)
+            self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y), p.t)
             return self._return(p, dt)
         return cmd
 
     def _return(self, p: Perception, dt: float) -> tuple[float, float]:
-        out = self.side.homeward(p.x, p.y, p.theta, p.obstacles, dt)
+        out = self.side.homeward(p.x, p.y, p.theta, p.obstacles, dt, p.t)
         if out is None:
             self.on("person")
             return self._give_way(p, dt)
-        standing_at = self.standing_at or (p.x, p.y)
-        left = math.dist((p.x, p.y), standing_at)
-        if left < self._closest[0] - 0.02 or out[0] == (0.0, 0.0):  # closer, or waiting for a person on purpose
-            self._closest = (min(left, self._closest[0]), p.t)
-        elif p.t - self._closest[1] > BACK_PATIENCE:
-            # Another robot or a disc is in the way back (it stepped far, round something): a plan from here.
-            self.robot.log.info("gave up going back to (%.2f, %.2f) at t=%.2f, %.2f m away: rejoining from here",
-                                *standing_at, p.t, left)
+        (v, omega), how = out
+        if how == "stuck":
+            # Another robot or a disc is in the way back (it stepped round something): a plan from here.
+            self.robot.log.info("gave up going back to (%.2f, %.2f) at t=%.2f: rejoining from here",
+                                *self.side.home, p.t)
             self.on("give-up")
             self.rejoin, self.standing_at, self.resume = True, None, False
             self.robot.controller = "waiting"
             return 0.0, 0.0
-        (v, omega), home = out
         self.robot.controller = "giving-way"
-        if home:
+        if how == "home":
             self.on("resume" if self.resume else "back")
             self.next_ask = p.t
             self.standing_at, self.resume = None, False

@@ -167,13 +167,19 @@ def own_side(x: float, y: float, person: Seen) -> float:
     return math.atan2(ny, nx)
 
 
+#: A robot on its way back that has come no closer for this long [s] while it tried gives up going back.
+BACK_PATIENCE = 4.0
+
+
 class SideStep:
     """A standing robot out of a person's way and back: :meth:`away` steps aside while someone walks at it,
     :meth:`go_back` then :meth:`homeward` take it back to where it stood (:class:`RouteDriver`)."""
 
-    def __init__(self, radius: float, v_max: float, omega_max: float):
-        self.radius, self.v_max, self.omega_max = radius, v_max, omega_max
+    def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE):
+        self.radius, self.v_max, self.omega_max, self.patience = radius, v_max, omega_max, patience
         self.back = RouteDriver(v_max, omega_max)
+        self.home: tuple[float, float] = (0.0, 0.0)
+        self._closest = (math.inf, 0.0)  # on the way back: the least distance home so far, and since when
         self._along: tuple[str, float] | None = None  # (the person, the direction it steps along [rad])
 
     def threat(self, x: float, y: float, obstacles: Iterable[Seen]) -> Seen | None:
@@ -198,26 +204,30 @@ class SideStep:
             self._along = (person.id, side)
         return along(theta, self._along[1], self.v_max, self.omega_max)
 
-    def go_back(self, x: float, y: float, home: tuple[float, float]) -> None:
+    def go_back(self, x: float, y: float, home: tuple[float, float], t: float) -> None:
         self.back.start(-1, (x, y))
         self.back.extend(-1, 0, [home])
+        self.home, self._closest = home, (math.inf, t)
 
-    def homeward(self, x: float, y: float, theta: float, obstacles: Iterable[Seen],
-                 dt: float) -> tuple[tuple[float, float], bool] | None:
-        """``((v, omega), home)`` on the way back (``home``: it stands where it stood); None: someone walks
-        at it again (step aside)."""
+    def homeward(self, x: float, y: float, theta: float, obstacles: Iterable[Seen], dt: float,
+                 t: float) -> tuple[tuple[float, float], str] | None:
+        """``((v, omega), how)`` on the way back: ``how`` is ``"going"``, ``"home"`` (it stands where it stood)
+        or ``"stuck"`` (no closer for ``patience`` s while it tried: another robot stands there, a disc is in
+        the way, the guard holds it; it gives up going back). None: someone walks at it again (step aside)."""
         obstacles = list(obstacles)
         if self.threat(x, y, obstacles) is not None:
             return None
         v, omega = self.back.command((x, y, theta), dt)
         people = [o for o in obstacles if o.vx or o.vy]
-        if threat(x, y, self.radius, people, velocity=(v * math.cos(theta), v * math.sin(theta))) is not None:
-            return (0.0, 0.0), False  # going back now would catch up with someone walking away: not yet
-        return (v, omega), self.back.at_end
-
-
-#: A robot on its way back that has come no closer for this long [s] gives up going back.
-BACK_PATIENCE = 4.0
+        waiting = threat(x, y, self.radius, people, velocity=(v * math.cos(theta), v * math.sin(theta))) is not None
+        left = math.dist((x, y), self.home)
+        if waiting or left < self._closest[0] - 0.02:  # waiting on purpose, or closer: not stuck
+            self._closest = (min(left, self._closest[0]), t)
+        elif t - self._closest[1] > self.patience:
+            return (0.0, 0.0), "stuck"
+        if waiting:
+            return (0.0, 0.0), "going"  # going back now would catch up with someone walking away: not yet
+        return (v, omega), "home" if self.back.at_end else "going"
 
 
 class GiveWay:
@@ -231,13 +241,11 @@ class GiveWay:
     re-plans) goes on."""
 
     def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE):
-        self.side = SideStep(radius, v_max, omega_max)
+        self.side = SideStep(radius, v_max, omega_max, patience)
         self.state = "idle"
         self.home: tuple[float, float] = (0.0, 0.0)
         self.returns = True  # it stood there: it goes back once the person has passed
-        self.patience = patience
         self._t: float | None = None
-        self._closest = (math.inf, 0.0)  # on the way back: the least distance home so far, and since when
 
     def control(self, t: float, x: float, y: float, theta: float, obstacles: Iterable[Seen],
                 standing: bool, statics: Iterable[tuple[float, float, float]] = (),
@@ -262,21 +270,17 @@ class GiveWay:
                 self.state = "idle"  # it was driving: its controller takes it on from here
                 return None
             self.state = "back"
-            self.side.go_back(x, y, self.home)
-            self._closest = (math.inf, t)
-        left = math.dist((x, y), self.home)
-        if left < self._closest[0] - 0.02:
-            self._closest = (left, t)
-        elif t - self._closest[1] > self.patience:
-            # Its place is taken or the guard holds it: it resumes its own mission from here instead.
-            self.state = "idle"
-            return None
-        out = self.side.homeward(x, y, theta, obstacles, dt)
+            self.side.go_back(x, y, self.home, t)
+        out = self.side.homeward(x, y, theta, obstacles, dt, t)
         if out is None:
             self.state = "aside"
             return self.side.away(x, y, theta, obstacles, statics)
-        (v, omega), home = out
-        if home:
+        (v, omega), how = out
+        if how == "stuck":
+            # Its place is taken or the guard holds it: it resumes its own mission from here instead.
+            self.state = "idle"
+            return None
+        if how == "home":
             self.state = "idle"
         return v, omega
 

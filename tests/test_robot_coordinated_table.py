@@ -115,7 +115,7 @@ def test_a_way_back_that_gets_no_closer_is_given_up_and_the_robot_rejoins_from_w
                             tracking=SimpleNamespace(radius=0.2), log=logging.getLogger("test"), controller="")
     c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
     c.state, c.standing_at, c.resume = "returning", (0.0, 0.0), True
-    c.side.go_back(2.0, 0.0, (0.0, 0.0))
+    c.side.go_back(2.0, 0.0, (0.0, 0.0), 0.0)
     t, commanded = 0.0, False
     while c.state == "returning":  # every command ignored: it stays 2 m from where it stood
         seen = Perception.model_validate({"t": t, "step": round(t / 0.05), "robot": "r", "x": 2.0, "y": 0.0,
