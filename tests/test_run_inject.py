@@ -17,7 +17,9 @@ from tests.test_run_support import RunInThread, left_alive
 pytestmark = pytest.mark.process  # every test here starts processes
 
 ROBOT, START, GOAL = "robot-1", (2.0, 2.0), (18.0, 18.0)  # the distributed scenario's robot-1
-AHEAD, RADIUS = 3.0, 0.3  # how far ahead of the robot, on its way to the goal (lock-step runs fast: a margin)
+# How far ahead of the robot, on its way to the goal. Lock-step runs at 2-3x real time and the put crosses
+# a loaded machine: 4.5 m leaves the robot about 4 s of simulated time before it would pass the box.
+AHEAD, RADIUS = 4.5, 0.3
 
 
 def plain_zenoh_session(endpoint: str) -> zenoh.Session:
@@ -40,8 +42,12 @@ def test_an_obstacle_put_by_a_plain_zenoh_program_in_front_of_a_moving_robot_is_
                                                     lambda sample: poses.put(sample.payload.to_bytes()))
             while True:  # until the robot is on its way (each get is bounded)
                 pose = json.loads(poses.get(timeout=60))["robots"].get(ROBOT)
-                if pose and math.hypot(pose["x"] - START[0], pose["y"] - START[1]) > 1.0:
+                if pose and math.hypot(pose["x"] - START[0], pose["y"] - START[1]) > 0.3:
                     break
+            # The freshest pose: the runner shares this process, and under load this queue lags behind the
+            # world; a box put ahead of a stale pose would land behind the robot.
+            while not poses.empty():
+                pose = json.loads(poses.get_nowait())["robots"].get(ROBOT) or pose
             subscriber.undeclare()
             x, y = pose["x"], pose["y"]
             d = math.hypot(GOAL[0] - x, GOAL[1] - y)
