@@ -57,6 +57,18 @@ PRIORITISED_MAX = 64
 CLEARANCE_FALLBACK = (0.1, 0.05, 0.02)
 
 
+def _along_across(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float]
+                  ) -> tuple[float, float, float]:
+    """Where ``p`` is along the line ``a -> b`` from ``a``, how far across it, and the leg's length; along is
+    0 for a leg of no length."""
+    lx, ly = b[0] - a[0], b[1] - a[1]
+    dx, dy = p[0] - a[0], p[1] - a[1]
+    length = math.hypot(lx, ly)
+    if length < 1e-9:
+        return 0.0, math.hypot(dx, dy), 0.0
+    return (dx * lx + dy * ly) / length, abs(dx * ly - dy * lx) / length, length
+
+
 @dataclass(frozen=True)
 class Task:
     """A member of the fleet: where it stands when it asks, where it goes (None: stays), its radius [m]."""
@@ -195,25 +207,34 @@ class Coordinator:
         for k, agent in enumerate(self._agents):
             xy = where.get(self._names[k])
             while xy is not None and agent.done < agent.released:
-                if not self._reached(agent, xy):
+                passed = self._passed(agent, xy)
+                if not passed:
                     break
-                agent.done += 1
+                agent.done += passed
 
-    def _reached(self, agent: _Agent, xy: tuple[float, float]) -> bool:
-        """The next move is done: the robot is within ``reach`` of its vertex, or went past it along the leg
-        (a robot driving through an in-line vertex may not be sampled that close to it)."""
-        tx, ty = agent.targets[agent.done]
-        dx, dy = xy[0] - tx, xy[1] - ty
-        if math.hypot(dx, dy) <= self.reach:
-            return True
-        fx, fy = agent.targets[agent.done - 1] if agent.done > 0 else agent.origin
-        lx, ly = tx - fx, ty - fy
-        length = math.hypot(lx, ly)
-        if length < 1e-9:
-            return False
-        along = (dx * lx + dy * ly) / length  # > 0: beyond the vertex
-        across = abs(dx * ly - dy * lx) / length
-        return along > 0 and across <= 2 * self.reach and along <= 4 * self.reach
+    def _passed(self, agent: _Agent, xy: tuple[float, float]) -> int:
+        """How many of its next moves the robot has done (0, 1 or 2). The next move is done when the robot is
+        within ``reach`` of its vertex ``B``, went past it along the leg ``A -> B`` (a robot driving through an
+        in-line vertex may not be sampled that close to it), or drives on the next leg ``B -> C`` beyond ``B``
+        without being short of ``B`` along ``A -> B``; and the next two are done when it stands at ``C``, far from
+        ``A``. A robot that rejoins its route after leaving it (giving way to a person) converges onto the route
+        past a vertex it cut, and may stop at ``C``, the end of what it was released."""
+        a = agent.targets[agent.done - 1] if agent.done > 0 else agent.origin
+        b = agent.targets[agent.done]
+        if math.dist(xy, b) <= self.reach:
+            return 1
+        along, across, length = _along_across(a, b, xy)
+        beyond = along - length  # > 0: beyond b
+        if length > 0 and 0 < beyond <= 4 * self.reach and across <= 2 * self.reach:
+            return 1
+        if agent.done + 1 >= agent.released:
+            return 0
+        c = agent.targets[agent.done + 1]
+        if math.dist(xy, c) <= self.reach and math.dist(a, c) > 2 * self.reach:
+            return 2
+        on_next, off_next, next_length = _along_across(b, c, xy)
+        return int(next_length > 0 and self.reach < on_next <= next_length and off_next <= 2 * self.reach
+                   and (length == 0 or beyond >= -self.reach))
 
     # -- planning ------------------------------------------------------------------------------------
 

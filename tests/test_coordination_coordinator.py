@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from control.geometry import point_segment_distance
-from coordination.coordinator import Coordinator, Release, Task
+from coordination.coordinator import Coordinator, Release, Task, _Agent
 
 DT = 0.05
 SPEED = 1.0
@@ -347,3 +347,41 @@ def test_a_ring_of_robots_each_taking_the_next_place_moves_as_one_train():
     assert fleet.t < 1.5 * chord / SPEED, fleet.t  # together: one by one would take 8 chords
     assert fleet.min_gap >= c.separation - 0.02, fleet.min_gap
     assert fleet.min_gap_following >= c.separation - 0.02
+
+
+def one_robot_on(origin, targets) -> Coordinator:
+    """A coordinator whose only robot ``r`` has been released every move of the route ``origin -> targets``."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    n = len(targets)
+    c._set(["r"], [_Agent(origin=origin, moves=list(range(1, n + 1)), targets=list(targets),
+                          requirements=[{} for _ in targets], released=n)])
+    return c
+
+
+def done_along(c: Coordinator, track) -> list[int]:
+    out = []
+    for k, xy in enumerate(track):
+        c.observe(DT * (k + 1), {"r": xy})
+        out.append(c._agents[0].done)
+    return out
+
+
+def test_a_robot_that_rejoins_its_route_beside_a_vertex_is_credited_with_it():
+    """It gave way beside its route and comes back onto it past an in-line vertex it missed by 0.17 m:
+    that move is done once it drives on the next leg (the robots waiting for it are not held for ever)."""
+    c = one_robot_on((0.0, 0.0), [(1.0, 0.0), (2.0, 0.0), (3.0, 0.0)])
+    assert done_along(c, [(0.3, 0.0), (0.6, 0.3), (1.0, 0.2), (1.2, 0.17), (1.5, 0.05)]) == [0, 0, 0, 0, 1]
+    assert done_along(c, [(2.0, 0.0), (3.0, 0.02)]) == [2, 3]
+
+
+def test_a_robot_standing_at_the_vertex_after_next_is_credited_with_both():
+    c = one_robot_on((0.0, 0.0), [(1.0, 0.0), (1.0, 1.0), (2.0, 1.0)])
+    assert done_along(c, [(0.5, 0.4), (0.98, 1.01)]) == [0, 2]
+
+
+def test_a_route_that_comes_back_is_not_credited_before_it_turns():
+    """Out and back (a robot dodging into a bay): on the way out it is on the way back's line, and its next
+    vertex but one is where it is now; neither counts."""
+    c = one_robot_on((0.0, 0.0), [(1.0, 0.0), (0.0, 0.0), (-1.0, 0.0)])
+    assert done_along(c, [(0.0, 0.0), (0.3, 0.0), (0.7, 0.05), (1.0, 0.0), (0.5, 0.0), (0.0, 0.01)]) == \
+        [0, 0, 0, 1, 1, 2]
