@@ -53,6 +53,8 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/supervision.py
 	$(BIN)/python bench/wire.py
 	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python
+	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python --no-solver \
+		--kinds swap,crossing --sizes 6,8 --seeds 3 --people 2 --no-give-way
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python

@@ -3,6 +3,7 @@
     .venv/bin/python bench/coordination.py [--quick] [--peers-python .venv-peers/bin/python]
                                            [--kinds circle,swap] [--sizes 8,16] [--seeds 1]
                                            [--run-timeout S] [--out DIR] [--write]
+                                           [--people K [--no-give-way]]
 
 For each kind (circle, rotation, swap, crossing, warehouse) and N = 8, 16, 32 robots (``--quick``: N = 8,
 one seed), an instance is generated (``scenarios.generate.generate(kind, robots=N, seed=S)``) and
@@ -17,6 +18,9 @@ written as a scenario file (``scenarios.generate.write``); then, on that file:
 * **lower bound**: each robot alone on the map, its shortest path (``control.planning``'s navigation
   function, shortcut and smoothed: exact where the straight line is free, else within the grid's few
   per cent) over its ``v_max``; makespan bound = the largest, sum bound = the sum.
+
+With ``--people K`` every instance has K people walking to and fro through the robots' ways (``--no-give-way``:
+people who do not give way), and ``--write`` fills its own section.
 
 Then the solver alone: ``coordination.mapf.solve`` on warehouse roadmaps of 100 and 300 robots.
 
@@ -50,6 +54,8 @@ KINDS = ("circle", "rotation", "swap", "crossing", "warehouse")
 SIZES = (8, 16, 32)
 SOLVER_SIZES = (100, 300)
 SECTION = "## Coordination (bench/coordination.py)"
+#: The section of runs with people (``--people K``): its own, so that both stay in BENCHMARKS.md.
+SECTION_PEOPLE = "## Coordination with people (bench/coordination.py --people)"
 DASH = "—"
 
 
@@ -262,9 +268,9 @@ def machine() -> str:
     return f"{os.cpu_count()} CPU {model}, {platform.system()}; CPython {platform.python_version()}"
 
 
-def section(command: str, tables: list[str]) -> str:
+def section(command: str, tables: list[str], heading: str = SECTION) -> str:
     today = _dt.date.today().isoformat()
-    head = [SECTION, "",
+    head = [heading, "",
             f"Command: `make bench` (alone: `{command}`; `make bench-coordination-quick`: N = 8, one seed).",
             f"Machine: {machine()}. Run of {today}.", "",
             "Per instance, in the same run: ours end to end (`robotopia run`, lock-step, one process per "
@@ -273,17 +279,21 @@ def section(command: str, tables: list[str]) -> str:
             "radii), and the lower bound (each robot alone on its shortest path at `v_max`). Times are simulated "
             "seconds; ORCA's makespan is its last robot's last arrival. `—`: not measured (no coordination "
             "section in the report, or not completed)."]
+    if heading == SECTION_PEOPLE:
+        head += ["", "People walk to and fro between two waypoints each (`scenarios.generate`, `--people`), "
+                 "through the robots' ways; without `--no-give-way` they give way to robots, with it they do "
+                 "not, and every contact with one counts."]
     return "\n".join(head + [""] + ["\n\n".join(tables)]) + "\n"
 
 
-def write_section(text: str, path: Path = ROOT / "BENCHMARKS.md") -> None:
+def write_section(text: str, path: Path = ROOT / "BENCHMARKS.md", heading: str = SECTION) -> None:
     """Replace the section (up to the next ``## `` heading) or append it."""
     old = path.read_text(encoding="utf-8")
-    start = old.find(SECTION)
+    start = old.find(heading + "\n")
     if start < 0:
         new = old.rstrip("\n") + "\n\n" + text
     else:
-        end = old.find("\n## ", start + len(SECTION))
+        end = old.find("\n## ", start + len(heading))
         new = old[:start] + text + ("" if end < 0 else "\n" + old[end + 1:])
     path.write_text(new, encoding="utf-8")
 
@@ -303,6 +313,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="wall seconds for one of our runs (default: the scenario's timeouts.wall, else 900)")
     parser.add_argument("--out", default=str(ROOT / "runs" / "bench-coordination"), help="instances and runs")
     parser.add_argument("--no-solver", action="store_true", help="skip the solver-alone part")
+    parser.add_argument("--people", type=int, default=0,
+                        help="people walking to and fro in each instance (their own section of BENCHMARKS.md)")
+    parser.add_argument("--no-give-way", action="store_true", help="the people do not give way to robots")
     parser.add_argument("--write", action="store_true", help="replace the section of BENCHMARKS.md")
     args = parser.parse_args(argv)
     kinds = [k for k in args.kinds.split(",") if k]
@@ -319,9 +332,10 @@ def main(argv: list[str] | None = None) -> int:
         rows = results.setdefault(kind, [])
         for n in sizes:
             for seed in seeds:
-                where = out_root / f"{kind}-{n}-s{seed}"
+                where = out_root / (f"{kind}-{n}-s{seed}" + (f"-p{args.people}" if args.people else ""))
                 try:
-                    scenario, org = generate(kind, robots=n, seed=seed)
+                    scenario, org = generate(kind, robots=n, seed=seed, people=args.people,
+                                             give_way=not args.no_give_way)
                     path = Path(write(scenario, org, where))
                 except NotImplementedError as exc:
                     rows.append({"robots": n, "seed": seed, "error": str(exc)})
@@ -344,7 +358,9 @@ def main(argv: list[str] | None = None) -> int:
         print(tables[-1] + "\n", flush=True)
     if args.write:
         shown = " ".join(a for a in (argv if argv is not None else sys.argv[1:]) if a != "--write")
-        write_section(section(f".venv/bin/python bench/coordination.py {shown}".strip(), tables))
+        heading = SECTION_PEOPLE if args.people else SECTION
+        write_section(section(f".venv/bin/python bench/coordination.py {shown}".strip(), tables, heading),
+                      heading=heading)
         say("BENCHMARKS.md: section written")
     print(json.dumps({"kinds": results, "solver": solver_rows}), flush=True)
     return 0

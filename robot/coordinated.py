@@ -14,6 +14,7 @@ state           event                           next state      what it does
 ``asking``      ``done`` (at its goal)          ``parked``      arrives (the spec's transition), once
 ``driving``     ``last-leg``                    ``asking``      asks for what follows, driving on
 ``driving``     ``end`` (all released reached)  ``holding``     stands; asks at once
+``driving``     ``stalled`` (1 s, no way on)    ``asking``      asks, driving on: the plan may be re-solved
 ``driving``     ``obstacle`` on its route       ``blocked``     the spec's ``blocked``; or re-solve
 ``holding``     ``poll``                        ``asking``
 ``parked``      ``poll`` (``parked_poll`` s)    ``asking``      a re-solved plan may move it aside
@@ -24,9 +25,13 @@ state           event                           next state      what it does
 ``returning``   ``person``                      ``giving-way``
 ``driving``     ``person`` walking into it      ``giving-way``  leaves its leg for it, comes back to drive on
 ``returning``   ``resume`` (back on its leg)    ``driving``
-``returning``   ``give-up`` (no closer in 4 s)  ``blocked``     its place is taken: it rejoins from here
+``returning``   ``give-up`` (no closer in 4 s)  ``blocked``     its place is taken or walked through: rejoins
 ``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
 ==============  ==============================  ==============  ==============================================
+
+It gives up its way back (``give-up``) when that gets no closer for 4 s while it tries, or when people
+keep it from its place for 10 s, though it may have got back in between (:class:`robot.give_way.SideStep`):
+a place people walk through is no place to wait.
 
 A robot held short of a *limit* (it follows a robot still on its move) is on its last leg: it asks
 again every ``poll`` s, and each answer moves the limit on.
@@ -51,6 +56,9 @@ from world.models import Perception
 if TYPE_CHECKING:
     from robot.agent import RobotAgent
 
+#: A driving robot that has not got this far [m] on for this long [s] asks again (``stalled``).
+STALL_MOVE, STALL = 0.05, 1.0
+
 #: (state, event) -> next state: the table of the module's docstring, checked at every change.
 TRANSITIONS: dict[tuple[str, str], str] = {
     ("asking", "go"): "driving",
@@ -58,6 +66,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("asking", "done"): "parked",
     ("driving", "last-leg"): "asking",
     ("driving", "end"): "holding",
+    ("driving", "stalled"): "asking",
     ("driving", "obstacle"): "blocked",
     ("holding", "poll"): "asking",
     ("parked", "poll"): "asking",
@@ -91,8 +100,10 @@ class Coordinated:
         self.said: set[str] = set()  # reasons to wait already logged (each once)
         self.standing_at: tuple[float, float] | None = None
         self.resume = False  # it left its leg for a person: back there, it drives on
+        self.settled = False  # it gave way from its goal (parked): it goes back there however long it takes
         self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
         self._t: float | None = None
+        self._moved = (0.0, (math.nan, math.nan))  # while driving: when it last got STALL_MOVE on, from where
 
     # -- the table -----------------------------------------------------------------------------
 
@@ -119,6 +130,8 @@ class Coordinated:
         robot = self.robot
         dt = 0.0 if self._t is None else max(p.t - self._t, 0.0)
         self._t = p.t
+        if self.state != "driving" or not math.dist((p.x, p.y), self._moved[1]) <= STALL_MOVE:
+            self._moved = (p.t, (p.x, p.y))
         if self.state == "blocked":
             self.on("rejoin")
             self.next_ask = p.t
@@ -126,6 +139,7 @@ class Coordinated:
             person = self.side.threat(p.x, p.y, p.obstacles)
             if person is not None and self.state != "asking":
                 self.standing_at = self.standing_at or (p.x, p.y)
+                self.settled = self.state == "parked"  # at its goal: it always goes back there
                 self.on("person")
         if self.state == "giving-way":
             return self._give_way(p, dt)
@@ -149,7 +163,7 @@ class Coordinated:
             # Only someone who would reach it whether it drives on or stops: else driving on (or the guard's
             # braking) lets the person pass.
             if driving_threat(p.x, p.y, p.theta, self._v, robot.tracking.radius, p.obstacles) is not None:
-                self.standing_at, self.resume = (p.x, p.y), True
+                self.standing_at, self.resume, self.settled = (p.x, p.y), True, False
                 self.on("person")
                 return self._give_way(p, dt)
         v, omega = self.route.command((p.x, p.y, p.theta), dt)
@@ -165,6 +179,11 @@ class Coordinated:
             self.asked_for = self.route.released
             self.next_ask = p.t + self.poll
             self.on("last-leg")
+            self._ask(p, driving=True)
+        elif self.state == "driving" and p.t - self._moved[0] > STALL and p.t >= self.next_ask:
+            # Held where it is (the guard, a robot of a plan re-solved since): the answer may be a new plan.
+            self.next_ask = p.t + STALL
+            self.on("stalled")
             self._ask(p, driving=True)
         return v, omega
 
@@ -273,20 +292,21 @@ class Coordinated:
         cmd = self.side.away(p.x, p.y, p.theta, p.obstacles, statics_of(p))
         if cmd is None:
             self.on("clear")
-            self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y), p.t)
+            self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y), p.t, self.settled)
             return self._return(p, dt)
         return cmd
 
     def _return(self, p: Perception, dt: float) -> tuple[float, float]:
+        home = self.side.home
         out = self.side.homeward(p.x, p.y, p.theta, p.obstacles, dt, p.t)
         if out is None:
             self.on("person")
             return self._give_way(p, dt)
         (v, omega), how = out
         if how == "stuck":
-            # Another robot or a disc is in the way back (it stepped round something): a plan from here.
+            # Another robot or a disc is in the way back, or people keep walking through it: a plan from here.
             self.robot.log.info("gave up going back to (%.2f, %.2f) at t=%.2f: rejoining from here",
-                                *self.side.home, p.t)
+                                *(home or (p.x, p.y)), p.t)
             self.on("give-up")
             self.rejoin, self.standing_at, self.resume = True, None, False
             self.robot.controller = "waiting"

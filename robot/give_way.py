@@ -10,7 +10,9 @@ and coming nearer). The robot then steps sideways, perpendicular to the person's
 backwards, whichever its heading is nearer to: on the side it is already on (``n``, with
 ``n . (r - q) >= 0``) unless the other keeps everyone walking near further away over the next
 seconds, within the room static things leave (:func:`escape`): a rack on its own side and the person
-still far, it crosses; the person close, it does not cross in front of them. :func:`threat` and
+still far, it crosses; the person close, it does not cross in front of them. With no room on the side
+chosen (pressed against a disc or a robot, a wall on the other side), it steps whichever of 16
+directions keeps clearest (:data:`FALLBACK_DIRECTIONS`). :func:`threat` and
 :func:`escape` are pure functions; :class:`SideStep` is the step aside and the way back to where it
 stood, which both coordination schemes use. A robot that drives judges the threat with its own velocity
 ``v`` as well (``u - v`` replaces ``u``): it gives way only to someone who would reach it both ways
@@ -88,6 +90,10 @@ def driving_threat(x: float, y: float, theta: float, v: float, radius: float, pe
 ESCAPE_HORIZON = 3.0
 ESCAPE_REACH = 1.0
 ESCAPE_ENOUGH = 0.4
+#: With less room than this [m] on the better side of the walk (pressed against something), the step
+#: aside is chosen among this many directions.
+FALLBACK_ROOM = 0.2
+FALLBACK_DIRECTIONS = 16
 STATIC_GAP = 0.15
 
 
@@ -111,38 +117,43 @@ def room(x: float, y: float, radius: float, directions: np.ndarray,
     return np.maximum(free.min(axis=1), 0.0)
 
 
-def escape(x: float, y: float, theta: float, radius: float, people: Iterable[Seen],
-           statics: Iterable[tuple[float, float, float]], v_max: float, omega_max: float,
-           directions: Iterable[float], prefer: float) -> float:
-    """Of ``directions`` [rad], the one to step along out of the way of every person walking near, people at
-    constant velocity. Each direction ``phi`` is driven straight at ``v_max`` once the robot faces it
-    (forwards or backwards, after turning ``|e| / omega_max``), as far as ``statics`` leave room
-    (:func:`room`) and :data:`ESCAPE_REACH` at most, and is judged by its least clearance over
-    :data:`ESCAPE_HORIZON`::
+def clearances(x: float, y: float, theta: float, radius: float, people: Iterable[Seen],
+               statics: Iterable[tuple[float, float, float]], v_max: float, omega_max: float,
+               directions: Iterable[float]) -> np.ndarray:
+    """Of each of ``directions`` [rad], the least clearance from people walking near over
+    :data:`ESCAPE_HORIZON` of a robot stepping along it, counted up to :data:`ESCAPE_ENOUGH`. Each direction
+    ``phi`` is driven straight at ``v_max`` once the robot faces it (forwards or backwards, after turning
+    ``|e| / omega_max``), as far as ``statics`` leave room (:func:`room`) and :data:`ESCAPE_REACH` at most;
+    people keep their velocity::
 
-        c(phi) = min_{t, j} |p_phi(t) - q_j - t u_j| - R - R_j
-
-    The most clearance wins, counted up to :data:`ESCAPE_ENOUGH`; among equals, the direction nearest
-    ``prefer``."""
+        c(phi) = min_{t, j} |p_phi(t) - q_j - t u_j| - R - R_j"""
     walking = [o for o in people if o.vx or o.vy]
     phi = np.asarray(list(directions), float)
+    if not walking:
+        return np.full(len(phi), ESCAPE_ENOUGH)
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     e = np.abs((phi - theta + math.pi) % (2 * math.pi) - math.pi)
     turn = np.minimum(e, math.pi - e) / omega_max
     t = np.linspace(0.0, ESCAPE_HORIZON, 31)
     far = np.clip(room(x, y, radius, u, statics) - STATIC_GAP, 0.0, ESCAPE_REACH)
     travel = np.clip((t[None, :] - turn[:, None]) * v_max, 0.0, far[:, None])  # (K, T)
-    if walking:
-        q = np.array([(o.x, o.y) for o in walking])
-        w = np.array([(o.vx, o.vy) for o in walking])
-        r = np.array([o.radius for o in walking])
-        at = q[None, :, :] + t[:, None, None] * w[None, :, :]  # (T, J, 2)
-        px = x + travel * u[:, None, 0]
-        py = y + travel * u[:, None, 1]
-        gap = np.hypot(px[:, :, None] - at[None, :, :, 0], py[:, :, None] - at[None, :, :, 1]) - radius - r
-        score = np.minimum(gap.min(axis=(1, 2)), ESCAPE_ENOUGH)
-    else:
-        score = np.full(len(phi), ESCAPE_ENOUGH)
+    q = np.array([(o.x, o.y) for o in walking])
+    w = np.array([(o.vx, o.vy) for o in walking])
+    r = np.array([o.radius for o in walking])
+    at = q[None, :, :] + t[:, None, None] * w[None, :, :]  # (T, J, 2)
+    px = x + travel * u[:, None, 0]
+    py = y + travel * u[:, None, 1]
+    gap = np.hypot(px[:, :, None] - at[None, :, :, 0], py[:, :, None] - at[None, :, :, 1]) - radius - r
+    return np.minimum(gap.min(axis=(1, 2)), ESCAPE_ENOUGH)
+
+
+def escape(x: float, y: float, theta: float, radius: float, people: Iterable[Seen],
+           statics: Iterable[tuple[float, float, float]], v_max: float, omega_max: float,
+           directions: Iterable[float], prefer: float) -> float:
+    """Of ``directions`` [rad], the one to step along out of the way of every person walking near: the most
+    clearance (:func:`clearances`) wins; among equals, the direction nearest ``prefer``."""
+    phi = np.asarray(list(directions), float)
+    score = clearances(x, y, theta, radius, people, statics, v_max, omega_max, phi)
     key = np.cos(phi - prefer)
     key[score < score.max() - 0.01] = -np.inf
     return float(phi[np.argmax(key)])
@@ -167,19 +178,29 @@ def own_side(x: float, y: float, person: Seen) -> float:
     return math.atan2(ny, nx)
 
 
-#: A robot on its way back that has come no closer for this long [s] while it tried gives up going back.
+#: A robot on its way back that has come no closer for this long [s] while it tried gives up going back ...
 BACK_PATIENCE = 4.0
+#: ... and so does one kept from its place this long [s] since it first set off back there, however it
+#: waited, and though it got back in between: people walk through where it stood (a place in a walk is no
+#: place to wait).
+AWAY_PATIENCE = 10.0
+#: Homes closer than this [m] are one place (a robot back home stands within its way back's reach of it).
+SAME_PLACE = 0.3
 
 
 class SideStep:
     """A standing robot out of a person's way and back: :meth:`away` steps aside while someone walks at it,
     :meth:`go_back` then :meth:`homeward` take it back to where it stood (:class:`RouteDriver`)."""
 
-    def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE):
+    def __init__(self, radius: float, v_max: float, omega_max: float, patience: float = BACK_PATIENCE,
+                 away_patience: float = AWAY_PATIENCE):
         self.radius, self.v_max, self.omega_max, self.patience = radius, v_max, omega_max, patience
+        self.away_patience = away_patience
         self.back = RouteDriver(v_max, omega_max)
-        self.home: tuple[float, float] = (0.0, 0.0)
+        self.home: tuple[float, float] | None = None
         self._closest = (math.inf, 0.0)  # on the way back: the least distance home so far, and since when
+        self._since = 0.0  # when it first set off back to this home
+        self.settled = False  # home is its goal: no giving it up for the time away
         self._along: tuple[str, float] | None = None  # (the person, the direction it steps along [rad])
 
     def threat(self, x: float, y: float, obstacles: Iterable[Seen]) -> Seen | None:
@@ -191,39 +212,59 @@ class SideStep:
         must not step into (discs, walls' nearest points, other robots). It steps perpendicular to the walk
         of the person who threatens it: on its own side, unless the other side keeps everyone walking near
         further away (:func:`escape` between the two), e.g. a rack on its own side and the person still
-        far; chosen once per person, so that it does not dither."""
+        far; with no room that way, along any of :data:`FALLBACK_DIRECTIONS`; chosen once per person, so
+        that it does not dither."""
         obstacles = list(obstacles)
         person = self.threat(x, y, obstacles)
         if person is None:
             self._along = None
             return None
         if self._along is None or self._along[0] != person.id:
+            statics = list(statics)
             own = own_side(x, y, person)
             side = escape(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max,
                           directions=(own, own + math.pi), prefer=own)
+            ahead = np.array([[math.cos(side), math.sin(side)]])
+            if room(x, y, self.radius, ahead, statics)[0] - STATIC_GAP < FALLBACK_ROOM:
+                # No room on the better side (a disc or robots beside it, a wall the other): any way out.
+                side = escape(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max,
+                              directions=own + 2 * math.pi * np.arange(FALLBACK_DIRECTIONS) / FALLBACK_DIRECTIONS,
+                              prefer=own)
             self._along = (person.id, side)
         return along(theta, self._along[1], self.v_max, self.omega_max)
 
-    def go_back(self, x: float, y: float, home: tuple[float, float], t: float) -> None:
+    def go_back(self, x: float, y: float, home: tuple[float, float], t: float, settled: bool = False) -> None:
+        """Set off back to ``home``. Back to the same place again soon (someone walked at it on the way, or
+        once it was back), the time away counts on from the first time. ``settled``: home is where it must
+        end (its goal): however long people keep it away, it goes back there."""
         self.back.start(-1, (x, y))
         self.back.extend(-1, 0, [home])
+        self.settled = settled
+        if self.home is None or math.dist(home, self.home) > SAME_PLACE or t - self._since > 2 * self.away_patience:
+            self._since = t
         self.home, self._closest = home, (math.inf, t)
 
     def homeward(self, x: float, y: float, theta: float, obstacles: Iterable[Seen], dt: float,
                  t: float) -> tuple[tuple[float, float], str] | None:
         """``((v, omega), how)`` on the way back: ``how`` is ``"going"``, ``"home"`` (it stands where it stood)
-        or ``"stuck"`` (no closer for ``patience`` s while it tried: another robot stands there, a disc is in
-        the way, the guard holds it; it gives up going back). None: someone walks at it again (step aside)."""
+        or ``"stuck"``: no closer for ``patience`` s while it tried (another robot stands there, a disc is in
+        the way, the guard holds it), or away for ``away_patience`` s since it first set off back (people keep
+        walking there); it gives up going back. None: someone walks at it again (step aside)."""
         obstacles = list(obstacles)
         if self.threat(x, y, obstacles) is not None:
             return None
+        if not self.settled and t - self._since > self.away_patience:
+            self.home = None  # given up: wherever it waits next is a new place
+            return (0.0, 0.0), "stuck"
         v, omega = self.back.command((x, y, theta), dt)
         people = [o for o in obstacles if o.vx or o.vy]
         waiting = threat(x, y, self.radius, people, velocity=(v * math.cos(theta), v * math.sin(theta))) is not None
+        assert self.home is not None, "go_back() first"
         left = math.dist((x, y), self.home)
         if waiting or left < self._closest[0] - 0.02:  # waiting on purpose, or closer: not stuck
             self._closest = (min(left, self._closest[0]), t)
         elif t - self._closest[1] > self.patience:
+            self.home = None
             return (0.0, 0.0), "stuck"
         if waiting:
             return (0.0, 0.0), "going"  # going back now would catch up with someone walking away: not yet
@@ -245,12 +286,14 @@ class GiveWay:
         self.state = "idle"
         self.home: tuple[float, float] = (0.0, 0.0)
         self.returns = True  # it stood there: it goes back once the person has passed
+        self.settled = False  # there is its goal
         self._t: float | None = None
 
     def control(self, t: float, x: float, y: float, theta: float, obstacles: Iterable[Seen],
                 standing: bool, statics: Iterable[tuple[float, float, float]] = (),
-                speed: float = 0.0) -> tuple[float, float] | None:
-        """``(v, omega)`` while it gives way, None while idle; ``speed``: what it drives at when not ``standing``."""
+                speed: float = 0.0, settled: bool = False) -> tuple[float, float] | None:
+        """``(v, omega)`` while it gives way, None while idle; ``speed``: what it drives at when not ``standing``;
+        ``settled``: it stands at its goal (it always goes back there, :meth:`SideStep.go_back`)."""
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
         obstacles = list(obstacles)
@@ -260,7 +303,7 @@ class GiveWay:
                     return None
             elif driving_threat(x, y, theta, speed, self.side.radius, obstacles) is None:
                 return None
-            self.state, self.home, self.returns = "aside", (x, y), standing
+            self.state, self.home, self.returns, self.settled = "aside", (x, y), standing, settled
         statics = list(statics)
         if self.state == "aside":
             cmd = self.side.away(x, y, theta, obstacles, statics)
@@ -270,7 +313,7 @@ class GiveWay:
                 self.state = "idle"  # it was driving: its controller takes it on from here
                 return None
             self.state = "back"
-            self.side.go_back(x, y, self.home, t)
+            self.side.go_back(x, y, self.home, t, self.settled)
         out = self.side.homeward(x, y, theta, obstacles, dt, t)
         if out is None:
             self.state = "aside"

@@ -126,3 +126,32 @@ def test_a_way_back_that_gets_no_closer_is_given_up_and_the_robot_rejoins_from_w
         assert t < BACK_PATIENCE + 1.0
     assert commanded and t >= BACK_PATIENCE  # it did try to go back, for the whole patience
     assert c.state == "blocked" and c.rejoin and c.standing_at is None and not c.resume
+
+
+def test_a_driving_robot_held_where_it_is_asks_again():
+    """Driving its released legs but held in place (the guard, a robot whose plan was re-solved meanwhile):
+    after ``STALL`` seconds it asks, driving on, so that a plan re-solved since reaches it; not before."""
+    import logging
+    from types import SimpleNamespace
+
+    from world.models import Perception
+
+    asked: list[float] = []
+    robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
+                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(knows=lambda _: True)),
+                            log=logging.getLogger("test"), controller="",
+                            deliberate=lambda _: asked.append(t) or True)
+    c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
+    c.route.start(1, (0.0, 0.0))
+    c.route.extend(1, 0, [(3.0, 0.0), (6.0, 0.0)])  # two legs: not on its last one
+    c.state = "driving"
+    t = 0.0
+    while not asked:
+        seen = Perception.model_validate({"t": t, "step": round(t / 0.05), "robot": "r", "x": 0.0, "y": 0.0,
+                                          "theta": 0.0, "range": 2.0, "robots": [], "obstacles": [], "walls": []})
+        v, _ = c.control(seen)  # every command ignored: it stays where it is
+        assert v > 0 or t < 0.1, "it stopped driving"
+        t += 0.05
+        assert t < coordinated.STALL + 1.0
+    assert coordinated.STALL < asked[0] <= coordinated.STALL + 0.1, asked
+    assert c.state == "asking" and c.driving_on

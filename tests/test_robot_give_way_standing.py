@@ -102,3 +102,45 @@ def test_a_way_back_that_gets_no_closer_is_given_up():
         assert t < started + 10.0
     assert 4.0 <= t - started <= 4.5, t - started
     assert gw.control(t, *pose, [], standing=True) is None  # idle: the mission's controller drives again
+
+
+def pace_past(settled: bool, seconds: float = 40.0):
+    """Two people pacing to and fro past where a standing robot stood, out of step, one on each side (a
+    doorway's approach). Returns (when it first set off back, when it was idle again, its pose, the gaps)."""
+    gw = GiveWay(RADIUS, 1.0, 2.0)
+    pose, t = (0.0, 0.0, 0.3), 0.0
+    people = [Walker(-2.0, 0.45, 0.6, 0.0, id="person-1"), Walker(1.0, -0.45, -0.6, 0.0, id="person-2")]
+    gaps, set_off, idle = [], None, None
+    while t < seconds and idle is None:
+        seen = [o for o in people if math.hypot(o.x - pose[0], o.y - pose[1]) < 5.0]
+        cmd = gw.control(t, *pose, seen, standing=True, settled=settled)
+        if set_off is None and gw.state == "back":
+            set_off = t
+        if cmd is None and set_off is not None:
+            idle = t
+        if cmd is not None:
+            pose = tuple(float(c) for c in step(pose, cmd[0], cmd[1], DT))
+        for o in people:
+            if abs(o.x + o.vx * DT) > 2.0:
+                o.vx = -o.vx  # each paces between x = -2 and 2
+            o.x += o.vx * DT
+            gaps.append(math.hypot(o.x - pose[0], o.y - pose[1]) - o.radius - RADIUS)
+        t += DT
+    return set_off, idle, pose, gaps, gw
+
+
+def test_a_place_people_keep_walking_through_is_given_up():
+    """It steps aside each time and never gets back. ``away_patience`` seconds after it first set off back,
+    it gives its place up (idle where it is), though it was mostly waiting on purpose; never in contact."""
+    set_off, gave_up, pose, gaps, gw = pace_past(settled=False)
+    assert set_off is not None and gave_up is not None, (set_off, gave_up)
+    assert gw.side.away_patience <= gave_up - set_off <= gw.side.away_patience + 0.2, (set_off, gave_up)
+    assert gw.state == "idle" and math.hypot(pose[0], pose[1]) > 0.2, pose  # not back where it stood
+    assert min(gaps) > 0.0, min(gaps)
+
+
+def test_a_robot_at_its_goal_keeps_going_back_there():
+    """The same walks past a robot parked at its goal: it never gives that place up."""
+    set_off, idle, pose, gaps, gw = pace_past(settled=True)
+    assert set_off is not None and (idle is None or math.hypot(pose[0], pose[1]) < 0.1), (idle, pose)
+    assert min(gaps) > 0.0, min(gaps)
