@@ -357,7 +357,10 @@ def main(argv: list[str] | None = None) -> int:
         tables.append(solver_table(solver_rows))
         print(tables[-1] + "\n", flush=True)
     if args.write:
-        shown = " ".join(a for a in (argv if argv is not None else sys.argv[1:]) if a != "--write")
+        given = list(argv if argv is not None else sys.argv[1:])
+        for k in [i for i, a in enumerate(given) if a == "--out"][::-1]:  # where the runs went is not the command
+            del given[k:k + 2]
+        shown = " ".join(a for a in given if a != "--write" and not a.startswith("--out="))
         heading = SECTION_PEOPLE if args.people else SECTION
         write_section(section(f".venv/bin/python bench/coordination.py {shown}".strip(), tables, heading),
                       heading=heading)
