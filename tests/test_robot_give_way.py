@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pytest
 
 from control.unicycle import step
@@ -140,3 +141,22 @@ def test_a_driving_robot_gives_way_only_to_who_would_reach_it_either_way():
     assert driving_threat(0.0, 0.0, 0.0, 1.0, RADIUS, [crossing_behind]) is None
     standing = Person(1.0, 0.0, 0.0, 0.0)  # an obstacle, the guard's and the planner's business
     assert driving_threat(0.0, 0.0, 0.0, 1.0, RADIUS, [standing]) is None
+
+
+def test_pressed_between_a_disc_and_a_wall_it_steps_another_way():
+    """A disc just below it and a wall just above (0.1 m of room or less either side of the walk), the
+    person walking straight at it: neither perpendicular step gets it out, so it steps along one of the
+    other directions, one that keeps clear of the person."""
+    from robot.give_way import FALLBACK_ROOM, STATIC_GAP, clearances, room
+
+    statics = [(0.0, -0.45, 0.2), (0.0, 0.45, 0.0)]  # the disc, the wall's nearest point
+    person = Person(-1.5, 0.0, 0.8, 0.0)
+    side = SideStep(RADIUS, 1.0, 2.0)
+    assert side.away(0.0, 0.0, 0.0, [person], statics) is not None
+    chosen = side._along[1]
+    across = np.array([[0.0, 1.0], [0.0, -1.0]])
+    assert (room(0.0, 0.0, RADIUS, across, statics) - STATIC_GAP < FALLBACK_ROOM).all()
+    assert min(abs(math.remainder(chosen - a, 2 * math.pi)) for a in (math.pi / 2, -math.pi / 2)) > 0.1, chosen
+    clear, up, down = clearances(0.0, 0.0, 0.0, RADIUS, [person], statics, 1.0, 2.0,
+                                 [chosen, math.pi / 2, -math.pi / 2])
+    assert clear > 0.0 > max(up, down), (clear, up, down)
