@@ -56,6 +56,11 @@ PRIORITISED_MAX = 64
 #: Clearances [m] tried, in turn, when a robot stands closer than ``clearance`` to an obstacle.
 CLEARANCE_FALLBACK = (0.1, 0.05, 0.02)
 
+#: Where people walked is kept on a grid of this pitch [m] ...
+WALK_CELL = 0.1
+#: ... and a robot about to cross a walk is released up to this many moves beyond ``horizon`` to get across.
+CROSSING_MOVES = 12
+
 
 def _along_across(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float]
                   ) -> tuple[float, float, float]:
@@ -93,6 +98,7 @@ class Release:
     waiting_for: tuple[str, ...] = ()
     reason: str = ""
     limit: tuple[float, float] | None = None  # a point on the way to the last of ``points``: no further yet
+    held: bool = False  # held back out of people's walks (:meth:`Coordinator._hold_out_of_walks`)
 
 
 @dataclass(frozen=True)
@@ -145,12 +151,14 @@ class Coordinator:
     settle: float = 10.0
     time_limit: float = 10.0
     seed: int = 0
+    walk_margin: float = 0.35  # a robot standing this far beyond a person's reach is out of their way [m]
     prioritised: bool = True  # also try prioritised planning (coordination.prioritised), keep the faster plan
     smooth: bool = True  # pull each robot's runs of moves tight (coordination.smoothing)
     tasks: dict[str, Task] = field(default_factory=dict)
     where: dict[str, tuple[float, float]] = field(default_factory=dict)  # latest observed centres
     learned: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # obstacles met: id -> x, y, r
     gone: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # robots that left: where they stay
+    walked: dict[tuple[int, int], float] = field(default_factory=dict)  # where people walked: cell -> their radius
     solves: list[Solved] = field(default_factory=list)
     plan_id: int = 0
     t: float = 0.0  # of the latest observation
@@ -158,6 +166,7 @@ class Coordinator:
     _agents: list[_Agent] = field(default_factory=list)
     _pending: tuple[float, str] | None = None  # (t, why) a re-solve is due since
     _waits: dict[str, _Wait] = field(default_factory=dict)
+    _walks: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # ``walked`` as rows (x, y, r)
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -200,10 +209,17 @@ class Coordinator:
         if self._pending is None:
             self._pending = (self.t, why)
 
-    def observe(self, t: float, where: Mapping[str, tuple[float, float]]) -> None:
-        """Poses at simulated time ``t`` (in order): who has done its next move."""
+    def observe(self, t: float, where: Mapping[str, tuple[float, float]],
+                people: Mapping[str, tuple[float, float, float]] | None = None) -> None:
+        """Poses at simulated time ``t`` (in order): who has done its next move; ``people``: where the moving
+        obstacles are, ``(x, y, radius)``, learned as walks (:meth:`release` keeps robots from stopping in them)."""
         self.t = t
         self.where.update(where)
+        for x, y, r in (people or {}).values():
+            cell = (round(x / WALK_CELL), round(y / WALK_CELL))
+            if self.walked.get(cell, 0.0) < r:
+                self.walked[cell] = r
+                self._walks = np.array([(i * WALK_CELL, j * WALK_CELL, q) for (i, j), q in sorted(self.walked.items())])
         for k, agent in enumerate(self._agents):
             xy = where.get(self._names[k])
             while xy is not None and agent.done < agent.released:
@@ -408,8 +424,11 @@ class Coordinator:
             self._waits.pop(name, None)
             return Release("done", self.plan_id, len(agent.moves))
         blockers: tuple[str, ...] = ()
+        held = False
         if self._pending is None:
-            while agent.released < len(agent.moves) and agent.released - agent.done < self.horizon:
+            before = (agent.released, agent.limit)
+            while agent.released < len(agent.moves) and agent.released - agent.done < self.horizon + (
+                    CROSSING_MOVES if self._in_walk(k, [self._end(agent)])[0] else 0):
                 unmet = [i for i, m in agent.requirements[agent.released].items() if self._progress(i) < m]
                 if unmet:
                     # What others have left of their moves only shrinks: the limit only grows. Once the
@@ -420,18 +439,73 @@ class Coordinator:
                         break
                 agent.released += 1
                 agent.limit = 0.0
+            held = self._hold_out_of_walks(k, before)
         limit = self._limit_point(agent) if agent.limit > 0.0 else None
         points = tuple(agent.targets[agent.done:agent.released + (limit is not None)])
         moving = agent.released > agent.done or (limit is not None and not self._at_limit(k))
         if moving:
             self._waits.pop(name, None)
-            return Release("go", self.plan_id, agent.done, points, limit=limit)
+            return Release("go", self.plan_id, agent.done, points, limit=limit, held=held)
         if limit is not None:  # standing at its limit: a wait (for the report), the limit kept
             held = self._wait(name, blockers, "following " + ", ".join(blockers))
             return replace(held, first=agent.done, points=points, limit=limit)
         if self._pending is not None:
             return self._wait(name, (), f"re-solving: {self._pending[1]}")
+        if held:
+            return replace(self._wait(name, blockers, "out of people's way until it can cross: waiting for "
+                                      + (", ".join(blockers) or "its moves across") + " to pass"), held=True)
         return self._wait(name, blockers, "waiting for " + ", ".join(blockers) + " to pass")
+
+    # -- people's walks --------------------------------------------------------------------------------
+
+    def _end(self, agent: _Agent) -> tuple[float, float]:
+        """Where it stands once it has driven what it was released (the limit left aside)."""
+        return agent.targets[agent.released - 1] if agent.released > 0 else agent.origin
+
+    def _in_walk(self, k: int, points: Sequence[tuple[float, float]]) -> np.ndarray:
+        """Whether a robot ``k`` standing at each of ``points`` would stand in someone's walk: closer to where a
+        person walked than both radii and ``walk_margin`` (where :func:`robot.give_way.threat` would have it
+        step aside)."""
+        p = np.asarray(points, float).reshape(-1, 2)
+        if not len(self._walks):
+            return np.zeros(len(p), bool)
+        task = self.tasks.get(self._names[k])
+        reach = (task.radius if task is not None else 0.2) + self._walks[:, 2] + self.walk_margin
+        d = np.hypot(p[:, None, 0] - self._walks[None, :, 0], p[:, None, 1] - self._walks[None, :, 1])
+        return (d < reach[None, :]).any(axis=1)
+
+    def _waited_on(self, k: int) -> bool:
+        """Whether another robot's next move waits for ``k`` to progress."""
+        progress = self._progress(k)
+        return any(j != k and other.released < len(other.moves)
+                   and other.requirements[other.released].get(k, -math.inf) > progress
+                   for j, other in enumerate(self._agents))
+
+    def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> bool:
+        """Take back what was just released to ``k`` (``before``: what it had been) beyond the last place out
+        of people's walks, when it would stop in one: a robot crosses a walk in one go, once the moves that
+        take it out again are released, instead of waiting where people walk ("do not block the box"). Not
+        when it stands in a walk already (it leaves as it can), when the release ends at its goal, or when
+        another robot waits for it: holding back then never holds anyone up, so the plan's argument that
+        nobody waits for ever still holds. True if it took something back."""
+        agent = self._agents[k]
+        if (agent.released, agent.limit) == before or not len(self._walks):
+            return False
+        if agent.released >= len(agent.moves) and agent.limit == 0.0:
+            return False  # it ends at its goal: where it must stand
+        xy = self.where.get(self._names[k])
+        end = self._limit_point(agent) if agent.limit > 0.0 else self._end(agent)
+        if xy is None or not self._in_walk(k, [end])[0] or self._in_walk(k, [xy])[0] or self._waited_on(k):
+            return False
+        released = agent.released
+        ends = [agent.targets[r - 1] if r > 0 else agent.origin for r in range(before[0] + 1, released + 1)]
+        outside = ~self._in_walk(k, ends) if ends else np.zeros(0, bool)
+        keep = [before[0] + 1 + int(i) for i in np.flatnonzero(outside)]
+        if keep:
+            agent.released, agent.limit = keep[-1], 0.0
+        else:
+            agent.released, agent.limit = before
+        return True
 
     def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:
         known = self._waits.get(name)

@@ -282,6 +282,7 @@ class CoordinationReport(BaseModel):
     kind: Literal["fifo", "mapf"] = "fifo"
     solves: list[Solve] = Field(default_factory=list)
     releases: int = 0
+    held_out_of_walks: int = 0  # answers that held a robot back out of people's walks until it could cross
     waiting: list[Wait] = Field(default_factory=list)
     deadlock: list[str] = Field(default_factory=list)
 

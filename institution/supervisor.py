@@ -96,6 +96,9 @@ from institution.step_order import StepOrder
 from world import keys as wkeys
 from world.models import Conflict, Conflicts
 
+#: The radius [m] taken for a moving obstacle whose poses do not say it.
+PERSON_RADIUS = 0.3
+
 MANAGERS = {
     "context-manager": "institution.context_manager:ContextManager",
     "role-manager": "institution.role_manager:RoleManager",
@@ -176,10 +179,13 @@ class Supervisor(Agent):
                 poses = json.loads(payload)
                 self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
                 self.sim_time = float(poses["t"])
-            except (ValueError, KeyError, TypeError):
+                # People as the world sees them (in a building: its cameras): where they walk, robots do not wait.
+                people = {key: (float(o["x"]), float(o["y"]), float(o.get("radius", PERSON_RADIUS)))
+                          for key, o in poses.get("obstacles", {}).items()}
+            except (ValueError, KeyError, TypeError, AttributeError):
                 continue  # the world reports malformed messages itself
             if self.coordinator is not None:
-                self.coordinator.observe(self.sim_time, self.standing)
+                self.coordinator.observe(self.sim_time, self.standing, people)
         self._observed.set()
 
     def _on_commands(self, batch: list[tuple[str, bytes]]) -> None:
@@ -236,6 +242,7 @@ class Supervisor(Agent):
         if len(c.solves) > before:
             self._solved()
         self.report.coordination.releases += 1
+        self.report.coordination.held_out_of_walks += answer.held
         return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
                            waiting_for=list(answer.waiting_for), reason=answer.reason,
                            limit=answer.limit)

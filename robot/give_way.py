@@ -94,6 +94,14 @@ ESCAPE_ENOUGH = 0.4
 #: aside is chosen among this many directions.
 FALLBACK_ROOM = 0.2
 FALLBACK_DIRECTIONS = 16
+#: While it steps aside, another of those directions replaces the one chosen when that one keeps less
+#: clearance than this [m] (it runs into a wall or a robot, or the person turned) and another keeps this
+#: much more [m] (enough not to dither between two as good). Only then: re-judged at every step, it could
+#: run ahead of the person along the walk instead of stepping out of it.
+REJUDGE_BELOW = 0.2
+REJUDGE_MARGIN = 0.05
+#: It slows to stop this far [m] short of anything in the way it drives, reaching it in about this long [s].
+STOP_GAP, STOP_TIME = 0.05, 0.25
 STATIC_GAP = 0.15
 
 
@@ -231,7 +239,21 @@ class SideStep:
                               directions=own + 2 * math.pi * np.arange(FALLBACK_DIRECTIONS) / FALLBACK_DIRECTIONS,
                               prefer=own)
             self._along = (person.id, side)
-        return along(theta, self._along[1], self.v_max, self.omega_max)
+        else:
+            # Re-judged as it goes: the way it chose may have run into a wall or a robot, or the person turned.
+            statics = list(statics)
+            current = self._along[1]
+            phi = np.concatenate([[current], current + 2 * math.pi * np.arange(1, FALLBACK_DIRECTIONS)
+                                  / FALLBACK_DIRECTIONS])
+            score = clearances(x, y, theta, self.radius, obstacles, statics, self.v_max, self.omega_max, phi)
+            if score[0] < REJUDGE_BELOW and score[0] < score.max() - REJUDGE_MARGIN:
+                self._along = (person.id, escape(x, y, theta, self.radius, obstacles, statics, self.v_max,
+                                                 self.omega_max, directions=phi, prefer=current))
+        v, omega = along(theta, self._along[1], self.v_max, self.omega_max)
+        # Its turn on the way drifts: it stops short of whatever it would drive into (the guard's job too).
+        heading = theta if v >= 0 else theta + math.pi
+        free = room(x, y, self.radius, np.array([[math.cos(heading), math.sin(heading)]]), statics)[0]
+        return math.copysign(min(abs(v), max(free - STOP_GAP, 0.0) / STOP_TIME), v), omega
 
     def go_back(self, x: float, y: float, home: tuple[float, float], t: float, settled: bool = False) -> None:
         """Set off back to ``home``. Back to the same place again soon (someone walked at it on the way, or

@@ -385,3 +385,57 @@ def test_a_route_that_comes_back_is_not_credited_before_it_turns():
     c = one_robot_on((0.0, 0.0), [(1.0, 0.0), (0.0, 0.0), (-1.0, 0.0)])
     assert done_along(c, [(0.0, 0.0), (0.3, 0.0), (0.7, 0.05), (1.0, 0.0), (0.5, 0.0), (0.0, 0.01)]) == \
         [0, 0, 0, 1, 1, 2]
+
+
+def across_a_walk(waiting_for_it: bool = False, goal_in_walk: bool = False) -> Coordinator:
+    """``r`` drives east along y = 5 through (1, 5) ... (5, 5); a person walks up and down x = 2.5, so that
+    (2, 5) and (3, 5) are in the walk (within 0.2 + 0.3 + 0.35 m of it). ``o`` crosses ``r``'s way at x = 4
+    first: ``r``'s move to (4, 5) waits for it. ``waiting_for_it``: ``p``'s move waits for ``r`` to have gone
+    past (2, 5). ``goal_in_walk``: ``r`` ends at (3, 5)."""
+    targets = [(1.0, 5.0), (2.0, 5.0), (3.0, 5.0)] + ([] if goal_in_walk else [(4.0, 5.0), (5.0, 5.0)])
+    agents = [_Agent(origin=(0.0, 5.0), moves=list(range(1, len(targets) + 1)), targets=targets,
+                     requirements=[{}, {}, {}, {1: 1}, {}][:len(targets)]),
+              _Agent(origin=(4.0, 7.0), moves=[1], targets=[(4.0, 3.0)], requirements=[{}])]
+    names = ["r", "o"]
+    if waiting_for_it:
+        agents.append(_Agent(origin=(0.0, 2.0), moves=[3], targets=[(0.0, 1.0)], requirements=[{0: 2}]))
+        names.append("p")
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    c._set(names, agents)
+    where = {n: a.origin for n, a in zip(names, agents)}
+    for k in range(41):
+        c.observe(0.05 * k, where, {"person-1": (2.5, 3.0 + 0.1 * k, 0.3)})
+    return c
+
+
+def test_a_robot_waits_out_of_a_walk_until_it_can_cross_it_in_one_go():
+    c = across_a_walk()
+    first = c.release("r")
+    assert (first.status, first.points, first.limit) == ("go", ((1.0, 5.0),), None), first
+    c.observe(2.1, {"r": (1.0, 5.0)})
+    held = c.release("r")
+    assert held.status == "wait" and held.held and held.waiting_for == ("o",) and "people" in held.reason, held
+    assert [w["robot"] for w in c.waits()] == ["r"]
+    assert c.release("o").status == "go"
+    c.observe(2.2, {"o": (4.0, 3.0)})
+    across = c.release("r")
+    assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
+
+
+def test_a_robot_someone_waits_for_is_not_held_out_of_a_walk():
+    """``p`` waits for ``r`` to go past (2, 5): holding ``r`` back would hold ``p`` up, so it goes as far as
+    it may (to where its way keeps clear of ``o``'s, in the walk)."""
+    c = across_a_walk(waiting_for_it=True)
+    c.release("r")
+    c.observe(2.1, {"r": (1.0, 5.0)})
+    into = c.release("r")
+    assert into.status == "go" and into.points[:2] == ((2.0, 5.0), (3.0, 5.0)) and into.limit is not None, into
+    assert not into.held
+
+
+def test_a_goal_in_a_walk_is_released():
+    c = across_a_walk(goal_in_walk=True)
+    c.release("r")
+    c.observe(2.1, {"r": (1.0, 5.0)})
+    last = c.release("r")
+    assert last.status == "go" and last.points == ((2.0, 5.0), (3.0, 5.0)), last

@@ -235,4 +235,4 @@ def test_poses_say_where_the_moving_obstacles_are():
     world.put_disc(DiscBody("rack", 9, 9, 0.5))
     world.step(0.5, [0.0], [0.0])
     message = json.loads(poses_json(world))
-    assert message["obstacles"] == {"person": {"x": pytest.approx(0.5), "y": 0.0, "vx": 1.0, "vy": 0.0}}
+    assert message["obstacles"] == {"person": {"x": pytest.approx(0.5), "y": 0.0, "vx": 1.0, "vy": 0.0, "radius": 0.3}}

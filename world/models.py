@@ -134,6 +134,7 @@ class ObstaclePose(BaseModel):
     y: float
     vx: float
     vy: float
+    radius: float | None = None  # [m]; absent from worlds older than this field
 
 
 class Poses(BaseModel):

@@ -80,7 +80,7 @@ def world_from_scenario(scenario: Scenario) -> World:
 
 def poses_json(world: World, modes: dict[str, str] | None = None) -> bytes:
     """``{"t", "robots": {name: {"x", "y", "theta", "v", "omega", "mode"?}}, "obstacles": {id: {"x", "y", "vx",
-    "vy"}}}``: every robot (with the controller its last command said it came from, ``modes``), and the
+    "vy", "radius"}}}``: every robot (with the controller its last command said it came from, ``modes``), and the
     obstacles that move (the key is left out when none does)."""
     rows = zip(world.names, world.pose.tolist(), world.v.tolist(), world.omega.tolist())
     robots: dict[str, dict] = {name: {"x": p[0], "y": p[1], "theta": p[2], "v": v, "omega": w}
@@ -88,7 +88,8 @@ def poses_json(world: World, modes: dict[str, str] | None = None) -> bytes:
     for name, mode in (modes or {}).items():
         if name in robots:
             robots[name]["mode"] = mode
-    moving = {d.id: {"x": d.x, "y": d.y, "vx": d.vx, "vy": d.vy} for d in world.discs.values() if d.moving}
+    moving = {d.id: {"x": d.x, "y": d.y, "vx": d.vx, "vy": d.vy, "radius": d.radius}
+              for d in world.discs.values() if d.moving}
     # Plain rows validated in one pydantic-core call, then dumped: 0.3-0.7x the time of json.dumps on
     # the same rows (bench/wire.py, "poses").
     poses = Poses.model_validate({"t": world.t, "robots": robots, "obstacles": moving})
