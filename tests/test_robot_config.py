@@ -208,7 +208,8 @@ def test_poses_and_perceptions_keep_their_keys_and_shapes():
         "t": 0.0, "robots": {"a": {"x": 0.0, "y": 0.0, "theta": 0.0, "v": 0.0, "omega": 0.0},
                              "b": {"x": 1.0, "y": 0.0, "theta": 3.0, "v": 0.0, "omega": 0.0}}}
     world.put_disc(DiscBody("cart", 5.0, 5.0, 0.5, vx=0.5))
-    assert json.loads(poses_json(world))["obstacles"] == {"cart": {"x": 5.0, "y": 5.0, "vx": 0.5, "vy": 0.0, "radius": 0.5}}
+    assert json.loads(poses_json(world))["obstacles"] == {
+        "cart": {"x": 5.0, "y": 5.0, "vx": 0.5, "vy": 0.0, "radius": 0.5}}
     world.sensing = None
     seen = json.loads(perception_json(world, 0))
     assert list(seen) == ["t", "step", "robot", "x", "y", "theta", "range", "robots", "obstacles", "walls"]
