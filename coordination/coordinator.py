@@ -37,7 +37,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -58,8 +58,24 @@ CLEARANCE_FALLBACK = (0.1, 0.05, 0.02)
 
 #: Where people walked is kept on a grid of this pitch [m] ...
 WALK_CELL = 0.1
+#: ... with where each person will be over this many seconds at their velocity [s] (a walk is known ahead of
+#: the first time it is walked; past its turn this marks a little more than it is) ...
+WALK_AHEAD = 1.5
 #: ... and a robot about to cross a walk is released up to this many moves beyond ``horizon`` to get across.
 CROSSING_MOVES = 12
+#: A robot is released across a walk only if it would meet nobody there from this long before [s] to this
+#: long after [s] it gets to each place on the way, looking this far ahead [s] (:meth:`Coordinator._meets`).
+GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 1.5, 4.0
+
+
+class Person(NamedTuple):
+    """A moving obstacle as the world's poses say: where, how big [m], how fast [m/s]."""
+
+    x: float
+    y: float
+    radius: float
+    vx: float = 0.0
+    vy: float = 0.0
 
 
 def _along_across(a: tuple[float, float], b: tuple[float, float], p: tuple[float, float]
@@ -115,6 +131,8 @@ class Solved:
     reason: str = ""
     planner: str = ""  # whose plan was kept: "lacam", "prioritised" or "straight"
     estimate_s: float = 0.0  # its expected makespan (coordination.dependencies.makespan_estimate)
+    why: str = ""  # what made it due (empty: the first plan)
+    due: float = 0.0  # since when it was due [simulated s]: releases stopped from then until ``t``
 
 
 @dataclass
@@ -152,6 +170,7 @@ class Coordinator:
     time_limit: float = 10.0
     seed: int = 0
     walk_margin: float = 0.35  # a robot standing this far beyond a person's reach is out of their way [m]
+    speed: float = 1.0  # what the robots drive at [m/s], to judge when they get where
     prioritised: bool = True  # also try prioritised planning (coordination.prioritised), keep the faster plan
     smooth: bool = True  # pull each robot's runs of moves tight (coordination.smoothing)
     tasks: dict[str, Task] = field(default_factory=dict)
@@ -167,6 +186,7 @@ class Coordinator:
     _pending: tuple[float, str] | None = None  # (t, why) a re-solve is due since
     _waits: dict[str, _Wait] = field(default_factory=dict)
     _walks: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # ``walked`` as rows (x, y, r)
+    _people: dict[str, Person] = field(default_factory=dict)  # the moving obstacles as last observed
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -210,16 +230,22 @@ class Coordinator:
             self._pending = (self.t, why)
 
     def observe(self, t: float, where: Mapping[str, tuple[float, float]],
-                people: Mapping[str, tuple[float, float, float]] | None = None) -> None:
-        """Poses at simulated time ``t`` (in order): who has done its next move; ``people``: where the moving
-        obstacles are, ``(x, y, radius)``, learned as walks (:meth:`release` keeps robots from stopping in them)."""
+                people: Mapping[str, Person] | None = None) -> None:
+        """Poses at simulated time ``t`` (in order): who has done its next move; ``people``: the moving obstacles,
+        learned as walks with where they head (:meth:`release` keeps robots from stopping in them)."""
         self.t = t
         self.where.update(where)
-        for x, y, r in (people or {}).values():
-            cell = (round(x / WALK_CELL), round(y / WALK_CELL))
-            if self.walked.get(cell, 0.0) < r:
-                self.walked[cell] = r
-                self._walks = np.array([(i * WALK_CELL, j * WALK_CELL, q) for (i, j), q in sorted(self.walked.items())])
+        new = False
+        if people is not None:
+            self._people = dict(people)
+        for o in (people or {}).values():
+            ahead = WALK_AHEAD * math.hypot(o.vx, o.vy)
+            for s in np.linspace(0.0, WALK_AHEAD, max(1, math.ceil(ahead / WALK_CELL)) + 1):
+                cell = (round((o.x + s * o.vx) / WALK_CELL), round((o.y + s * o.vy) / WALK_CELL))
+                if self.walked.get(cell, 0.0) < o.radius:
+                    self.walked[cell], new = o.radius, True
+        if new:
+            self._walks = np.array([(i * WALK_CELL, j * WALK_CELL, q) for (i, j), q in sorted(self.walked.items())])
         for k, agent in enumerate(self._agents):
             xy = where.get(self._names[k])
             while xy is not None and agent.done < agent.released:
@@ -270,6 +296,7 @@ class Coordinator:
         # Robots out of the plan: no vertex closer than the separation to where they stand.
         discs += [(x, y, max(r - radius - self.clearance, 0.01)) for x, y, r in self.gone.values()]
         self.plan_id += 1
+        due, why = self._pending if self._pending is not None else (self.t, "")
         self._pending = None
         self._waits.clear()
         try:
@@ -278,8 +305,7 @@ class Coordinator:
         except ValueError as exc:
             solved = Solved(self.plan_id, self.t, len(names), False, 0.0, 0, 0, f"no roadmap: {exc}")
             self._set([], [])
-            self.solves.append(solved)
-            return solved
+            return self._record(solved, why, due)
         n = len(names)
         started = time.perf_counter()
         try:
@@ -287,8 +313,7 @@ class Coordinator:
         except ValueError as exc:  # goals too close to each other, or one cut off from its start
             solved = Solved(self.plan_id, self.t, n, False, 0.0, 0, int(len(roadmap.xy)), f"no joint plan: {exc}")
             self._set([], [])
-            self.solves.append(solved)
-            return solved
+            return self._record(solved, why, due)
         free = segments_free(np.array(discs, float).reshape(-1, 3), self.walls, radius + clearance)
         best = self._best(roadmap, np.asarray(solution.paths) if solution.solved else None, ids[:n].tolist(),
                           ids[n:].tolist(), free)
@@ -302,6 +327,10 @@ class Coordinator:
             self._set(names, self._agents_of(road.xy, paths, deps))
             solved = Solved(self.plan_id, self.t, n, True, elapsed, int(paths.shape[1] - 1), int(len(roadmap.xy)),
                             planner=planner, estimate_s=round(estimate, 3))
+        return self._record(solved, why, due)
+
+    def _record(self, solved: Solved, why: str, due: float) -> Solved:
+        solved = replace(solved, why=why, due=due)
         self.solves.append(solved)
         return solved
 
@@ -424,7 +453,7 @@ class Coordinator:
             self._waits.pop(name, None)
             return Release("done", self.plan_id, len(agent.moves))
         blockers: tuple[str, ...] = ()
-        held = False
+        held = ""
         if self._pending is None:
             before = (agent.released, agent.limit)
             while agent.released < len(agent.moves) and agent.released - agent.done < self.horizon + (
@@ -445,15 +474,15 @@ class Coordinator:
         moving = agent.released > agent.done or (limit is not None and not self._at_limit(k))
         if moving:
             self._waits.pop(name, None)
-            return Release("go", self.plan_id, agent.done, points, limit=limit, held=held)
+            return Release("go", self.plan_id, agent.done, points, limit=limit, held=bool(held))
         if limit is not None:  # standing at its limit: a wait (for the report), the limit kept
             held = self._wait(name, blockers, "following " + ", ".join(blockers))
             return replace(held, first=agent.done, points=points, limit=limit)
         if self._pending is not None:
             return self._wait(name, (), f"re-solving: {self._pending[1]}")
         if held:
-            return replace(self._wait(name, blockers, "out of people's way until it can cross: waiting for "
-                                      + (", ".join(blockers) or "its moves across") + " to pass"), held=True)
+            why = f"for {', '.join(blockers)} to pass" if blockers and held == "stop" else "for a gap in it"
+            return replace(self._wait(name, blockers, f"waiting out of people's walk {why}"), held=True)
         return self._wait(name, blockers, "waiting for " + ", ".join(blockers) + " to pass")
 
     # -- people's walks --------------------------------------------------------------------------------
@@ -481,31 +510,64 @@ class Coordinator:
                    and other.requirements[other.released].get(k, -math.inf) > progress
                    for j, other in enumerate(self._agents))
 
-    def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> bool:
+    def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
+        """How far along ``way`` (from where ``k`` stands) it would meet someone in a walk, driving it at
+        ``speed``, with everyone walking on at their velocity; inf if nobody. Met: closer than both radii and
+        ``walk_margin`` at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there
+        (it turns at corners, people's speeds vary), up to :data:`GAP_HORIZON` s ahead."""
+        if not self._people or len(way) < 2:
+            return math.inf
+        w = np.asarray(way, float)
+        legs = np.hypot(*np.diff(w, axis=0).T)
+        at = np.concatenate([[0.0], np.cumsum(legs)])
+        s = np.arange(0.0, min(at[-1], GAP_HORIZON * self.speed) + 1e-9, WALK_CELL)
+        p = np.stack([np.interp(s, at, w[:, 0]), np.interp(s, at, w[:, 1])], axis=1)
+        inside = self._in_walk(k, p)
+        if not inside.any():
+            return math.inf
+        s, p = s[inside], p[inside]
+        task = self.tasks.get(self._names[k])
+        radius = task.radius if task is not None else 0.2
+        when = s[:, None] / self.speed + np.linspace(-GAP_EARLY, GAP_LATE, 9)[None, :]  # (N, 9)
+        met = np.zeros(len(s), bool)
+        for o in self._people.values():
+            d = np.hypot(p[:, None, 0] - o.x - o.vx * when, p[:, None, 1] - o.y - o.vy * when)
+            met |= (d < radius + o.radius + self.walk_margin).any(axis=1)
+        return float(s[met][0]) if met.any() else math.inf
+
+    def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> str:
         """Take back what was just released to ``k`` (``before``: what it had been) beyond the last place out
-        of people's walks, when it would stop in one: a robot crosses a walk in one go, once the moves that
-        take it out again are released, instead of waiting where people walk ("do not block the box"). Not
-        when it stands in a walk already (it leaves as it can), when the release ends at its goal, or when
-        another robot waits for it: holding back then never holds anyone up, so the plan's argument that
-        nobody waits for ever still holds. True if it took something back."""
+        of people's walks, when it would stop in one, or when on its way across one it would meet someone
+        walking there (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out
+        again are released and nobody is coming, instead of waiting where people walk ("do not block the
+        box"). Not when it stands in a walk already (it leaves as it can), or when another robot waits for
+        it: holding back then never holds anyone up, so the plan's argument that nobody waits for ever still
+        holds. A release that ends at its goal may stop there. Why it took something back: ``"stop"`` (it would
+        stop in a walk) or ``"gap"`` (it would meet someone); empty if it did not."""
         agent = self._agents[k]
         if (agent.released, agent.limit) == before or not len(self._walks):
-            return False
-        if agent.released >= len(agent.moves) and agent.limit == 0.0:
-            return False  # it ends at its goal: where it must stand
+            return ""
         xy = self.where.get(self._names[k])
-        end = self._limit_point(agent) if agent.limit > 0.0 else self._end(agent)
-        if xy is None or not self._in_walk(k, [end])[0] or self._in_walk(k, [xy])[0] or self._waited_on(k):
-            return False
+        if xy is None or self._in_walk(k, [xy])[0] or self._waited_on(k):
+            return ""
+        at_goal = agent.released >= len(agent.moves) and agent.limit == 0.0
         released = agent.released
-        ends = [agent.targets[r - 1] if r > 0 else agent.origin for r in range(before[0] + 1, released + 1)]
+        vertices = agent.targets[agent.done:released]
+        way = [xy] + vertices + ([self._limit_point(agent)] if agent.limit > 0.0 else [])
+        stops_in_walk = not at_goal and bool(self._in_walk(k, [way[-1]])[0])
+        met = self._meets(k, way)
+        if not stops_in_walk and met == math.inf:
+            return ""
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(np.asarray(way, float), axis=0).T))])
+        rs = list(range(max(before[0], agent.done) + 1, released + 1))
+        ends = [agent.targets[r - 1] for r in rs]
         outside = ~self._in_walk(k, ends) if ends else np.zeros(0, bool)
-        keep = [before[0] + 1 + int(i) for i in np.flatnonzero(outside)]
+        keep = [r for r, out in zip(rs, outside) if out and along[r - agent.done] < met]
         if keep:
             agent.released, agent.limit = keep[-1], 0.0
         else:
             agent.released, agent.limit = before
-        return True
+        return "stop" if stops_in_walk else "gap"
 
     def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:
         known = self._waits.get(name)

@@ -273,6 +273,8 @@ class Solve(BaseModel):
     reason: str = ""
     planner: str = ""  # whose plan was kept: "lacam", "prioritised" or "straight"
     estimate_s: float = 0.0  # its expected makespan [simulated s] (coordination.dependencies.makespan_estimate)
+    why: str = ""  # what made a re-solve due (empty: the first plan)
+    due: float = 0.0  # since when it was due [simulated s]: no releases from then until ``t``
 
 
 class CoordinationReport(BaseModel):

@@ -63,7 +63,7 @@ from agents.processes import ProcessGroup
 from agents.protocols import ProtocolError, Refuse, RequestResponder, request, subscribe
 from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
-from coordination.coordinator import Coordinator, Task
+from coordination.coordinator import Coordinator, Person, Task
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
 from institution.ontology import (
@@ -171,7 +171,7 @@ class Supervisor(Agent):
         # The plan keeps the safety radius between centres plus what tracking may lose on either side.
         separation = float(self.config.get("separation", self.safety_radius + 0.1))
         return Coordinator(tuple(bounds), discs, walls, separation=separation,
-                           seed=int(self.config.get("seed", 0)))
+                           seed=int(self.config.get("seed", 0)), speed=float(self.config.get("v_max", 1.0)))
 
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
         for _key, payload in batch:  # each in turn: progress is judged at every step
@@ -180,7 +180,8 @@ class Supervisor(Agent):
                 self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
                 self.sim_time = float(poses["t"])
                 # People as the world sees them (in a building: its cameras): where they walk, robots do not wait.
-                people = {key: (float(o["x"]), float(o["y"]), float(o.get("radius", PERSON_RADIUS)))
+                people = {key: Person(float(o["x"]), float(o["y"]), float(o.get("radius", PERSON_RADIUS)),
+                                      float(o["vx"]), float(o["vy"]))
                           for key, o in poses.get("obstacles", {}).items()}
             except (ValueError, KeyError, TypeError, AttributeError):
                 continue  # the world reports malformed messages itself
@@ -269,7 +270,7 @@ class Supervisor(Agent):
         log = self.log.info if last.solved else self.log.warning
         log("joint plan %d at t=%.2f: %d robots, %s in %.3f s (%d steps, %d vertices)%s", last.plan, last.t,
             last.robots, "solved" if last.solved else "NOT solved", last.time_s, last.makespan, last.vertices,
-            f": {last.reason}" if last.reason else "")
+            (f": {last.reason}" if last.reason else "") + (f" (re-solved: {last.why})" if last.why else ""))
 
     async def takedown(self) -> None:
         self._poses.undeclare()

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from control.geometry import point_segment_distance
-from coordination.coordinator import Coordinator, Release, Task, _Agent
+from coordination.coordinator import Coordinator, Person, Release, Task, _Agent
 
 DT = 0.05
 SPEED = 1.0
@@ -404,7 +404,7 @@ def across_a_walk(waiting_for_it: bool = False, goal_in_walk: bool = False) -> C
     c._set(names, agents)
     where = {n: a.origin for n, a in zip(names, agents)}
     for k in range(41):
-        c.observe(0.05 * k, where, {"person-1": (2.5, 3.0 + 0.1 * k, 0.3)})
+        c.observe(0.05 * k, where, {"person-1": Person(2.5, 3.0 + 0.1 * k, 0.3, 0.0, 2.0)})
     return c
 
 
@@ -439,3 +439,29 @@ def test_a_goal_in_a_walk_is_released():
     c.observe(2.1, {"r": (1.0, 5.0)})
     last = c.release("r")
     assert last.status == "go" and last.points == ((2.0, 5.0), (3.0, 5.0)), last
+
+
+def test_a_walk_is_known_ahead_of_the_person():
+    """Seen once, walking north at 0.6 m/s: where it will be over the next 1.5 s is a walk already."""
+    c = across_a_walk()
+    fresh = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    fresh._set(["r"], c._agents[:1])
+    fresh.observe(0.0, {"r": (0.0, 5.0)}, {"person-1": Person(2.5, 4.0, 0.3, 0.0, 0.6)})
+    assert fresh._in_walk(0, [(2.5, 4.0), (2.5, 4.85), (3.2, 4.5)]).tolist() == [True, True, True]
+    assert fresh._in_walk(0, [(2.5, 5.9), (2.5, 3.0), (3.5, 4.5)]).tolist() == [False, False, False]
+
+
+def test_a_robot_crosses_a_walk_only_when_nobody_is_coming():
+    """Nothing else holds ``r`` back (``o`` has passed), but the person walks down the walk towards where ``r``
+    would cross it 2.5 s from now: ``r`` is released to (1, 5), before the walk, and across once they have
+    passed."""
+    c = across_a_walk()
+    assert c.release("o").status == "go"
+    c.observe(2.05, {"o": (4.0, 3.0)}, {"person-1": Person(2.5, 6.2, 0.3, 0.0, -0.6)})
+    first = c.release("r")
+    assert first.status == "go" and first.points == ((1.0, 5.0),) and first.held, first
+    c.observe(3.1, {"r": (1.0, 5.0)}, {"person-1": Person(2.5, 5.6, 0.3, 0.0, -0.6)})
+    assert c.release("r").status == "wait"  # 1.5 s to the walk: the person is there then
+    c.observe(5.1, {"r": (1.0, 5.0)}, {"person-1": Person(2.5, 3.8, 0.3, 0.0, -0.6)})
+    across = c.release("r")
+    assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
