@@ -504,11 +504,20 @@ class Coordinator:
         return (d < reach[None, :]).any(axis=1)
 
     def _waited_on(self, k: int) -> bool:
-        """Whether another robot's next move waits for ``k`` to progress."""
+        """Whether another robot, asking now, would wait for ``k`` to progress: the first of its next
+        ``horizon`` moves (from what it has done) whose requirements do not hold needs ``k``. Not from what it
+        was released, which depends on whether it asked before ``k`` at this step: the answer must not."""
         progress = self._progress(k)
-        return any(j != k and other.released < len(other.moves)
-                   and other.requirements[other.released].get(k, -math.inf) > progress
-                   for j, other in enumerate(self._agents))
+        for j, other in enumerate(self._agents):
+            if j == k:
+                continue
+            for move in range(other.done, min(other.done + self.horizon, len(other.moves))):
+                unmet = {i for i, m in other.requirements[move].items() if self._progress(i) < m}
+                if unmet:
+                    if k in unmet and other.requirements[move][k] > progress:
+                        return True
+                    break
+        return False
 
     def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
         """How far along ``way`` (from where ``k`` stands) it would meet someone in a walk, driving it at

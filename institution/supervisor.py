@@ -186,7 +186,9 @@ class Supervisor(Agent):
             except (ValueError, KeyError, TypeError, AttributeError):
                 continue  # the world reports malformed messages itself
             if self.coordinator is not None:
-                self.coordinator.observe(self.sim_time, self.standing, people)
+                # Not those of t = 0: whether it heard the first poses depends on when it listened (see
+                # _caught_up), and its first answers must not.
+                self.coordinator.observe(self.sim_time, self.standing, people if self.sim_time > 0 else None)
         self._observed.set()
 
     def _on_commands(self, batch: list[tuple[str, bytes]]) -> None:

@@ -100,7 +100,8 @@ FALLBACK_DIRECTIONS = 16
 #: run ahead of the person along the walk instead of stepping out of it.
 REJUDGE_BELOW = 0.2
 REJUDGE_MARGIN = 0.05
-#: It slows to stop this far [m] short of anything in the way it drives, reaching it in about this long [s].
+#: It slows to stop this far [m] short of anything in the way it drives, or that it would skim closer than
+#: that (the guard's gap, ``robot.guard.GUARD_GAP``), reaching it in about this long [s].
 STOP_GAP, STOP_TIME = 0.05, 0.25
 STATIC_GAP = 0.15
 
@@ -143,7 +144,8 @@ def clearances(x: float, y: float, theta: float, radius: float, people: Iterable
     e = np.abs((phi - theta + math.pi) % (2 * math.pi) - math.pi)
     turn = np.minimum(e, math.pi - e) / omega_max
     t = np.linspace(0.0, ESCAPE_HORIZON, 31)
-    far = np.clip(room(x, y, radius, u, statics) - STATIC_GAP, 0.0, ESCAPE_REACH)
+    # As wide as the guard keeps it from things: a way that skims a disc closer than that is a way it stops.
+    far = np.clip(room(x, y, radius + STOP_GAP, u, statics) - STATIC_GAP, 0.0, ESCAPE_REACH)
     travel = np.clip((t[None, :] - turn[:, None]) * v_max, 0.0, far[:, None])  # (K, T)
     q = np.array([(o.x, o.y) for o in walking])
     w = np.array([(o.vx, o.vy) for o in walking])
@@ -252,8 +254,8 @@ class SideStep:
         v, omega = along(theta, self._along[1], self.v_max, self.omega_max)
         # Its turn on the way drifts: it stops short of whatever it would drive into (the guard's job too).
         heading = theta if v >= 0 else theta + math.pi
-        free = room(x, y, self.radius, np.array([[math.cos(heading), math.sin(heading)]]), statics)[0]
-        return math.copysign(min(abs(v), max(free - STOP_GAP, 0.0) / STOP_TIME), v), omega
+        free = room(x, y, self.radius + STOP_GAP, np.array([[math.cos(heading), math.sin(heading)]]), statics)[0]
+        return math.copysign(min(abs(v), free / STOP_TIME), v), omega
 
     def go_back(self, x: float, y: float, home: tuple[float, float], t: float, settled: bool = False) -> None:
         """Set off back to ``home``. Back to the same place again soon (someone walked at it on the way, or

@@ -40,8 +40,11 @@ class Fleet:
     replaces what is left, as :meth:`robot.route.RouteDriver.start` does. Every tick checks what must hold
     throughout: no point given twice, the waits explained and never circular."""
 
-    def __init__(self, c: Coordinator):
+    def __init__(self, c: Coordinator, ask_order=sorted, people=None):
+        """``ask_order``: the order the robots that ask at a step ask in; ``people``: t -> the moving obstacles
+        then (``Coordinator.observe``)."""
         self.c = c
+        self.ask_order, self.people = ask_order, people
         self.pos = {n: (t.x, t.y) for n, t in c.tasks.items()}
         self.queue: dict[str, list[tuple[float, float]]] = {n: [] for n in self.pos}
         self.given = dict.fromkeys(self.pos, 0)  # points received in the robot's current plan
@@ -83,9 +86,9 @@ class Fleet:
             self.min_gap = min(self.min_gap, math.dist(self.pos[a], self.pos[b]))
             if self.cap[a] is not None or self.cap[b] is not None:
                 self.min_gap_following = min(self.min_gap_following, math.dist(self.pos[a], self.pos[b]))
-        self.c.observe(self.t, dict(self.pos))
+        self.c.observe(self.t, dict(self.pos), None if self.people is None else self.people(self.t))
         solves = len(self.c.solves)
-        for name in sorted(self.pos):
+        for name in self.ask_order(self.pos):
             queue = self.queue[name]
             # It asks once it has nothing left to drive, or (as a robot on its last leg) once within
             # reach of its last point, where the coordinator counts that move done, or held at a limit.
@@ -465,3 +468,25 @@ def test_a_robot_crosses_a_walk_only_when_nobody_is_coming():
     c.observe(5.1, {"r": (1.0, 5.0)}, {"person-1": Person(2.5, 3.8, 0.3, 0.0, -0.6)})
     across = c.release("r")
     assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
+
+
+def test_with_people_the_answers_do_not_depend_on_who_asks_first():
+    """Robots asking at the same step may reach the Supervisor in any order: the same releases, in every
+    order, while a person paces across the swap (its walk learned, robots held out of it)."""
+    def person(t: float) -> dict[str, Person]:
+        phase = (0.6 * t) % 12.0  # to and fro along x = 3.5, y from 1 to 7, at 0.6 m/s
+        y, vy = (1.0 + phase, 0.6) if phase < 6.0 else (13.0 - phase, -0.6)
+        return {"person-1": Person(3.5, y, 0.3, 0.0, vy)}
+
+    runs = []
+    for order in (sorted, lambda names: sorted(names, reverse=True)):
+        c = coordinator()
+        for k in range(400):  # it has walked there for 20 s before the robots set off
+            c.observe(k * DT - 20.0, {}, person(k * DT - 20.0))
+        fleet = Fleet(c, ask_order=order, people=person)
+        fleet.run(90.0)
+        runs.append(fleet)
+    a, b = ([(t, n, r) for t, n, r in f.releases] for f in runs)
+    assert sorted(a, key=lambda e: (e[0], e[1])) == sorted(b, key=lambda e: (e[0], e[1]))
+    assert any(r.held for _, _, r in runs[0].releases), "nobody was held out of the walk: the test tests nothing"
+    runs[0].assert_at_goals()

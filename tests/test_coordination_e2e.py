@@ -72,6 +72,16 @@ def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
     assert a == b
 
 
+def test_lockstep_with_people_gives_the_same_report_twice(tmp_path, run_id):
+    """People who do not give way: the Supervisor learns their walks from the world's poses and holds robots
+    out of them, from what it observed by the simulated time of each ask, never from when it heard it."""
+    first = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-a", people=2, give_way=False)
+    second = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-b", people=2, give_way=False)
+    _check(first)
+    assert first["coordination"]["held_out_of_walks"] > 0
+    assert _without_wall_clock(first) == _without_wall_clock(second)
+
+
 def test_lockstep_under_fifo_gives_the_same_report_twice(tmp_path, run_id):
     """The thesis' scheme is first come, first served: in lock-step, "first" is by step and then by name,
     never by arrival, and the clock waits for the organisation however long it takes."""
@@ -93,6 +103,15 @@ def test_16_robots_of_every_kind_complete(tmp_path, run_id, kind):
 @pytest.mark.slow
 def test_people_who_do_not_give_way_are_never_touched(tmp_path, run_id):
     _check(_run(tmp_path, run_id, "crossing", 8, seed=2, people=3, give_way=False))
+
+
+@pytest.mark.slow
+def test_robots_swap_through_a_door_people_walk_through(tmp_path, run_id):
+    """Two people who do not give way pace across both sides of the door. Robots wait out of their walks
+    and cross in gaps (6 of the 10 door swaps measured in docs/coordination.md complete; this is one)."""
+    report = _run(tmp_path, run_id, "swap", 8, seed=1, people=2, give_way=False)
+    _check(report)
+    assert report["coordination"]["held_out_of_walks"] > 0
 
 
 @pytest.mark.slow
