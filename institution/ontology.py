@@ -222,7 +222,9 @@ class MoveRequest(BaseModel):
     drive now. ``t`` is the simulated time of its perception (the Supervisor answers from the world's
     poses of that time); ``x``, ``y`` where it is; ``goal`` where it goes (None: it stays);
     ``obstacles`` what it met that the map did not show (``[id, x, y, radius]``); ``rejoin`` true
-    when it left the plan (it avoided something) and needs a plan from where it is."""
+    when it left the plan (it avoided something) and needs a plan from where it is. ``step``: the
+    lock-step step of its perception; the requests of a step are served in the order of the robots'
+    names, as path requests are (:class:`institution.step_order.StepOrder`)."""
 
     t: float = Field(ge=0)
     x: float
@@ -231,6 +233,7 @@ class MoveRequest(BaseModel):
     radius: float = Field(default=0.2, gt=0)
     obstacles: list[tuple[str, float, float, float]] = Field(default_factory=list)
     rejoin: bool = False
+    step: int | None = None
 
 
 @institution.content("move-release")

@@ -138,10 +138,10 @@ class Supervisor(Agent):
         self.plan_wait = float(self.config.get("plan_wait", 10.0))
         self._poses = self.bus.subscribe(wkeys.poses(self.run_id), self._on_poses)
         self.directory.register(MEMBER_SERVICE, wants=list(self.config.get("plays", ["rSupervisor"])))
-        paths = Template(content_type="path-request")
-        self.add_behaviour(Dispatch({ReportQuery: self.answer_report, MoveRequest: self.release}, template=~paths))
-        # Lock-step FIFO: requests in (step, robot) order; the robots' commands say who is done with a step.
-        self.lockstep = bool(self.config.get("lockstep", False)) and self.coordinator is None
+        asks = Template(content_type="path-request") | Template(content_type="move-request")
+        self.add_behaviour(Dispatch({ReportQuery: self.answer_report}, template=~asks))
+        # Lock-step: requests in (step, robot) order; the robots' commands say who is done with a step.
+        self.lockstep = bool(self.config.get("lockstep", False))
         self.order: StepOrder[Message] = StepOrder()
         # The run's robots and where they start (else: those seen in the world): where they stand before the
         # first poses come (the world may have published them before this subscribed).
@@ -150,7 +150,7 @@ class Supervisor(Agent):
         self.standing.update({name: (float(xy[0]), float(xy[1])) for name, xy in dict(starts).items()})
         self._commands = self.bus.subscribe(wkeys.command(self.run_id, None), self._on_commands) \
             if self.lockstep else None
-        self.add_behaviour(_Paths(self, Template(ontology=institution.name) & paths))
+        self.add_behaviour(_InStepOrder(self, Template(ontology=institution.name) & asks))
         self.topic = self.add_behaviour(Topic(lambda: self.report))
         # Subscribers see every enforcement, but coalesced: with many robots the report is large and
         # obligations change several times a second; phases, departures and the end go at once.
@@ -446,17 +446,21 @@ ORDER_POLL = 0.005
 ORDER_PATIENCE = 5.0
 
 
-class _Paths(RequestResponder):
-    """Path requests. In lock-step, those of a step in the order of the robots' names, once every other
-    robot asks too or has answered the step (:class:`institution.step_order.StepOrder`): the same
-    authorisations on every run. Otherwise, as they come."""
+class _InStepOrder(RequestResponder):
+    """Path requests (FIFO) and move requests (joint coordination). In lock-step, those of a step in the
+    order of the robots' names, once every other robot asks too or has answered the step
+    (:class:`institution.step_order.StepOrder`): the same answers on every run, whoever asked first
+    (a FIFO authorisation depends on those before it; a joint plan's re-solve on who was released
+    what before it). Otherwise, as they come."""
 
     def __init__(self, supervisor: Supervisor, template: Template):
         super().__init__(template)
         self.sup = supervisor
         self._since: float | None = None  # wall time the head began to wait
 
-    async def handle_request(self, request: Message) -> PathGrant:
+    async def handle_request(self, request: Message) -> PathGrant | MoveRelease:
+        if isinstance(request.content, MoveRequest):
+            return await self.sup.release(request.content, request)
         return await self.sup.authorise(request.content, request)
 
     async def run(self) -> None:
@@ -464,7 +468,11 @@ class _Paths(RequestResponder):
         message = await self.receive(timeout=None if order.head() is None else ORDER_POLL)
         if message is not None:
             step = getattr(message.content, "step", None)
-            if not self.sup.lockstep or step is None or message.sender is None:
+            # Before the first joint plan every answer is "ask again" until all have asked, whatever the
+            # order; in order, a robot asking again would keep its place ahead of the others.
+            gathering = isinstance(message.content, MoveRequest) and not (self.sup.coordinator and
+                                                                          self.sup.coordinator.planned)
+            if not self.sup.lockstep or step is None or message.sender is None or gathering:
                 await self.answer(message)
                 return
             order.add(step, message.sender, message)
@@ -476,7 +484,7 @@ class _Paths(RequestResponder):
                 self._since = self._since or loop.time()
                 if loop.time() - self._since < ORDER_PATIENCE:
                     return
-                self.sup.log.warning("serving %s's path request of step %d without %s, silent for %.0f s",
+                self.sup.log.warning("serving %s's request of step %d without %s, silent for %.0f s",
                                      head[1], head[0], order.blocking(others), ORDER_PATIENCE)
             self._since = None
             order.pop()

@@ -204,6 +204,7 @@ class Coordinated:
         new = [o for o in unknown if o.id not in self.sent]
         goal = None if c.goal is None else (c.goal.x, c.goal.y)
         ask = MoveRequest(t=p.t, x=p.x, y=p.y, goal=goal, radius=c.radius, rejoin=self.rejoin,
+                          step=p.step if robot.lockstep else None,
                           obstacles=[(o.id, o.x, o.y, o.radius) for o in new])
         deadline = asyncio.get_running_loop().time() + c.hold
         try:

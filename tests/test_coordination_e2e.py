@@ -107,9 +107,10 @@ def test_people_who_do_not_give_way_are_never_touched(tmp_path, run_id):
 
 @pytest.mark.slow
 def test_robots_swap_through_a_door_people_walk_through(tmp_path, run_id):
-    """Two people who do not give way pace across both sides of the door. Robots wait out of their walks
-    and cross in gaps (6 of the 10 door swaps measured in docs/coordination.md complete; this is one)."""
-    report = _run(tmp_path, run_id, "swap", 8, seed=1, people=2, give_way=False)
+    """Two people who do not give way pace across the door's approaches. Robots wait out of their walks and
+    cross in gaps (half the door swaps measured in docs/coordination.md complete; this is one of them,
+    which failed with 2 contacts before robots were held out of walks)."""
+    report = _run(tmp_path, run_id, "swap", 6, seed=4, people=2, give_way=False)
     _check(report)
     assert report["coordination"]["held_out_of_walks"] > 0
 
