@@ -476,8 +476,8 @@ class Coordinator:
             self._waits.pop(name, None)
             return Release("go", self.plan_id, agent.done, points, limit=limit, held=bool(held))
         if limit is not None:  # standing at its limit: a wait (for the report), the limit kept
-            held = self._wait(name, blockers, "following " + ", ".join(blockers))
-            return replace(held, first=agent.done, points=points, limit=limit)
+            following = self._wait(name, blockers, "following " + ", ".join(blockers))
+            return replace(following, first=agent.done, points=points, limit=limit)
         if self._pending is not None:
             return self._wait(name, (), f"re-solving: {self._pending[1]}")
         if held:
@@ -491,7 +491,7 @@ class Coordinator:
         """Where it stands once it has driven what it was released (the limit left aside)."""
         return agent.targets[agent.released - 1] if agent.released > 0 else agent.origin
 
-    def _in_walk(self, k: int, points: Sequence[tuple[float, float]]) -> np.ndarray:
+    def _in_walk(self, k: int, points: Sequence[tuple[float, float]] | np.ndarray) -> np.ndarray:
         """Whether a robot ``k`` standing at each of ``points`` would stand in someone's walk: closer to where a
         person walked than both radii and ``walk_margin`` (where :func:`robot.give_way.threat` would have it
         step aside)."""
