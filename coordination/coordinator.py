@@ -27,6 +27,11 @@ releases; once every released move is done (or ``settle`` simulated seconds have
 release re-solves from where everyone stands, with what is now known (obstacles learned, robots
 that left as static discs), and numbers the new plan.
 
+**People's walks.** Where people walked, and where they head, is learned from the poses
+(:meth:`Coordinator.observe`); a release that would leave a robot standing in a walk, or take it across
+one while someone walking there would meet it, is cut back to the last vertex out of every walk,
+unless another robot waits for it (:meth:`Coordinator._hold_out_of_walks`).
+
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
 """
