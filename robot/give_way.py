@@ -28,6 +28,7 @@ from typing import Protocol
 import numpy as np
 
 from control.unicycle import wrap_angle
+from robot.guard import GUARD_GAP
 from robot.route import RouteDriver
 from world.models import Perception
 
@@ -100,9 +101,9 @@ FALLBACK_DIRECTIONS = 16
 #: run ahead of the person along the walk instead of stepping out of it.
 REJUDGE_BELOW = 0.2
 REJUDGE_MARGIN = 0.05
-#: It slows to stop this far [m] short of anything in the way it drives, or that it would skim closer than
-#: that (the guard's gap, ``robot.guard.GUARD_GAP``), reaching it in about this long [s].
-STOP_GAP, STOP_TIME = 0.05, 0.25
+#: It slows to stop the guard's gap short of anything in the way it drives, or that it would skim closer
+#: than that, reaching it in about this long [s].
+STOP_GAP, STOP_TIME = GUARD_GAP, 0.25
 STATIC_GAP = 0.15
 
 
