@@ -555,8 +555,11 @@ class _Drive(CyclicBehaviour):
         if p.step <= robot.answered:
             return
         if robot.lockstep and not robot.arrived and robot.waiting_for_first_mission():
-            try:  # the organisation is not ready yet: do not let the clock run (bounded, see startup_hold)
-                await asyncio.wait_for(robot._missions_changed.wait(), timeout=robot.hold)
+            # The organisation is not ready yet: the clock waits for it, however loaded the machine (a robot's
+            # first step must not depend on it), up to ``startup_hold`` in all.
+            left = robot._startup_deadline - asyncio.get_running_loop().time()
+            try:
+                await asyncio.wait_for(robot._missions_changed.wait(), timeout=max(left, 0.0))
             except TimeoutError:
                 pass
         v, omega = robot.control(p)
