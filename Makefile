@@ -55,6 +55,8 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python
 	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python --no-solver \
 		--kinds swap,crossing --sizes 6,8 --seeds 3 --people 2 --no-give-way
+	$(BIN)/python bench/coordination.py --peers-python $(PEERS)/bin/python --no-solver \
+		--kinds crossing,swap,warehouse --sizes 8,16 --seeds 2 --unexpected 2
 
 bench-quick: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python bench/bus.py --quick --peers-python $(PEERS)/bin/python

@@ -3,7 +3,7 @@
     .venv/bin/python bench/coordination.py [--quick] [--peers-python .venv-peers/bin/python]
                                            [--kinds circle,swap] [--sizes 8,16] [--seeds 1]
                                            [--run-timeout S] [--out DIR] [--write]
-                                           [--people K [--no-give-way]]
+                                           [--people K [--no-give-way]] [--unexpected K]
 
 For each kind (circle, rotation, swap, crossing, warehouse) and N = 8, 16, 32 robots (``--quick``: N = 8,
 one seed), an instance is generated (``scenarios.generate.generate(kind, robots=N, seed=S)``) and
@@ -20,7 +20,9 @@ written as a scenario file (``scenarios.generate.write``); then, on that file:
   per cent) over its ``v_max``; makespan bound = the largest, sum bound = the sum.
 
 With ``--people K`` every instance has K people walking to and fro through the robots' ways (``--no-give-way``:
-people who do not give way), and ``--write`` fills its own section.
+people who do not give way), and ``--write`` fills its own section; likewise ``--unexpected K``: K static
+obstacles that no map shows appear on robots' ways (``scenarios.generate``), which ORCA is told of from the
+start (``bench/orca.py``).
 
 Then the solver alone: ``coordination.mapf.solve`` on warehouse roadmaps of 100 and 300 robots.
 
@@ -56,6 +58,8 @@ SOLVER_SIZES = (100, 300)
 SECTION = "## Coordination (bench/coordination.py)"
 #: The section of runs with people (``--people K``): its own, so that both stay in BENCHMARKS.md.
 SECTION_PEOPLE = "## Coordination with people (bench/coordination.py --people)"
+#: The section of runs with unexpected obstacles (``--unexpected K``).
+SECTION_UNEXPECTED = "## Coordination with unexpected obstacles (bench/coordination.py --unexpected)"
 DASH = "—"
 
 
@@ -283,6 +287,10 @@ def section(command: str, tables: list[str], heading: str = SECTION) -> str:
         head += ["", "People walk to and fro between two waypoints each (`scenarios.generate`, `--people`), "
                  "through the robots' ways; without `--no-give-way` they give way to robots, with it they do "
                  "not, and every contact with one counts."]
+    if heading == SECTION_UNEXPECTED:
+        head += ["", "Static obstacles that no map shows appear on robots' ways (`scenarios.generate`, "
+                 "`--unexpected`): a robot that meets one goes round it reactively (aON), comes back (oAN) "
+                 "and rejoins a plan re-solved round it. ORCA is told where they are from the start (`bench/orca.py`)."]
     return "\n".join(head + [""] + ["\n\n".join(tables)]) + "\n"
 
 
@@ -315,6 +323,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-solver", action="store_true", help="skip the solver-alone part")
     parser.add_argument("--people", type=int, default=0,
                         help="people walking to and fro in each instance (their own section of BENCHMARKS.md)")
+    parser.add_argument("--unexpected", type=int, default=0,
+                        help="static obstacles off the map on robots' ways in each instance (their own section)")
     parser.add_argument("--no-give-way", action="store_true", help="the people do not give way to robots")
     parser.add_argument("--write", action="store_true", help="replace the section of BENCHMARKS.md")
     args = parser.parse_args(argv)
@@ -332,12 +342,13 @@ def main(argv: list[str] | None = None) -> int:
         rows = results.setdefault(kind, [])
         for n in sizes:
             for seed in seeds:
-                where = out_root / (f"{kind}-{n}-s{seed}" + (f"-p{args.people}" if args.people else ""))
+                where = out_root / (f"{kind}-{n}-s{seed}" + (f"-p{args.people}" if args.people else "")
+                                    + (f"-u{args.unexpected}" if args.unexpected else ""))
                 try:
                     scenario, org = generate(kind, robots=n, seed=seed, people=args.people,
-                                             give_way=not args.no_give_way)
+                                             give_way=not args.no_give_way, unexpected=args.unexpected)
                     path = Path(write(scenario, org, where))
-                except NotImplementedError as exc:
+                except (NotImplementedError, ValueError) as exc:  # e.g. fewer unexpected obstacles fit
                     rows.append({"robots": n, "seed": seed, "error": str(exc)})
                     continue
                 lb_makespan, lb_sum = lower_bounds(scenario)
@@ -361,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         for k in [i for i, a in enumerate(given) if a == "--out"][::-1]:  # where the runs went is not the command
             del given[k:k + 2]
         shown = " ".join(a for a in given if a != "--write" and not a.startswith("--out="))
-        heading = SECTION_PEOPLE if args.people else SECTION
+        heading = SECTION_PEOPLE if args.people else SECTION_UNEXPECTED if args.unexpected else SECTION
         write_section(section(f".venv/bin/python bench/coordination.py {shown}".strip(), tables, heading),
                       heading=heading)
         say("BENCHMARKS.md: section written")

@@ -111,8 +111,9 @@ class Instance:
 def parse_scenario(data: dict) -> Instance:
     """A scenario file's JSON (already loaded) -> :class:`Instance` (the defaults of ``scenarios/model.py``).
 
-    Robots without a goal (formation followers) are left out: ORCA has no formations. Unexpected
-    obstacles are left out too (a benchmark instance has none that ORCA could be told about fairly).
+    Robots without a goal (formation followers) are left out: ORCA has no formations. Unexpected static
+    obstacles (``unexpected`` without a velocity) are static discs known from the start: RVO2 has no
+    obstacle that appears later, and knowing it early only helps ORCA.
     """
     b = data["bounds"]
     bounds = (float(b.get("x_min", 0.0)), float(b.get("y_min", 0.0)), float(b["x_max"]), float(b["y_max"]))
@@ -122,6 +123,8 @@ def parse_scenario(data: dict) -> Instance:
                     v_max=float(r.get("v_max") or default_v))
               for r in data["robots"] if r.get("goal") is not None]
     discs = [(float(d.get("x", 0.0)), float(d.get("y", 0.0)), float(d["radius"])) for d in data.get("obstacles", [])]
+    discs += [(float(d.get("x", 0.0)), float(d.get("y", 0.0)), float(d["radius"])) for d in data.get("unexpected", [])
+              if not (d.get("vx") or d.get("vy"))]
     segments: list[Segment] = [(float(w["x0"]), float(w["y0"]), float(w["x1"]), float(w["y1"]))
                                for w in data.get("walls", [])]
     polygons = [[(float(x), float(y)) for x, y in p["points"]] for p in data.get("polygons", [])]
