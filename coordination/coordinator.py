@@ -25,7 +25,9 @@ the same on every run:
 roadmap to avoid an obstacle, an obstacle appeared, a robot died or joined late) stops further
 releases; once every released move is done (or ``settle`` simulated seconds have passed), the next
 release re-solves from where everyone stands, with what is now known (obstacles learned, robots
-that left as static discs), and numbers the new plan.
+that left as static discs), and numbers the new plan. A robot that asks meanwhile, standing still
+short of what it was released (held by the guard, at a limit behind a robot that waits too), is told
+to stand where it is: the re-solve does not wait for it.
 
 **People's walks.** Where people walked, and where they head, is learned from the poses
 (:meth:`Coordinator.observe`); a release that would leave a robot standing in a walk, or take it across
@@ -71,6 +73,9 @@ CROSSING_MOVES = 12
 #: A robot is released across a walk only if it would meet nobody there from this long before [s] to this
 #: long after [s] it gets to each place on the way, looking this far ahead [s] (:meth:`Coordinator._meets`).
 GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 1.5, 4.0
+#: While a re-solve is due, a robot that asks having stood still (within ``reach``) this long [s] short of
+#: what it was released is told to stand: the re-solve need not wait for it (:meth:`Coordinator.release`).
+STILL = 1.0
 
 
 class Person(NamedTuple):
@@ -120,6 +125,7 @@ class Release:
     reason: str = ""
     limit: tuple[float, float] | None = None  # a point on the way to the last of ``points``: no further yet
     held: bool = False  # held back out of people's walks (:meth:`Coordinator._hold_out_of_walks`)
+    stop: bool = False  # what it was released and has not driven is taken back: it stands where it is
 
 
 @dataclass(frozen=True)
@@ -192,6 +198,7 @@ class Coordinator:
     _waits: dict[str, _Wait] = field(default_factory=dict)
     _walks: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # ``walked`` as rows (x, y, r)
     _people: dict[str, Person] = field(default_factory=dict)  # the moving obstacles as last observed
+    _still: dict[str, tuple[float, tuple[float, float]]] = field(default_factory=dict)  # since when, where
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -240,6 +247,10 @@ class Coordinator:
         learned as walks with where they head (:meth:`release` keeps robots from stopping in them)."""
         self.t = t
         self.where.update(where)
+        for name, at in where.items():
+            known = self._still.get(name)
+            if known is None or math.dist(known[1], at) > self.reach:
+                self._still[name] = (t, at)
         new = False
         if people is not None:
             self._people = dict(people)
@@ -400,7 +411,12 @@ class Coordinator:
         return math.inf if agent.done >= len(agent.moves) else agent.moves[agent.done] - 1
 
     def _settled(self) -> bool:
-        return all(a.done >= a.released and (a.limit == 0.0 or self._at_limit(k)) for k, a in enumerate(self._agents))
+        return all(self._settled_agent(k) for k in range(len(self._agents)))
+
+    def _settled_agent(self, k: int) -> bool:
+        """It stands where it was released to (its last vertex, or its limit)."""
+        agent = self._agents[k]
+        return agent.done >= agent.released and (agent.limit == 0.0 or self._at_limit(k))
 
     def _leg(self, agent: _Agent, move: int) -> tuple[tuple[float, float], tuple[float, float]]:
         return (agent.targets[move - 1] if move > 0 else agent.origin), agent.targets[move]
@@ -448,8 +464,10 @@ class Coordinator:
 
     def release(self, name: str) -> Release:
         """What ``name`` may do now (see the module's docstring)."""
+        stop = self._pending is not None and self._stand(name)
         if self._pending is not None and (self._settled() or self.t - self._pending[0] >= self.settle):
             self.plan()
+            stop = False  # a new plan: the robot starts it from where it stands
         if name not in self._names:
             return self._wait(name, (), "not in the joint plan yet" if self.planned else "waiting for the plan")
         k = self._names.index(name)
@@ -484,11 +502,26 @@ class Coordinator:
             following = self._wait(name, blockers, "following " + ", ".join(blockers))
             return replace(following, first=agent.done, points=points, limit=limit)
         if self._pending is not None:
-            return self._wait(name, (), f"re-solving: {self._pending[1]}")
+            return replace(self._wait(name, (), f"re-solving: {self._pending[1]}"), stop=stop)
         if held:
             why = f"for {', '.join(blockers)} to pass" if blockers and held == "stop" else "for a gap in it"
             return replace(self._wait(name, blockers, f"waiting out of people's walk {why}"), held=True)
         return self._wait(name, blockers, "waiting for " + ", ".join(blockers) + " to pass")
+
+    def _stand(self, name: str) -> bool:
+        """A re-solve is due and ``name`` asks, short of what it was released, from where it has stood for
+        :data:`STILL` s (the guard holds it, someone walks past, it waits at a limit for a robot that waits
+        too): what it has not driven is taken back, and the re-solve does not wait for it (``settle``).
+        Standing is always safe: the plan's requirements hold however late a robot is. True if taken back."""
+        if name not in self._names:
+            return False
+        k = self._names.index(name)
+        agent = self._agents[k]
+        still = self._still.get(name)
+        if still is None or self.t - still[0] < STILL or self._settled_agent(k):
+            return False
+        agent.released, agent.limit = agent.done, 0.0
+        return True
 
     # -- people's walks --------------------------------------------------------------------------------
 

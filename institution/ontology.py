@@ -253,6 +253,9 @@ class MoveRelease(BaseModel):
     #: A point on the way to the last of ``points`` not to go beyond yet: it follows a robot still on its
     #: move (ask again, every poll, for more). None: the whole way.
     limit: tuple[float, float] | None = None
+    #: With ``wait``: what it was released and has not driven is taken back (the plan is about to be
+    #: solved again from where everyone stands): stand where it is.
+    stop: bool = False
 
 
 class Wait(BaseModel):

@@ -248,7 +248,7 @@ class Supervisor(Agent):
         self.report.coordination.held_out_of_walks += answer.held
         return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
                            waiting_for=list(answer.waiting_for), reason=answer.reason,
-                           limit=answer.limit)
+                           limit=answer.limit, stop=answer.stop)
 
     def _first_plan(self, robot: str) -> bool:
         """The first plan waits for every member (at most ``plan_wait`` wall seconds after the first asked):

@@ -34,7 +34,8 @@ keep it from its place for 10 s, though it may have got back in between (:class:
 a place people walk through is no place to wait.
 
 A robot held short of a *limit* (it follows a robot still on its move) is on its last leg: it asks
-again every ``poll`` s, and each answer moves the limit on.
+again every ``poll`` s, and each answer moves the limit on. A ``wait`` that takes back what it was
+released (``stop``: the plan is about to be solved again) empties its route: it stands where it is.
 
 Every ask carries the simulated time of the perception it answers, and is answered from the world's
 poses of that time: a lock-step run takes the same path through this table on every run.
@@ -97,6 +98,9 @@ class Coordinated:
         self.asked_for = -1  # the released count it last asked for more of, while driving
         self.rejoin = False
         self.sent: set[str] = set()  # obstacles already told to the Supervisor
+        # What the map showed from the start: anything else it perceives standing is news to the Supervisor,
+        # also once the robot has put it on its own map (blocked by it, or round it reactively).
+        self.surveyed = set(robot.tracking.map.discs) | set(robot.tracking.map.walls)
         self.said: set[str] = set()  # reasons to wait already logged (each once)
         self.standing_at: tuple[float, float] | None = None
         self.resume = False  # it left its leg for a person: back there, it drives on
@@ -200,12 +204,14 @@ class Coordinated:
     async def _request(self, p: Perception) -> None:
         robot = self.robot
         c = robot.robot_config
-        unknown = [o for o in p.obstacles if not robot.tracking.map.knows(o.id) and not (o.vx or o.vy)]
-        new = [o for o in unknown if o.id not in self.sent]
+        # Put on its own map since (perhaps no longer in sight): as it was learned, with the learning margin.
+        news = {i: d for i, d in robot.tracking.map.discs.items() if i not in self.surveyed}
+        news.update({o.id: (o.x, o.y, o.radius) for o in p.obstacles
+                     if o.id not in self.surveyed and not (o.vx or o.vy)})
+        new = [(i, x, y, r) for i, (x, y, r) in sorted(news.items()) if i not in self.sent]
         goal = None if c.goal is None else (c.goal.x, c.goal.y)
         ask = MoveRequest(t=p.t, x=p.x, y=p.y, goal=goal, radius=c.radius, rejoin=self.rejoin,
-                          step=p.step if robot.lockstep else None,
-                          obstacles=[(o.id, o.x, o.y, o.radius) for o in new])
+                          step=p.step if robot.lockstep else None, obstacles=new)
         deadline = asyncio.get_running_loop().time() + c.hold
         try:
             while True:
@@ -218,9 +224,9 @@ class Coordinated:
             self._say(f"move-request: {exc}", error=True)
             self._settle("wait", p)
             return
-        self.sent.update(o.id for o in new)
+        self.sent.update(o[0] for o in new)
         self.rejoin = False  # the Supervisor knows: it re-solves once
-        if release.plan != self.route.plan:
+        if release.plan != self.route.plan or release.stop:
             self.route.start(release.plan, (p.x, p.y))
         if release.status == "go" or release.points:  # a wait may keep a limit on the leg it is on
             self.route.extend(release.plan, release.first, release.points, release.limit)
@@ -284,9 +290,16 @@ class Coordinated:
         spec_has_it = robot.transitions is not None and \
             robot.transitions.choose("blocked", robot.norms, robot.roles, robot.leader) is not None
         if spec_has_it:  # the organisation decides what comes next (reactive avoidance, re-planning)
-            robot.deliberate(lambda: robot.ask("blocked"))
+            robot.deliberate(self._ask_blocked)
         robot.controller = "avoidance"
         return 0.0, 0.0
+
+    async def _ask_blocked(self) -> None:
+        """The spec's ``blocked`` transition; in reactive mode once it is taken, the robot avoids until what it
+        met is behind it (``oAN``, :meth:`robot.agent.RobotAgent._reactive`) and then rejoins the plan."""
+        robot = self.robot
+        if await robot.ask("blocked"):
+            robot.avoiding = robot.navigation_mode == "reactive"
 
     def _give_way(self, p: Perception, dt: float) -> tuple[float, float]:
         self.robot.controller = "giving-way"

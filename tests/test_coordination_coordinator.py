@@ -105,8 +105,8 @@ class Fleet:
                 solves = len(self.c.solves)
             self.releases.append((self.t, name, r))
             self.last[name] = r
-            if r.plan != self.plan_of[name]:  # a new plan: from where it stands (RouteDriver.start)
-                self.plan_of[name], self.given[name] = r.plan, 0
+            if r.plan != self.plan_of[name] or r.stop:  # a new plan, or taken back: from where it stands
+                self.plan_of[name], self.given[name] = r.plan, 0 if r.plan != self.plan_of[name] else r.first
                 queue.clear()
                 self.cap[name] = None
             if r.status == "go" or r.points:
@@ -235,6 +235,34 @@ def test_a_learned_obstacle_is_re_solved_around():
     fleet.assert_at_goals()
     radius = max(t.radius for t in fleet.c.tasks.values())
     assert legs_clear_of(fleet.legs[2], obstacle[:2]) >= obstacle[2] + radius - 1e-6
+    assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
+
+
+def test_a_robot_standing_short_of_its_moves_is_told_to_stand_and_the_re_solve_does_not_wait():
+    """A re-solve is due while a robot is held with moves left to drive (the guard, someone walking past):
+    once it has stood still for a second and asks, what it has not driven is taken back, and the plan is
+    solved from where everyone stands without waiting ``settle`` for it."""
+    fleet = Fleet(coordinator())
+    fleet.run(1.0)
+    d = fleet.c._agents[fleet.c._names.index("d")]
+    assert d.released > d.done and fleet.queue["d"], "d has nothing left to drive: the test proves nothing"
+    fleet.frozen.add("d")
+    fleet.c.learn("ob-1", 9.5, 9.5, 0.1)  # off every route: only the re-solve matters
+    due = fleet.t
+    fleet.run(0.5)
+    moving = fleet.c.release("d")
+    assert not moving.stop and fleet.c.plan_id == 1, "told to stand before it stood still for a second"
+    while fleet.t < due + 1.5:
+        fleet.tick()
+    r = fleet.c.release("d")
+    assert r.stop and r.status == "wait" and not r.points and r.reason.startswith("re-solving"), r
+    assert (d.released, d.limit) == (d.done, 0.0)
+    fleet.queue["d"].clear()
+    fleet.cap["d"] = None
+    fleet.frozen.clear()
+    fleet.run(60.0)
+    assert fleet.c.plan_id == 2 and fleet.c.solves[1].t < due + fleet.c.settle / 2, fleet.c.solves
+    fleet.assert_at_goals()
     assert fleet.min_gap >= fleet.c.separation - 0.02, fleet.min_gap
 
 

@@ -63,9 +63,12 @@ def _without_wall_clock(value: Any) -> Any:
 
 
 def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
-    first = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-a")
-    second = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-b")
+    """With an unexpected obstacle on robot-1's way: it goes round it reactively (aON), comes back (oAN), tells
+    the Supervisor what it met and rejoins a plan re-solved round it; twice alike."""
+    first = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-a", unexpected=1)
+    second = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-b", unexpected=1)
     _check(first)
+    _check_avoidance_ends(first)
     a, b = _without_wall_clock(first), _without_wall_clock(second)
     assert a["robots"] == b["robots"]  # trajectories: lengths, times to goal, mode switches where and when
     assert a["transitions"] == b["transitions"]
@@ -120,6 +123,25 @@ def test_unexpected_obstacles_are_solved_round(tmp_path, run_id):
     report = _run(tmp_path, run_id, "crossing", 8, seed=3, unexpected=2)
     _check(report)
     assert len(report["coordination"]["solves"]) >= 2  # re-solved once a robot met one
+    _check_avoidance_ends(report)
+
+
+def _check_avoidance_ends(report: dict) -> None:
+    """Every robot that went round something reactively (aON) came back (oAN) once it was behind it, and
+    rejoined the plan, well before its goal: reactive avoidance is not a way to the goal past the plan."""
+    log = [t for t in report["transitions"] if t["transition"]]
+    avoided = [t for t in log if t["transition"].startswith("aON")]
+    assert avoided, "nobody met an unexpected obstacle: the run proves nothing"
+    for a in avoided:
+        robot = "robot-" + a["transition"][3:]
+        back = [t["sim_time"] for t in log
+                if t["transition"] == "oAN" + a["transition"][3:] and t["sim_time"] > a["sim_time"]]
+        assert back, f"{robot} never left reactive avoidance"
+        arrived = report["robots"][robot]["time_to_goal_s"]
+        assert back[0] < arrived - 1.0, (robot, back[0], arrived)
+        # Re-solved once it came back: the why is its rejoining, or the obstacle it told (whichever came first).
+        assert any(s["t"] >= back[0] - 0.5 and s["why"] for s in report["coordination"]["solves"]), \
+            (robot, report["coordination"]["solves"])
 
 
 @pytest.mark.slow
