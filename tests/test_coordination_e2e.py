@@ -4,6 +4,7 @@ through one door, and a crossing run twice to the same report. Larger and harder
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import pytest
@@ -19,11 +20,28 @@ WALL = ("wall", "time_s", "run_id", "recording", "picture", "processes", "rerun"
         "out", "pose_messages", "ready")
 
 
-def _run(tmp_path, run_id: str, kind: str, robots: int, seed: int = 0, tag: str = "", **options: Any) -> dict:
+def _run(tmp_path, run_id: str, kind: str, robots: int, seed: int = 0, **options: Any) -> dict:
     scenario, organisation = generate(kind, robots, seed, **options)
-    path = write(scenario, organisation, tmp_path / f"in{tag}")
-    return run_scenario(path, out_dir=tmp_path / f"out{tag}", run_id=f"{run_id}-{scenario.name}{tag}",
+    path = write(scenario, organisation, tmp_path / "in")
+    return run_scenario(path, out_dir=tmp_path / "out", run_id=f"{run_id}-{scenario.name}",
                         timeout_s=scenario.timeouts.wall)
+
+
+def _run_twice(processes, tmp_path, run_id: str, kind: str, robots: int, seed: int = 0,
+               **options: Any) -> tuple[dict, dict]:
+    """The same generated scenario run twice at once, as two ``robotopia run`` processes: each loads the
+    machine for the other, and a lock-step run must not care. Both are killed (their groups) however the
+    test ends (the ``processes`` fixture)."""
+    scenario, organisation = generate(kind, robots, seed, **options)
+    path = write(scenario, organisation, tmp_path / "in")
+    timeout = scenario.timeouts.wall
+    runs = {tag: (tmp_path / f"out-{tag}", processes.spawn(f"run-{tag}", [
+        "python", "-m", "robotopia.cli", "run", str(path), "--out", str(tmp_path / f"out-{tag}"),
+        "--run-id", f"{run_id}-{scenario.name}-{tag}", "--timeout", str(timeout)])) for tag in ("a", "b")}
+    for _, process in runs.values():
+        process.wait(timeout=timeout + 30)  # the run's own wall timeout, then its report
+    first, second = (json.loads((out / "report.json").read_text()) for out, _ in runs.values())
+    return first, second
 
 
 def _check(report: dict) -> None:
@@ -62,11 +80,10 @@ def _without_wall_clock(value: Any) -> Any:
     return value
 
 
-def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
+def test_lockstep_crossing_gives_the_same_report_twice(processes, tmp_path, run_id):
     """With an unexpected obstacle on robot-1's way: it goes round it reactively (aON), comes back (oAN), tells
-    the Supervisor what it met and rejoins a plan re-solved round it; twice alike."""
-    first = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-a", unexpected=1)
-    second = _run(tmp_path, run_id, "crossing", 6, seed=1, tag="-b", unexpected=1)
+    the Supervisor what it met and rejoins a plan re-solved round it; twice alike, the two runs at once."""
+    first, second = _run_twice(processes, tmp_path, run_id, "crossing", 6, seed=1, unexpected=1)
     _check(first)
     _check_avoidance_ends(first)
     a, b = _without_wall_clock(first), _without_wall_clock(second)
@@ -75,21 +92,19 @@ def test_lockstep_crossing_gives_the_same_report_twice(tmp_path, run_id):
     assert a == b
 
 
-def test_lockstep_with_people_gives_the_same_report_twice(tmp_path, run_id):
+def test_lockstep_with_people_gives_the_same_report_twice(processes, tmp_path, run_id):
     """People who do not give way: the Supervisor learns their walks from the world's poses and holds robots
     out of them, from what it observed by the simulated time of each ask, never from when it heard it."""
-    first = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-a", people=2, give_way=False)
-    second = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-b", people=2, give_way=False)
+    first, second = _run_twice(processes, tmp_path, run_id, "crossing", 4, seed=1, people=2, give_way=False)
     _check(first)
     assert first["coordination"]["held_out_of_walks"] > 0
     assert _without_wall_clock(first) == _without_wall_clock(second)
 
 
-def test_lockstep_under_fifo_gives_the_same_report_twice(tmp_path, run_id):
+def test_lockstep_under_fifo_gives_the_same_report_twice(processes, tmp_path, run_id):
     """The thesis' scheme is first come, first served: in lock-step, "first" is by step and then by name,
-    never by arrival, and the clock waits for the organisation however long it takes."""
-    first = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-a", coordination="fifo")
-    second = _run(tmp_path, run_id, "crossing", 4, seed=1, tag="-b", coordination="fifo")
+    never by arrival, and the clock waits for the organisation however long it takes (two runs at once)."""
+    first, second = _run_twice(processes, tmp_path, run_id, "crossing", 4, seed=1, coordination="fifo")
     assert first["completed"], first["reason"]
     assert first["collisions"] == 0, first["contacts"]
     a, b = _without_wall_clock(first), _without_wall_clock(second)

@@ -78,7 +78,9 @@ def test_parse_sees_every_wall_the_model_sees(name: str) -> None:
     model, inst = parse(path), parse_scenario(json.loads(path.read_text()))
     assert len(inst.segments) == len(model.all_walls())
     assert len(inst.robots) == sum(r.goal is not None for r in model.robots)
-    assert len(inst.people) == len(model.moving) and len(inst.discs) == len(model.obstacles)
+    assert len(inst.people) == len(model.moving)
+    # Unexpected static obstacles are static discs known from the start (ORCA has none that appear later).
+    assert len(inst.discs) == len(model.obstacles) + sum(not (u.vx or u.vy) for u in model.unexpected)
 
 
 def test_a_walker_loops_its_waypoints_and_gives_way() -> None:

@@ -112,7 +112,8 @@ def test_a_way_back_that_gets_no_closer_is_given_up_and_the_robot_rejoins_from_w
     from world.models import Perception
 
     robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
-                            tracking=SimpleNamespace(radius=0.2), log=logging.getLogger("test"), controller="")
+                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(discs={}, walls={})),
+                            log=logging.getLogger("test"), controller="")
     c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
     c.state, c.standing_at, c.resume = "returning", (0.0, 0.0), True
     c.side.go_back(2.0, 0.0, (0.0, 0.0), 0.0)
@@ -138,7 +139,8 @@ def test_a_driving_robot_held_where_it_is_asks_again():
 
     asked: list[float] = []
     robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
-                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(knows=lambda _: True)),
+                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(knows=lambda _: True, discs={},
+                                                                                     walls={})),
                             log=logging.getLogger("test"), controller="",
                             deliberate=lambda _: asked.append(t) or True)
     c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
