@@ -8,7 +8,7 @@ with the key and the field at fault) in :attr:`Metrics.ignored`.
 
 Per robot (:meth:`Metrics.robots`):
 
-* ``path_length_m``: the sum of the displacements between consecutive poses;
+* ``path_length_m``: the sum of the displacements between consecutive poses, from its start;
 * ``time_to_goal_s``: the simulated time at which the robot first is within the goal tolerance
   (``moving_from_s``: when it first moved, i.e. once it had a mission);
 * ``min_separation_m``: the smallest gap between this robot's disc and another robot's disc
@@ -89,7 +89,9 @@ class Metrics:
         self.must_arrive = [r.name for r in scenario.robots if r.goal is not None and (must is None or r.name in must)]
         self.tolerance = scenario.expected.goal_tolerance
         names = list(self.radius)
-        self.last: dict[str, tuple[float, float]] = {}
+        # From where each starts, not from the first poses message received: a run's first message (t = 0) may
+        # go out before the world's session knows the runner listens, and the report must not depend on it.
+        self.last: dict[str, tuple[float, float]] = {r.name: (r.start.x, r.start.y) for r in scenario.robots}
         self.heading: dict[str, float] = {}
         self.path = dict.fromkeys(names, 0.0)
         self.reached_at: dict[str, float | None] = dict.fromkeys(names, None)
@@ -106,7 +108,7 @@ class Metrics:
         self.started_close = 0
         self.supervised_closest: dict[str, Any] | None = None
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
-        self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # every pose, for the picture
+        self.trail: dict[str, list[tuple[float, float]]] = {n: [self.last[n]] for n in names}  # for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
         self.controllers: dict[str, str] = {}  # robot -> its latest world/mode (its controller)
         self.driving: dict[str, str] = {}  # robot -> the controller of its latest poses (world/poses' "mode")

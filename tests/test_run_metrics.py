@@ -91,13 +91,27 @@ def test_obstacles_added_at_run_time_count_in_clearance_and_collisions_where_the
 
 def test_mode_switches_carry_the_time_and_the_pose_of_the_switch():
     m = Metrics(load("distributed").scenario, "r")
-    m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "waiting"}')  # before any pose: no place yet
+    m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "waiting"}')  # before any pose: where it starts
     m.on_message(wkeys.poses("r"), poses(2.5, **{"robot-1": (3, 4)}))
     m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "avoidance"}')
     m.on_message(wkeys.mode("r", "robot-1"), b'{"mode": "avoidance"}')  # no change, no switch
-    assert m.robots()["robot-1"]["mode_switches"] == [{"t": 0.0, "mode": "waiting", "x": None, "y": None},
+    start = next(r.start for r in m.s.robots if r.name == "robot-1")
+    assert m.robots()["robot-1"]["mode_switches"] == [{"t": 0.0, "mode": "waiting", "x": start.x, "y": start.y},
                                                       {"t": 2.5, "mode": "avoidance", "x": 3.0, "y": 4.0}]
 
+
+def test_the_report_does_not_depend_on_hearing_the_first_poses():
+    """The world's first poses (t = 0) may go out before its session knows the runner listens: paths are
+    measured from where the robots start, so a run that missed them reports the same."""
+    heard, missed = Metrics(load("distributed").scenario, "r"), Metrics(load("distributed").scenario, "r")
+    start = next(r.start for r in heard.s.robots if r.name == "robot-1")
+    heard.on_message(wkeys.poses("r"), poses(0.0, **{"robot-1": (start.x, start.y)}))
+    for m in (heard, missed):
+        m.on_message(wkeys.poses("r"), poses(0.05, **{"robot-1": (start.x + 0.05, start.y)}))
+        m.on_message(wkeys.poses("r"), poses(0.1, **{"robot-1": (start.x + 0.1, start.y)}))
+    assert heard.robots()["robot-1"] == missed.robots()["robot-1"]
+    assert missed.robots()["robot-1"]["moving_from_s"] == 0.05
+    assert missed.robots()["robot-1"]["path_length_m"] == pytest.approx(0.1)
 
 def test_the_mode_at_a_time_is_the_last_one_said_for_it():
     """Whether the runner hears the "waiting" a robot says as it starts depends on when it subscribed: at one
