@@ -113,6 +113,7 @@ def test_the_report_does_not_depend_on_hearing_the_first_poses():
     assert missed.robots()["robot-1"]["moving_from_s"] == 0.05
     assert missed.robots()["robot-1"]["path_length_m"] == pytest.approx(0.1)
 
+
 def test_the_mode_at_a_time_is_the_last_one_said_for_it():
     """Whether the runner hears the "waiting" a robot says as it starts depends on when it subscribed: at one
     simulated time only the last mode counts, so a lock-step run reports the same switches every time."""
