@@ -170,13 +170,15 @@ async def test_sniffer_prints_the_messages_of_a_run(processes, router, router_bu
         await request(me, "ping", "ping", performative=Performative.QUERY_REF, timeout=10,
                       conversation_id=conversation)
         try:
-            line_query = await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 5)
-            line_reply = await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 1)
+            lines = [await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 5),
+                     await asyncio.to_thread(processes.read_line, "sniffer", f"[{conversation}]", 1)]
         except TimeoutError:
             continue
         break
     else:
         raise AssertionError("the sniffer never showed a whole exchange")
+    # The query and the reply come from two sessions by two routes: the sniffer may hear the reply first.
+    line_query, line_reply = sorted(lines, key=lambda line: "ping -> tester" in line)
     assert "query-ref" in line_query and "tester -> ping" in line_query and "'ping'" in line_query
     assert "inform" in line_reply and "ping -> tester" in line_reply and "'pong'" in line_reply
     assert sniffer.poll() is None
