@@ -9,6 +9,12 @@ again. Legs in line are driven through without stopping.
 Kanayama corrects a lateral error only while the reference moves: a robot left beside or beyond the
 end of its route (pushed, or by its own tracking) creeps there, turning towards it first.
 
+A robot further than ``rejoin`` beside its leg (it stepped aside for a person) heads for the leg first:
+it turns towards the point ``lead`` ahead of where it is along the leg (the leg's start while it is
+still short of it), and drives there. Left to Kanayama, the lateral error and the heading error can
+cancel in the steering law (``omega = v_r (k_y e_y + k_theta sin e_theta)``), and a robot beside a door
+post drove straight at the post, where the collision guard held it for good.
+
 Along a leg the reference moves at
 
     v_r = min(v_max, sqrt(2 a d_stop)),      d_stop: distance to the next stop (a turn or the route's end),
@@ -40,9 +46,9 @@ class RouteDriver:
     ``origin`` (where the route starts); :meth:`extend` adds the next ones."""
 
     def __init__(self, v_max: float, omega_max: float, *, accel: float = 2.0, lead: float = 0.25,
-                 reached: float = 0.05, turn_tolerance: float = 0.08, k_turn: float = 8.0,
+                 reached: float = 0.05, turn_tolerance: float = 0.08, k_turn: float = 8.0, rejoin: float = 0.1,
                  gains: KanayamaGains = KanayamaGains(k_x=2.0, k_y=6.0, k_theta=3.0)):
-        self.v_max, self.omega_max, self.accel, self.lead = v_max, omega_max, accel, lead
+        self.v_max, self.omega_max, self.accel, self.lead, self.rejoin = v_max, omega_max, accel, lead, rejoin
         self.reached, self.turn_tolerance, self.k_turn, self.gains = reached, turn_tolerance, k_turn, gains
         self.limits = UnicycleLimits(v_max=v_max, omega_max=omega_max)
         self.plan = -1
@@ -139,15 +145,20 @@ class RouteDriver:
         a, b = self._from(self.leg), self.points[self.leg]
         length = math.dist(a, b)
         heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        ux, uy = math.cos(heading), math.sin(heading)
+        s_robot = (x - a[0]) * ux + (y - a[1]) * uy  # the robot's own progress along the leg
+        end = self._end_of(self.leg)
+        if abs((x - a[0]) * uy - (y - a[1]) * ux) > self.rejoin:
+            self.s_ref = min(max(s_robot, 0.0) + (self.lead if s_robot >= 0.0 else 0.0), end)
+            self.v_ref = 0.0
+            return self._head_for(x, y, theta, (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy))
         if self.turning:
             error = wrap_angle(heading - theta)
             if abs(error) > self.turn_tolerance:
                 self.controller = "turning"
                 return 0.0, float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
             self.turning = False
-        # The robot's own progress along the leg: the reference waits for it.
-        ux, uy = math.cos(heading), math.sin(heading)
-        s_robot = (x - a[0]) * ux + (y - a[1]) * uy
+        # The reference waits for the robot's own progress along the leg.
         self.v_ref = min(self.v_max, self.v_ref + self.accel * dt,
                          math.sqrt(2 * self.accel * self._stop_distance(self.leg, self.s_ref)))
         self.s_ref = min(self.s_ref + self.v_ref * dt, s_robot + self.lead)
@@ -155,7 +166,6 @@ class RouteDriver:
             self.s_ref -= length  # through the vertex onto the next leg in line
             self.leg += 1
             return self.command(pose, 0.0)
-        end = self._end_of(self.leg)
         self.s_ref = min(self.s_ref, end)
         if self.s_ref >= end:
             settle = self._settle(x, y, theta, (a[0] + end * ux, a[1] + end * uy), (ux, uy))
@@ -184,6 +194,16 @@ class RouteDriver:
             d = -d
         omega = float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
         v = 0.0 if abs(error) > 0.3 else float(np.clip(2.0 * d, -0.3, 0.3)) * math.cos(error)
+        self.controller = "tracking"
+        return v, omega
+
+    def _head_for(self, x: float, y: float, theta: float, target: tuple[float, float]) -> tuple[float, float]:
+        """Back onto the leg: turn towards ``target`` in place, then drive there, braking to stand at it."""
+        dx, dy = target[0] - x, target[1] - y
+        error = wrap_angle(math.atan2(dy, dx) - theta)
+        omega = float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
+        speed = min(self.v_max, math.sqrt(2 * self.accel * math.hypot(dx, dy)))
+        v = 0.0 if abs(error) > 0.3 else speed * math.cos(error)
         self.controller = "tracking"
         return v, omega
 

@@ -161,3 +161,16 @@ def test_a_robot_off_its_end_point_is_brought_there():
     d.extend(1, 1, [(2.0, 0.0)])
     log = drive(d, (2.0, 0.12, 0.3), 6.0)  # beside its next vertex, heading off
     assert d.at_end and math.dist(log[-1][0][:2], (2.0, 0.0)) < 0.05, log[-1]
+
+
+def test_a_robot_beside_its_route_heads_onto_it_first():
+    """Back from giving way, 0.3 m beside the start of its leg and heading nearly along it: Kanayama's
+    lateral and heading errors would cancel (it would drive straight on, past a door post beside it);
+    it turns towards the leg's start, drives there and goes on along the leg."""
+    d = new_driver([(1.5, 0.0)])
+    v, omega = d.command((-0.26, 0.22, -0.18), DT)
+    assert v == 0.0 and omega < -1.0, (v, omega)
+    log = drive(d, (-0.26, 0.22, -0.18), 5.0)
+    assert d.at_end and math.dist(log[-1][0][:2], (1.5, 0.0)) < 0.05, log[-1]
+    along = [pose for pose, _, _ in log if pose[0] > 0.3]
+    assert along and max(abs(y) for _, y, _ in along) < 0.1 + 1e-9, max(abs(y) for _, y, _ in along)
