@@ -54,6 +54,7 @@ from coordination.mapf import solve
 from coordination.prioritised import plan as prioritised_plan
 from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
 from coordination.smoothing import SegmentsFree, segments_free, straight_plan, straighten
+from coordination.walks import positions
 
 Status = Literal["go", "wait", "done"]
 
@@ -73,6 +74,8 @@ CROSSING_MOVES = 12
 #: A robot is released across a walk only if it would meet nobody there from this long before [s] to this
 #: long after [s] it gets to each place on the way, looking this far ahead [s] (:meth:`Coordinator._meets`).
 GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 1.5, 4.0
+#: Of each person, this many of the places they were (one per ``WALK_CELL`` walked) tell where their walk ends.
+TRAIL = 1000
 #: While a re-solve is due, a robot that asks having stood still (within ``reach``) this long [s] short of
 #: what it was released is told to stand: the re-solve need not wait for it (:meth:`Coordinator.release`).
 STILL = 1.0
@@ -198,7 +201,10 @@ class Coordinator:
     _waits: dict[str, _Wait] = field(default_factory=dict)
     _walks: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # ``walked`` as rows (x, y, r)
     _people: dict[str, Person] = field(default_factory=dict)  # the moving obstacles as last observed
+    _trails: dict[str, np.ndarray] = field(default_factory=dict)  # where each was, a point per WALK_CELL walked
     _still: dict[str, tuple[float, tuple[float, float]]] = field(default_factory=dict)  # since when, where
+    # Held out of walks, for whom: (at, since then, before then); see _note_hold.
+    _holds: dict[int, tuple[float, frozenset[int], frozenset[int]]] = field(default_factory=dict)
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -254,7 +260,11 @@ class Coordinator:
         new = False
         if people is not None:
             self._people = dict(people)
-        for o in (people or {}).values():
+        for key, o in (people or {}).items():
+            trail = self._trails.get(key)
+            if trail is None or math.dist(trail[-1], (o.x, o.y)) >= WALK_CELL:
+                point = np.array([[o.x, o.y]])
+                self._trails[key] = point if trail is None else np.vstack([trail[-(TRAIL - 1):], point])
             ahead = WALK_AHEAD * math.hypot(o.vx, o.vy)
             for s in np.linspace(0.0, WALK_AHEAD, max(1, math.ceil(ahead / WALK_CELL)) + 1):
                 cell = (round((o.x + s * o.vx) / WALK_CELL), round((o.y + s * o.vy) / WALK_CELL))
@@ -315,6 +325,7 @@ class Coordinator:
         due, why = self._pending if self._pending is not None else (self.t, "")
         self._pending = None
         self._waits.clear()
+        self._holds.clear()
         try:
             roadmap, ids, clearance = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
                                                     np.vstack([starts, goals]))
@@ -492,6 +503,8 @@ class Coordinator:
                 agent.released += 1
                 agent.limit = 0.0
             held = self._hold_out_of_walks(k, before)
+            if not held:
+                self._note_hold(k, frozenset())
         limit = self._limit_point(agent) if agent.limit > 0.0 else None
         points = tuple(agent.targets[agent.done:agent.released + (limit is not None)])
         moving = agent.released > agent.done or (limit is not None and not self._at_limit(k))
@@ -533,33 +546,73 @@ class Coordinator:
         """Whether a robot ``k`` standing at each of ``points`` would stand in someone's walk: closer to where a
         person walked than both radii and ``walk_margin`` (where :func:`robot.give_way.threat` would have it
         step aside)."""
+        return self._depth(k, points) > 0.0
+
+    def _depth(self, k: int, points: Sequence[tuple[float, float]] | np.ndarray) -> np.ndarray:
+        """How far [m] a robot ``k`` standing at each of ``points`` would stand inside someone's walk (see
+        :meth:`_in_walk`); 0 or less: out of every walk."""
         p = np.asarray(points, float).reshape(-1, 2)
         if not len(self._walks):
-            return np.zeros(len(p), bool)
+            return np.full(len(p), -math.inf)
         task = self.tasks.get(self._names[k])
         reach = (task.radius if task is not None else 0.2) + self._walks[:, 2] + self.walk_margin
         d = np.hypot(p[:, None, 0] - self._walks[None, :, 0], p[:, None, 1] - self._walks[None, :, 1])
-        return (d < reach[None, :]).any(axis=1)
+        return (reach[None, :] - d).max(axis=1)
 
-    def _waited_on(self, k: int) -> bool:
-        """Whether another robot, asking now, would wait for ``k`` to progress: the first of its next
-        ``horizon`` moves (from what it has done) whose requirements do not hold needs ``k``. Not from what it
-        was released, which depends on whether it asked before ``k`` at this step: the answer must not."""
-        progress = self._progress(k)
+    def _waits_for(self) -> dict[int, set[int]]:
+        """Who waits for whom: each robot's first move of its next ``horizon`` (from what it has done) whose
+        requirements do not hold waits for the robots they name; a robot held out of a walk since an earlier
+        step waits for those it was held for. Not from what the others were released, nor from holds of this
+        step: those depend on who asked first at this step, and the answers must not."""
+        edges: dict[int, set[int]] = {}
         for j, other in enumerate(self._agents):
-            if j == k:
-                continue
             for move in range(other.done, min(other.done + self.horizon, len(other.moves))):
                 unmet = {i for i, m in other.requirements[move].items() if self._progress(i) < m}
                 if unmet:
-                    if k in unmet and other.requirements[move][k] > progress:
-                        return True
+                    edges[j] = unmet
                     break
+        for j, (at, since, before) in self._holds.items():
+            edges.setdefault(j, set()).update(since if at < self.t else before)
+        return edges
+
+    def _note_hold(self, k: int, on: frozenset[int]) -> None:
+        """``k`` is held out of a walk for ``on`` (empty: not held) from now; what held before this step is
+        kept beside it, for :meth:`_waits_for`."""
+        at, since, before = self._holds.get(k, (-math.inf, frozenset(), frozenset()))
+        self._holds[k] = (self.t, on, since if at < self.t else before)
+
+    def _needs(self, k: int) -> frozenset[int]:
+        """The robots whose progress ``k`` waits for to be released out of the walk it would stop in: the
+        unmet requirements of its moves from the first not released up to the first that ends out of every
+        walk (or its last)."""
+        agent = self._agents[k]
+        needs: set[int] = set()
+        for move in range(agent.released, len(agent.moves)):
+            needs |= {i for i, m in agent.requirements[move].items() if self._progress(i) < m}
+            if not self._in_walk(k, [agent.targets[move]])[0]:
+                break
+        return frozenset(needs)
+
+    def _holds_up(self, k: int, needs: frozenset[int]) -> bool:
+        """Whether holding ``k`` until ``needs`` have progressed would close a cycle of waits: one of them
+        waits, through others perhaps, for ``k``. Then it is not held (the plan's argument that nobody waits
+        for ever must hold)."""
+        edges = self._waits_for()
+        seen, todo = set(needs), list(needs)
+        while todo:
+            j = todo.pop()
+            if j == k:
+                return True
+            for i in edges.get(j, ()):
+                if i not in seen:
+                    seen.add(i)
+                    todo.append(i)
         return False
 
     def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
         """How far along ``way`` (from where ``k`` stands) it would meet someone in a walk, driving it at
-        ``speed``, with everyone walking on at their velocity; inf if nobody. Met: closer than both radii and
+        ``speed``, with everyone walking on at their velocity, or to and fro between the ends of their walk
+        seen so far (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and
         ``walk_margin`` at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there
         (it turns at corners, people's speeds vary), up to :data:`GAP_HORIZON` s ahead."""
         if not self._people or len(way) < 2:
@@ -577,9 +630,10 @@ class Coordinator:
         radius = task.radius if task is not None else 0.2
         when = s[:, None] / self.speed + np.linspace(-GAP_EARLY, GAP_LATE, 9)[None, :]  # (N, 9)
         met = np.zeros(len(s), bool)
-        for o in self._people.values():
-            d = np.hypot(p[:, None, 0] - o.x - o.vx * when, p[:, None, 1] - o.y - o.vy * when)
-            met |= (d < radius + o.radius + self.walk_margin).any(axis=1)
+        for key, o in self._people.items():
+            for ox, oy in positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when):
+                d = np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy)
+                met |= (d < radius + o.radius + self.walk_margin).any(axis=1)
         return float(s[met][0]) if met.any() else math.inf
 
     def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> str:
@@ -587,24 +641,37 @@ class Coordinator:
         of people's walks, when it would stop in one, or when on its way across one it would meet someone
         walking there (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out
         again are released and nobody is coming, instead of waiting where people walk ("do not block the
-        box"). Not when it stands in a walk already (it leaves as it can), or when another robot waits for
-        it: holding back then never holds anyone up, so the plan's argument that nobody waits for ever still
-        holds. A release that ends at its goal may stop there. Why it took something back: ``"stop"`` (it would
-        stop in a walk) or ``"gap"`` (it would meet someone); empty if it did not."""
+        box"). A robot in a walk already leaves as it can: it is only kept from going deeper in to stop
+        there (:meth:`_depth`). Never when another robot waits for it: holding back then never holds anyone
+        up, so the plan's argument that nobody waits for ever still holds. A release that ends at its goal
+        may stop there. Why it took something back: ``"stop"`` (it would stop in a walk) or ``"gap"`` (it
+        would meet someone); empty if it did not."""
         agent = self._agents[k]
         if (agent.released, agent.limit) == before or not len(self._walks):
             return ""
         xy = self.where.get(self._names[k])
-        if xy is None or self._in_walk(k, [xy])[0] or self._waited_on(k):
+        if xy is None:
             return ""
         at_goal = agent.released >= len(agent.moves) and agent.limit == 0.0
         released = agent.released
         vertices = agent.targets[agent.done:released]
         way = [xy] + vertices + ([self._limit_point(agent)] if agent.limit > 0.0 else [])
-        stops_in_walk = not at_goal and bool(self._in_walk(k, [way[-1]])[0])
-        met = self._meets(k, way)
+        here, there = self._depth(k, [xy, way[-1]])
+        stops_in_walk = not at_goal and there > 0.0
+        if here > 0.0:
+            # In a walk already, it leaves as it can; it is only kept from going deeper in to stop there.
+            if not stops_in_walk or there <= max(here, 0.0) + WALK_CELL:
+                return ""
+            met = math.inf
+        else:
+            met = self._meets(k, way)
         if not stops_in_walk and met == math.inf:
             return ""
+        # Someone coming: a gap comes. Stopping in a walk: held for those it needs, unless they wait for it.
+        needs = self._needs(k) if stops_in_walk else frozenset()
+        if needs and self._holds_up(k, needs):
+            return ""
+        self._note_hold(k, needs)
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(np.asarray(way, float), axis=0).T))])
         rs = list(range(max(before[0], agent.done) + 1, released + 1))
         ends = [agent.targets[r - 1] for r in rs]

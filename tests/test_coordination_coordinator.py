@@ -418,15 +418,19 @@ def test_a_route_that_comes_back_is_not_credited_before_it_turns():
         [0, 0, 0, 1, 1, 2]
 
 
-def across_a_walk(waiting_for_it: bool = False, goal_in_walk: bool = False) -> Coordinator:
+def across_a_walk(waiting_for_it: bool = False, goal_in_walk: bool = False, o_waits_for_it: bool = False
+                  ) -> Coordinator:
     """``r`` drives east along y = 5 through (1, 5) ... (5, 5); a person walks up and down x = 2.5, so that
     (2, 5) and (3, 5) are in the walk (within 0.2 + 0.3 + 0.35 m of it). ``o`` crosses ``r``'s way at x = 4
     first: ``r``'s move to (4, 5) waits for it. ``waiting_for_it``: ``p``'s move waits for ``r`` to have gone
-    past (2, 5). ``goal_in_walk``: ``r`` ends at (3, 5)."""
+    past (2, 5). ``goal_in_walk``: ``r`` ends at (3, 5). ``o_waits_for_it``: ``o`` crosses at step 3, once
+    ``r`` has gone past (2, 5)."""
     targets = [(1.0, 5.0), (2.0, 5.0), (3.0, 5.0)] + ([] if goal_in_walk else [(4.0, 5.0), (5.0, 5.0)])
+    o_step = 3 if o_waits_for_it else 1
     agents = [_Agent(origin=(0.0, 5.0), moves=list(range(1, len(targets) + 1)), targets=targets,
-                     requirements=[{}, {}, {}, {1: 1}, {}][:len(targets)]),
-              _Agent(origin=(4.0, 7.0), moves=[1], targets=[(4.0, 3.0)], requirements=[{}])]
+                     requirements=[{}, {}, {}, {1: o_step}, {}][:len(targets)]),
+              _Agent(origin=(4.0, 7.0), moves=[o_step], targets=[(4.0, 3.0)],
+                     requirements=[{0: 2} if o_waits_for_it else {}])]
     names = ["r", "o"]
     if waiting_for_it:
         agents.append(_Agent(origin=(0.0, 2.0), moves=[3], targets=[(0.0, 1.0)], requirements=[{0: 2}]))
@@ -453,15 +457,65 @@ def test_a_robot_waits_out_of_a_walk_until_it_can_cross_it_in_one_go():
     assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
 
 
-def test_a_robot_someone_waits_for_is_not_held_out_of_a_walk():
-    """``p`` waits for ``r`` to go past (2, 5): holding ``r`` back would hold ``p`` up, so it goes as far as
-    it may (to where its way keeps clear of ``o``'s, in the walk)."""
+def test_a_robot_someone_waits_for_is_held_out_of_a_walk_all_the_same():
+    """``p`` waits for ``r`` to go past (2, 5), and ``r`` for ``o``, who waits for nobody: ``p`` waits a little
+    longer, and ``r`` waits out of the walk (in a door's queue, each robot waits for the one ahead)."""
     c = across_a_walk(waiting_for_it=True)
+    c.release("r")
+    c.observe(2.1, {"r": (1.0, 5.0)})
+    held = c.release("r")
+    assert held.status == "wait" and held.held and held.waiting_for == ("o",), held
+
+
+def test_a_robot_is_not_held_out_of_a_walk_when_that_closes_a_cycle_of_waits():
+    """``o`` waits for ``r`` to go past (2, 5), and ``r`` needs ``o`` gone to get out of the walk: held back, it
+    would wait for ever. It goes as far as it may (to where its way keeps clear of ``o``'s, in the walk)."""
+    c = across_a_walk(o_waits_for_it=True)
     c.release("r")
     c.observe(2.1, {"r": (1.0, 5.0)})
     into = c.release("r")
     assert into.status == "go" and into.points[:2] == ((2.0, 5.0), (3.0, 5.0)) and into.limit is not None, into
     assert not into.held
+
+
+def test_a_robot_in_a_walk_is_not_sent_deeper_in_to_stop_there():
+    """``r`` stands at the edge of a walk (x = 2.5) and may drive to its middle, (2.5, 5), but no further until
+    ``o`` has gone by there: it waits at the edge, then crosses in one go."""
+    agents = [_Agent(origin=(1.75, 5.0), moves=[1, 2, 3], targets=[(2.5, 5.0), (3.5, 5.0), (4.5, 5.0)],
+                     requirements=[{}, {1: 1}, {}]),
+              _Agent(origin=(2.6, 6.5), moves=[1], targets=[(2.6, 3.5)], requirements=[{}])]
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    c._set(["r", "o"], agents)
+    for k in range(41):
+        c.observe(0.05 * k, {"r": (1.75, 5.0), "o": (2.6, 6.5)},
+                  {"person-1": Person(2.5, 3.0 + 0.1 * k, 0.3, 0.0, 2.0)})
+    assert c._in_walk(0, [(1.75, 5.0)])[0], "r does not stand in the walk: the test tests nothing"
+    held = c.release("r")
+    assert held.status == "wait" and held.held and held.waiting_for == ("o",), held
+    c.observe(2.1, {"o": (2.6, 3.5)})
+    across = c.release("r")
+    assert across.status == "go" and across.points == ((2.5, 5.0), (3.5, 5.0), (4.5, 5.0)), across
+
+
+def test_a_robot_waits_for_a_person_to_come_back_from_the_end_of_their_walk():
+    """The person has paced x = 2.5 from y = 3 to 7 and walks north again, away from ``r``'s way (y = 5), 1 m
+    short of the end: they will turn there and be back on ``r``'s way in 3 s, while ``r`` crosses. Walking
+    straight on they would not; on their first walk north nobody knows they turn, and ``r`` crosses."""
+    def at_the_walk(paced: bool) -> Release:
+        c = across_a_walk()
+        c.release("r")
+        assert c.release("o").status == "go"
+        if paced:
+            for k in range(11):  # back down to y = 6, and turning north again
+                c.observe(2.0 + 0.01 * k, {}, {"person-1": Person(2.5, 7.0 - 0.1 * k, 0.3, 0.0, -1.0)})
+        else:
+            c._trails.clear()  # as if they had only walked north so far: no end seen ahead of them
+        c.observe(2.15, {"o": (4.0, 3.0), "r": (1.0, 5.0)}, {"person-1": Person(2.5, 6.0, 0.3, 0.0, 1.0)})
+        return c.release("r")
+
+    assert at_the_walk(paced=True).status == "wait"
+    across = at_the_walk(paced=False)
+    assert across.status == "go" and across.points[-1] == (5.0, 5.0), across
 
 
 def test_a_goal_in_a_walk_is_released():
