@@ -285,8 +285,9 @@ class Coordinator:
         within ``reach`` of its vertex ``B``, went past it along the leg ``A -> B`` (a robot driving through an
         in-line vertex may not be sampled that close to it), or drives on the next leg ``B -> C`` beyond ``B``
         without being short of ``B`` along ``A -> B``; and the next two are done when it stands at ``C``, far from
-        ``A``. A robot that rejoins its route after leaving it (giving way to a person) converges onto the route
-        past a vertex it cut, and may stop at ``C``, the end of what it was released."""
+        ``A``, unless it is still on its way along ``A -> B`` (``C`` may lie on that leg: the route comes back
+        over it). A robot that rejoins its route after leaving it (giving way to a person) converges onto the
+        route past a vertex it cut, and may stop at ``C``, the end of what it was released."""
         a = agent.targets[agent.done - 1] if agent.done > 0 else agent.origin
         b = agent.targets[agent.done]
         if math.dist(xy, b) <= self.reach:
@@ -298,7 +299,9 @@ class Coordinator:
         if agent.done + 1 >= agent.released:
             return 0
         c = agent.targets[agent.done + 1]
-        if math.dist(xy, c) <= self.reach and math.dist(a, c) > 2 * self.reach:
+        # Still on its way along A -> B: a C on that leg (the route comes back over it) is driven through.
+        short_of_b = length > 0 and across <= 2 * self.reach and beyond < -self.reach
+        if math.dist(xy, c) <= self.reach and math.dist(a, c) > 2 * self.reach and not short_of_b:
             return 2
         on_next, off_next, next_length = _along_across(b, c, xy)
         return int(next_length > 0 and self.reach < on_next <= next_length and off_next <= 2 * self.reach

@@ -418,6 +418,15 @@ def test_a_route_that_comes_back_is_not_credited_before_it_turns():
         [0, 0, 0, 1, 1, 2]
 
 
+def test_a_route_that_comes_back_over_its_leg_is_not_credited_on_the_way_out():
+    """Up from (4.51, 6.41) to (4.51, 7.36), then back down to (4.51, 6.81), on the way up: driving through
+    (4.51, 6.81) on the way up is not standing there after the turn. Counted so, the robots that waited for
+    it went on while it was short of (4.51, 7.36), and a swap of 32 robots deadlocked there."""
+    c = one_robot_on((4.51, 6.41), [(4.51, 7.36), (4.51, 6.81), (5.46, 6.81)])
+    assert done_along(c, [(4.51, 6.6), (4.52, 6.81), (4.53, 7.09), (4.51, 7.35), (4.51, 7.0), (4.51, 6.82)]) == \
+        [0, 0, 0, 1, 1, 2]
+
+
 def across_a_walk(waiting_for_it: bool = False, goal_in_walk: bool = False, o_waits_for_it: bool = False
                   ) -> Coordinator:
     """``r`` drives east along y = 5 through (1, 5) ... (5, 5); a person walks up and down x = 2.5, so that
