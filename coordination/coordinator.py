@@ -31,8 +31,9 @@ to stand where it is: the re-solve does not wait for it.
 
 **People's walks.** Where people walked, and where they head, is learned from the poses
 (:meth:`Coordinator.observe`); a release that would leave a robot standing in a walk, or take it across
-one while someone walking there would meet it, is cut back to the last vertex out of every walk,
-unless another robot waits for it (:meth:`Coordinator._hold_out_of_walks`).
+one while someone walking there would meet it (people walking on, or turning at their walk's ends:
+:mod:`coordination.walks`), is cut back to the last vertex out of every walk, unless that would close a
+cycle of waits (:meth:`Coordinator._hold_out_of_walks`).
 
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
@@ -645,10 +646,11 @@ class Coordinator:
         walking there (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out
         again are released and nobody is coming, instead of waiting where people walk ("do not block the
         box"). A robot in a walk already leaves as it can: it is only kept from going deeper in to stop
-        there (:meth:`_depth`). Never when another robot waits for it: holding back then never holds anyone
-        up, so the plan's argument that nobody waits for ever still holds. A release that ends at its goal
-        may stop there. Why it took something back: ``"stop"`` (it would stop in a walk) or ``"gap"`` (it
-        would meet someone); empty if it did not."""
+        there (:meth:`_depth`). A robot others wait for is held all the same, unless holding it would close
+        a cycle of waits (:meth:`_holds_up`): holding back never makes anyone wait for ever, so the plan's
+        argument that nobody does still holds. A release that ends at its goal may stop there. Why it took
+        something back: ``"stop"`` (it would stop in a walk) or ``"gap"`` (it would meet someone); empty if it
+        did not."""
         agent = self._agents[k]
         if (agent.released, agent.limit) == before or not len(self._walks):
             return ""
@@ -663,7 +665,7 @@ class Coordinator:
         stops_in_walk = not at_goal and there > 0.0
         if here > 0.0:
             # In a walk already, it leaves as it can; it is only kept from going deeper in to stop there.
-            if not stops_in_walk or there <= max(here, 0.0) + WALK_CELL:
+            if not stops_in_walk or there <= here + WALK_CELL:
                 return ""
             met = math.inf
         else:
