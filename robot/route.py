@@ -151,7 +151,9 @@ class RouteDriver:
         if abs((x - a[0]) * uy - (y - a[1]) * ux) > self.rejoin:
             self.s_ref = min(max(s_robot, 0.0) + (self.lead if s_robot >= 0.0 else 0.0), end)
             self.v_ref = 0.0
-            return self._head_for(x, y, theta, (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy))
+            target = (a[0] + self.s_ref * ux, a[1] + self.s_ref * uy)
+            speed = min(self.v_max, math.sqrt(2 * self.accel * math.dist(target, (x, y))))  # braking to stand there
+            return self._head_for(x, y, theta, target, speed)
         if self.turning:
             error = wrap_angle(heading - theta)
             if abs(error) > self.turn_tolerance:
@@ -188,22 +190,18 @@ class RouteDriver:
         along = dx * u[0] + dy * u[1]
         if d <= 0.8 * self.reached or (across <= 0.6 * self.reached and along >= -0.6 * self.reached):
             return None
-        error = wrap_angle(math.atan2(dy, dx) - theta)
-        if abs(error) > math.pi / 2:  # behind it: back up rather than turn round
-            error = wrap_angle(error - math.pi)
-            d = -d
-        omega = float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
-        v = 0.0 if abs(error) > 0.3 else float(np.clip(2.0 * d, -0.3, 0.3)) * math.cos(error)
-        self.controller = "tracking"
-        return v, omega
+        return self._head_for(x, y, theta, goal, min(2.0 * d, 0.3), back_up=True)
 
-    def _head_for(self, x: float, y: float, theta: float, target: tuple[float, float]) -> tuple[float, float]:
-        """Back onto the leg: turn towards ``target`` in place, then drive there, braking to stand at it."""
-        dx, dy = target[0] - x, target[1] - y
-        error = wrap_angle(math.atan2(dy, dx) - theta)
+    def _head_for(self, x: float, y: float, theta: float, target: tuple[float, float], speed: float, *,
+                  back_up: bool = False) -> tuple[float, float]:
+        """Turn towards ``target`` in place, then drive there at ``speed``; ``back_up``: a target behind it is
+        backed up to rather than turned round to."""
+        error = wrap_angle(math.atan2(target[1] - y, target[0] - x) - theta)
+        direction = 1.0
+        if back_up and abs(error) > math.pi / 2:
+            error, direction = wrap_angle(error - math.pi), -1.0
         omega = float(np.clip(self.k_turn * error, -self.omega_max, self.omega_max))
-        speed = min(self.v_max, math.sqrt(2 * self.accel * math.hypot(dx, dy)))
-        v = 0.0 if abs(error) > 0.3 else speed * math.cos(error)
+        v = 0.0 if abs(error) > 0.3 else direction * speed * math.cos(error)
         self.controller = "tracking"
         return v, omega
 
