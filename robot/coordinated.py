@@ -105,7 +105,8 @@ class Coordinated:
         self.standing_at: tuple[float, float] | None = None
         self.resume = False  # it left its leg for a person: back there, it drives on
         self.settled = False  # it gave way from its goal (parked): it goes back there however long it takes
-        self._v = 0.0  # the speed it last drove at (a person's threat is judged with it)
+        self._v = 0.0  # the speed it drives at, measured along its heading (a person's threat is judged with it)
+        self._was: tuple[float, float, float] | None = None  # (t, x, y) of the last perception
         self._t: float | None = None
         self._moved = (0.0, (math.nan, math.nan))  # while driving: when it last got STALL_MOVE on, from where
 
@@ -134,6 +135,10 @@ class Coordinated:
         robot = self.robot
         dt = 0.0 if self._t is None else max(p.t - self._t, 0.0)
         self._t = p.t
+        # Measured, not commanded: held by the guard, a robot told to drive stands, and must be judged so.
+        was, self._was = self._was, (p.t, p.x, p.y)
+        if was is not None and p.t > was[0]:
+            self._v = ((p.x - was[1]) * math.cos(p.theta) + (p.y - was[2]) * math.sin(p.theta)) / (p.t - was[0])
         if self.state != "driving" or not math.dist((p.x, p.y), self._moved[1]) <= STALL_MOVE:
             self._moved = (p.t, (p.x, p.y))
         if self.state == "blocked":
@@ -171,7 +176,6 @@ class Coordinated:
                 self.on("person")
                 return self._give_way(p, dt)
         v, omega = self.route.command((p.x, p.y, p.theta), dt)
-        self._v = v
         robot.controller = "tracking"
         if self.state == "driving" and self.route.at_end:
             self.on("end")

@@ -3,6 +3,7 @@ every state can be reached from where a robot begins (``holding``)."""
 
 from __future__ import annotations
 
+import math
 import re
 from collections import deque
 
@@ -157,3 +158,36 @@ def test_a_driving_robot_held_where_it_is_asks_again():
         assert t < coordinated.STALL + 1.0
     assert coordinated.STALL < asked[0] <= coordinated.STALL + 0.1, asked
     assert c.state == "asking" and c.driving_on
+
+
+def test_a_robot_told_to_drive_but_held_in_place_gives_way_to_a_person_walking_into_it():
+    """Its route says drive on west at 1 m/s, but it stands (the guard holds it in a door): a person walking
+    north across its place 0.45 m behind it would miss a robot driving on, not one standing there, and it
+    must be judged as it is, standing. Before, judged by its command, it stood in the door while the person
+    brushed past it (``swap --robots 8 --seed 8 --people 2 --no-give-way``)."""
+    import logging
+    from types import SimpleNamespace
+
+    from world.models import Perception
+
+    # Its asks are never sent (something else is being decided): it drives on, asking at every step.
+    robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
+                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(knows=lambda _: True, discs={},
+                                                                                     walls={})),
+                            log=logging.getLogger("test"), controller="", deliberate=lambda _: False)
+    c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
+    c.route.start(1, (0.0, 0.0))
+    c.route.extend(1, 0, [(-3.0, 0.0), (-6.0, 0.0)])
+    c.state = "driving"
+    states, commands = [], []
+    for k in range(80):  # 4 s: the person walks north along x = 0.45, from 2.4 m south of its way
+        t = 0.05 * k
+        person = {"id": "person-1", "x": 0.45, "y": -2.4 + 0.6 * t, "radius": 0.3, "vx": 0.0, "vy": 0.6,
+                  "known": True, "distance": 1.0}
+        seen = Perception.model_validate({"t": t, "step": k, "robot": "r", "x": 0.0, "y": 0.0, "theta": math.pi,
+                                          "range": 2.0, "robots": [], "obstacles": [person], "walls": []})
+        v, _ = c.control(seen)  # every command ignored: it stays where it is
+        states.append(c.state)
+        commands.append(v)
+    assert max(commands[:10]) > 0.5, "it was not told to drive: the test tests nothing"
+    assert "giving-way" in states, states
