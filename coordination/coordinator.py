@@ -74,7 +74,11 @@ WALK_AHEAD = 1.5
 CROSSING_MOVES = 12
 #: A robot is released across a walk only if it would meet nobody there from this long before [s] to this
 #: long after [s] it gets to each place on the way, looking this far ahead [s] (:meth:`Coordinator._meets`).
-GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 1.5, 4.0
+GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 0.75, 4.0
+#: A robot held this long [s] for a gap that does not come (two people pacing out of phase across its way)
+#: takes a gap that keeps this much [m] from them, from this long before [s] to this long after [s] it gets to
+#: each place: what a driving robot's give-way keeps (:data:`robot.give_way.DRIVING_MARGIN`).
+GAP_PATIENCE, TIGHT_MARGIN, TIGHT_EARLY, TIGHT_LATE = 5.0, 0.15, 0.25, 0.5
 #: Of each person, this many of the places they were (one per ``WALK_CELL`` walked) tell where their walk ends.
 TRAIL = 1000
 #: While a re-solve is due, a robot that asks having stood still (within ``reach``) this long [s] short of
@@ -186,6 +190,7 @@ class Coordinator:
     seed: int = 0
     walk_margin: float = 0.35  # a robot standing this far beyond a person's reach is out of their way [m]
     speed: float = 1.0  # what the robots drive at [m/s], to judge when they get where
+    turn_rate: float = 2.0  # how fast they turn in place [rad/s], likewise
     prioritised: bool = True  # also try prioritised planning (coordination.prioritised), keep the faster plan
     smooth: bool = True  # pull each robot's runs of moves tight (coordination.smoothing)
     tasks: dict[str, Task] = field(default_factory=dict)
@@ -206,6 +211,7 @@ class Coordinator:
     _still: dict[str, tuple[float, tuple[float, float]]] = field(default_factory=dict)  # since when, where
     # Held out of walks, for whom: (at, since then, before then); see _note_hold.
     _holds: dict[int, tuple[float, frozenset[int], frozenset[int]]] = field(default_factory=dict)
+    _gap_since: dict[int, float] = field(default_factory=dict)  # held for a gap since (simulated time)
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -330,6 +336,7 @@ class Coordinator:
         self._pending = None
         self._waits.clear()
         self._holds.clear()
+        self._gap_since.clear()
         try:
             roadmap, ids, clearance = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
                                                     np.vstack([starts, goals]))
@@ -615,30 +622,57 @@ class Coordinator:
 
     def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
         """How far along ``way`` (from where ``k`` stands) it would meet someone in a walk, driving it at
-        ``speed``, with everyone walking on at their velocity, or to and fro between the ends of their walk
-        seen so far (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and
-        ``walk_margin`` at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there
-        (it turns at corners, people's speeds vary), up to :data:`GAP_HORIZON` s ahead."""
+        ``speed`` after turning in place at ``turn_rate`` to face each leg (:meth:`_facing` first), with
+        everyone walking on at their velocity, or to and fro between the ends of their walk seen so far
+        (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and ``walk_margin``
+        at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there (people's
+        speeds vary, the robot's tracking lags), up to :data:`GAP_HORIZON` s ahead; once held for a gap
+        :data:`GAP_PATIENCE` s, closer than both radii and :data:`TIGHT_MARGIN` from :data:`TIGHT_EARLY` s
+        before to :data:`TIGHT_LATE` s after."""
         if not self._people or len(way) < 2:
             return math.inf
         w = np.asarray(way, float)
-        legs = np.hypot(*np.diff(w, axis=0).T)
+        steps = np.diff(w, axis=0)
+        legs = np.hypot(*steps.T)
+        keep = legs > 1e-6
+        w, steps, legs = np.vstack([w[:1], w[1:][keep]]), steps[keep], legs[keep]
+        if not len(legs):
+            return math.inf
         at = np.concatenate([[0.0], np.cumsum(legs)])
+        # When it gets to each vertex: its legs at ``speed``, and a turn in place before each, at ``turn_rate``.
+        headings = np.arctan2(steps[:, 1], steps[:, 0])
+        facing = np.concatenate([[self._facing(k, headings[0])], headings[:-1]])
+        turns = np.abs((headings - facing + math.pi) % (2 * math.pi) - math.pi) / self.turn_rate
+        leave = np.cumsum(turns) + np.concatenate([[0.0], np.cumsum(legs[:-1])]) / self.speed  # each leg's start
         s = np.arange(0.0, min(at[-1], GAP_HORIZON * self.speed) + 1e-9, WALK_CELL)
         p = np.stack([np.interp(s, at, w[:, 0]), np.interp(s, at, w[:, 1])], axis=1)
+        leg = np.clip(np.searchsorted(at, s, side="right") - 1, 0, len(legs) - 1)
+        arrive = leave[leg] + (s - at[leg]) / self.speed
         inside = self._in_walk(k, p)
         if not inside.any():
             return math.inf
-        s, p = s[inside], p[inside]
+        s, p, arrive = s[inside], p[inside], arrive[inside]
         task = self.tasks.get(self._names[k])
         radius = task.radius if task is not None else 0.2
-        when = s[:, None] / self.speed + np.linspace(-GAP_EARLY, GAP_LATE, 9)[None, :]  # (N, 9)
+        early, late, margin = GAP_EARLY, GAP_LATE, self.walk_margin
+        if self.t - self._gap_since.get(k, math.inf) >= GAP_PATIENCE:
+            early, late, margin = TIGHT_EARLY, TIGHT_LATE, TIGHT_MARGIN
+        when = arrive[:, None] + np.linspace(-early, late, 9)[None, :]  # (N, 9)
         met = np.zeros(len(s), bool)
         for key, o in self._people.items():
             for ox, oy in positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when):
                 d = np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy)
-                met |= (d < radius + o.radius + self.walk_margin).any(axis=1)
+                met |= (d < radius + o.radius + margin).any(axis=1)
         return float(s[met][0]) if met.any() else math.inf
+
+    def _facing(self, k: int, default: float) -> float:
+        """Which way ``k`` faces [rad], as far as the plan says: along the last move it did (``default`` before
+        its first)."""
+        agent = self._agents[k]
+        if agent.done == 0:
+            return default
+        (ax, ay), (bx, by) = self._leg(agent, agent.done - 1)
+        return math.atan2(by - ay, bx - ax) if math.hypot(bx - ax, by - ay) > 1e-6 else default
 
     def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> str:
         """Take back what was just released to ``k`` (``before``: what it had been) beyond the last place out
@@ -671,6 +705,7 @@ class Coordinator:
         else:
             met = self._meets(k, way)
         if not stops_in_walk and met == math.inf:
+            self._gap_since.pop(k, None)
             return ""
         # Someone coming: a gap comes. Stopping in a walk: held for those it needs, unless they wait for it.
         needs = self._needs(k) if stops_in_walk else frozenset()
@@ -686,6 +721,8 @@ class Coordinator:
             agent.released, agent.limit = keep[-1], 0.0
         else:
             agent.released, agent.limit = before
+        if not stops_in_walk:
+            self._gap_since.setdefault(k, self.t)
         return "stop" if stops_in_walk else "gap"
 
     def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:

@@ -171,7 +171,8 @@ class Supervisor(Agent):
         # The plan keeps the safety radius between centres plus what tracking may lose on either side.
         separation = float(self.config.get("separation", self.safety_radius + 0.1))
         return Coordinator(tuple(bounds), discs, walls, separation=separation,
-                           seed=int(self.config.get("seed", 0)), speed=float(self.config.get("v_max", 1.0)))
+                           seed=int(self.config.get("seed", 0)), speed=float(self.config.get("v_max", 1.0)),
+                           turn_rate=float(self.config.get("omega_max", 2.0)))
 
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
         for _key, payload in batch:  # each in turn: progress is judged at every step

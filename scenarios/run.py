@@ -257,6 +257,7 @@ class _Run:
                                               "log_dir": str(out / "logs" / "managers"),
                                               "coordination": s.coordination, "lockstep": self.realtime is None,
                                               "v_max": min(c.v_max for c in configs.values()),
+                                              "omega_max": min(c.omega_max for c in configs.values()),
                                               "robots": {r.name: [r.start.x, r.start.y] for r in s.robots},
                                               "map_file": str((out / "map.json").resolve())}))
                 self._write_pids()

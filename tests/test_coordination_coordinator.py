@@ -561,6 +561,42 @@ def test_a_robot_crosses_a_walk_only_when_nobody_is_coming():
     assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
 
 
+def test_a_robot_held_long_for_a_gap_takes_a_tighter_one():
+    """The person has just crossed ``r``'s way, walking north, 0.3 m past it: a robot crossing now would pass
+    closer to them than the gap rule keeps (0.85 m). ``r`` waits; held for a gap ``GAP_PATIENCE`` s (two
+    people pacing out of phase leave no wider one), it takes one that keeps the driving give-way's margin."""
+    from coordination.coordinator import GAP_PATIENCE
+
+    c = across_a_walk()
+    assert c.release("r").points == ((1.0, 5.0),)  # held out of the walk until ``o`` has crossed
+    c.observe(2.1, {"r": (1.0, 5.0)})
+    assert c.release("o").status == "go"
+    behind = {"person-1": Person(2.5, 5.3, 0.3, 0.0, 0.6)}
+    c.observe(2.2, {"o": (4.0, 3.0)}, behind)
+    held = c.release("r")
+    assert held.status == "wait" and held.held and "gap" in held.reason, held
+    c.observe(2.2 + GAP_PATIENCE - 0.1, {}, behind)
+    assert c.release("r").status == "wait"
+    c.observe(2.2 + GAP_PATIENCE + 0.1, {}, behind)
+    across = c.release("r")
+    assert across.status == "go" and across.points[-1] == (5.0, 5.0), across
+
+
+def test_a_robot_that_must_turn_first_gets_there_later():
+    """The same way across a walk, from the same place: a robot that faces away from it turns in place first
+    (at ``turn_rate``), and a person walking up to the crossing meets it then."""
+    c = across_a_walk()
+    assert c.release("o").status == "go"
+    c.observe(2.05, {"o": (4.0, 3.0)}, {})
+    c.release("r")
+    c.observe(2.1, {"r": (1.0, 5.0)}, {})
+    way = [(1.0, 5.0), (2.0, 5.0), (3.0, 5.0), (4.0, 5.0)]
+    c._people = {"person-1": Person(2.5, 2.4, 0.3, 0.0, 0.6)}  # at (2.5, 5) in 4.3 s
+    assert c._meets(0, way) == math.inf  # facing east, along its last move: it has crossed by then
+    c._agents[0].origin = (2.0, 5.0)  # as if its last move had been west, from (2, 5) to (1, 5)
+    assert c._meets(0, way) < math.inf
+
+
 def test_with_people_the_answers_do_not_depend_on_who_asks_first():
     """Robots asking at the same step may reach the Supervisor in any order: the same releases, in every
     order, while a person paces across the swap (its walk learned, robots held out of it)."""
