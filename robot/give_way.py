@@ -28,7 +28,7 @@ from typing import Protocol
 import numpy as np
 
 from control.unicycle import wrap_angle
-from robot.guard import GUARD_GAP
+from robot.guard import GUARD_GAP, GUARD_ROBOT_GAP
 from robot.route import RouteDriver
 from world.models import Perception
 
@@ -355,6 +355,8 @@ class GiveWay:
 
 def statics_of(p: Perception) -> list[tuple[float, float, float]]:
     """What a robot stepping aside must not step into, from its perception: static discs, walls' nearest
-    points, other robots."""
+    points, other robots. A robot counts wider by what the guard keeps from robots beyond its gap to
+    anything else (:data:`GUARD_ROBOT_GAP`): room that the guard would not let it drive is no room."""
+    wider = GUARD_ROBOT_GAP - GUARD_GAP
     return ([(o.x, o.y, o.radius) for o in p.obstacles if not (o.vx or o.vy)] + [(w.x, w.y, 0.0) for w in p.walls]
-            + [(r.x, r.y, r.radius) for r in p.robots])
+            + [(r.x, r.y, r.radius + wider) for r in p.robots])

@@ -160,3 +160,34 @@ def test_pressed_between_a_disc_and_a_wall_it_steps_another_way():
     clear, up, down = clearances(0.0, 0.0, 0.0, RADIUS, [person], statics, 1.0, 2.0,
                                  [chosen, math.pi / 2, -math.pi / 2])
     assert clear > 0.0 > max(up, down), (clear, up, down)
+
+
+@pytest.mark.parametrize("theta", [0.0, 1.0, 2.0, 3.0, -1.0, -2.0])
+def test_a_way_aside_the_guard_would_not_let_it_drive_is_no_way(theta):
+    """Another robot stands 0.53 m away, the person walks by 0.5 m from it (swap-8-s6 with people). Its own
+    side grazes the other robot 0.49 m apart: room beyond both radii and the guard's gap to discs, but
+    closer than the guard keeps from robots, so the guard pinned it there while the person walked into
+    it. With that room counted as none, it steps another way and keeps clear."""
+    from robot.give_way import statics_of
+    from robot.guard import guarded_speed
+    from world.models import Perception, SeenObstacle, SeenRobot
+
+    u = (0.830, 0.557)
+    walker = [0.5 * u[1] - 2.5 * u[0], -0.5 * u[0] - 2.5 * u[1]]
+    side, pose, least = SideStep(RADIUS, 1.0, 2.0), (0.0, 0.0, theta), math.inf
+    for k in range(120):
+        seen = Perception(t=k * DT, step=k, robot="robot-8", x=pose[0], y=pose[1], theta=pose[2], range=5.0,
+                          robots=[SeenRobot(name="robot-1", x=-0.52, y=-0.10, radius=0.2, distance=0.33)],
+                          obstacles=[SeenObstacle(id="person-1", x=walker[0], y=walker[1], radius=0.3, vx=0.6 * u[0],
+                                                  vy=0.6 * u[1], known=False, distance=1.0)], walls=[])
+        cmd = side.away(pose[0], pose[1], pose[2], seen.obstacles, statics_of(seen))
+        if cmd is not None:
+            v, omega = cmd
+            if v >= 0:
+                v = guarded_speed(seen, v, radius=RADIUS)
+            else:  # backing up: the guard looks behind it
+                v = -guarded_speed(seen.model_copy(update={"theta": pose[2] + math.pi}), -v, radius=RADIUS)
+            pose = tuple(float(c) for c in step(pose, v, omega, DT))
+        walker = [walker[0] + 0.6 * u[0] * DT, walker[1] + 0.6 * u[1] * DT]
+        least = min(least, math.hypot(walker[0] - pose[0], walker[1] - pose[1]) - 0.3 - RADIUS)
+    assert least > 0.2, least
