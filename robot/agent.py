@@ -391,7 +391,8 @@ class RobotAgent(OrgMember):
             return self.coordinated.control(p)
         if self.give_way is not None:
             cmd = self.give_way.control(p.t, p.x, p.y, p.theta, p.obstacles, standing=self._standing(),
-                                        statics=statics_of(p), speed=self._v, settled=self.arrived)
+                                        statics=statics_of(p, self.tracking.map.walls.values()), speed=self._v,
+                                        settled=self.arrived)
             if cmd is not None:
                 self.controller = "giving-way"
                 return cmd

@@ -307,7 +307,8 @@ class Coordinated:
 
     def _give_way(self, p: Perception, dt: float) -> tuple[float, float]:
         self.robot.controller = "giving-way"
-        cmd = self.side.away(p.x, p.y, p.theta, p.obstacles, statics_of(p))
+        cmd = self.side.away(p.x, p.y, p.theta, p.obstacles,
+                              statics_of(p, self.robot.tracking.map.walls.values()))
         if cmd is None:
             self.on("clear")
             self.side.go_back(p.x, p.y, self.standing_at or (p.x, p.y), p.t, self.settled)

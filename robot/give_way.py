@@ -353,10 +353,31 @@ class GiveWay:
         return v, omega
 
 
-def statics_of(p: Perception) -> list[tuple[float, float, float]]:
+#: Walls of the map go into :func:`room` as points this far apart [m] along them, within this reach [m].
+WALL_STEP, WALL_REACH = 0.1, 2.5
+
+
+Segment = tuple[float, float, float, float]
+
+
+def wall_points(x: float, y: float, walls: Iterable[Segment]) -> list[tuple[float, float, float]]:
+    """Points ``(x, y, 0)`` every :data:`WALL_STEP` along each wall ``(x0, y0, x1, y1)``, those within
+    :data:`WALL_REACH` of ``(x, y)``. A perception shows only a wall's nearest point; a way aside along a
+    wall (beside a door post) runs into the rest of it."""
+    out: list[tuple[float, float, float]] = []
+    for x0, y0, x1, y1 in walls:
+        s = np.linspace(0.0, 1.0, max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / WALL_STEP)) + 1)
+        px, py = x0 + s * (x1 - x0), y0 + s * (y1 - y0)
+        near = np.hypot(px - x, py - y) <= WALL_REACH
+        out += [(float(a), float(b), 0.0) for a, b in zip(px[near], py[near])]
+    return out
+
+
+def statics_of(p: Perception, walls: Iterable[Segment] = ()) -> list[tuple[float, float, float]]:
     """What a robot stepping aside must not step into, from its perception: static discs, walls' nearest
-    points, other robots. A robot counts wider by what the guard keeps from robots beyond its gap to
-    anything else (:data:`GUARD_ROBOT_GAP`): room that the guard would not let it drive is no room."""
+    points, other robots; and points along ``walls`` (its map's, :func:`wall_points`). A robot counts wider
+    by what the guard keeps from robots beyond its gap to anything else (:data:`GUARD_ROBOT_GAP`): room
+    that the guard would not let it drive is no room."""
     wider = GUARD_ROBOT_GAP - GUARD_GAP
     return ([(o.x, o.y, o.radius) for o in p.obstacles if not (o.vx or o.vy)] + [(w.x, w.y, 0.0) for w in p.walls]
-            + [(r.x, r.y, r.radius + wider) for r in p.robots])
+            + wall_points(p.x, p.y, walls) + [(r.x, r.y, r.radius + wider) for r in p.robots])
