@@ -162,25 +162,34 @@ def test_pressed_between_a_disc_and_a_wall_it_steps_another_way():
     assert clear > 0.0 > max(up, down), (clear, up, down)
 
 
-@pytest.mark.parametrize("theta", [0.0, 1.0, 2.0, 3.0, -1.0, -2.0])
-def test_a_way_aside_the_guard_would_not_let_it_drive_is_no_way(theta):
-    """Another robot stands 0.53 m away, the person walks by 0.5 m from it (swap-8-s6 with people). Its own
-    side grazes the other robot 0.49 m apart: room beyond both radii and the guard's gap to discs, but
-    closer than the guard keeps from robots, so the guard pinned it there while the person walked into
-    it. With that room counted as none, it steps another way and keeps clear."""
+def _nearest_point(x: float, y: float, wall: tuple[float, float, float, float]) -> tuple[float, float]:
+    x0, y0, x1, y1 = wall
+    dx, dy = x1 - x0, y1 - y0
+    s = min(max(((x - x0) * dx + (y - y0) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
+    return x0 + s * dx, y0 + s * dy
+
+
+def guarded_step_aside(theta: float, walker: list[float], u: tuple[float, float], robots=(), walls=(),
+                       steps: int = 100) -> float:
+    """A robot at the origin stepping aside (:meth:`SideStep.away`, with :func:`statics_of` its perception
+    and ``walls``, its map's) from a person walking at 0.6 m/s along ``u``, every command through the
+    collision guard as on the robot; the least gap to the person."""
     from robot.give_way import statics_of
     from robot.guard import guarded_speed
-    from world.models import Perception, SeenObstacle, SeenRobot
+    from world.models import Perception, SeenObstacle, SeenRobot, SeenWall
 
-    u = (0.830, 0.557)
-    walker = [0.5 * u[1] - 2.5 * u[0], -0.5 * u[0] - 2.5 * u[1]]
     side, pose, least = SideStep(RADIUS, 1.0, 2.0), (0.0, 0.0, theta), math.inf
-    for k in range(120):
-        seen = Perception(t=k * DT, step=k, robot="robot-8", x=pose[0], y=pose[1], theta=pose[2], range=5.0,
-                          robots=[SeenRobot(name="robot-1", x=-0.52, y=-0.10, radius=0.2, distance=0.33)],
+    for k in range(steps):
+        near = [_nearest_point(pose[0], pose[1], w) for w in walls]
+        seen = Perception(t=k * DT, step=k, robot="robot-1", x=pose[0], y=pose[1], theta=pose[2], range=5.0,
+                          robots=[SeenRobot(name=f"robot-{i + 2}", x=x, y=y, radius=RADIUS,
+                                            distance=math.dist((x, y), pose[:2]) - RADIUS)
+                                  for i, (x, y) in enumerate(robots)],
+                          walls=[SeenWall(id=f"wall-{i}", x=q[0], y=q[1], distance=math.dist(q, pose[:2]))
+                                 for i, q in enumerate(near)],
                           obstacles=[SeenObstacle(id="person-1", x=walker[0], y=walker[1], radius=0.3, vx=0.6 * u[0],
-                                                  vy=0.6 * u[1], known=False, distance=1.0)], walls=[])
-        cmd = side.away(pose[0], pose[1], pose[2], seen.obstacles, statics_of(seen))
+                                                  vy=0.6 * u[1], known=False, distance=1.0)])
+        cmd = side.away(pose[0], pose[1], pose[2], seen.obstacles, statics_of(seen, walls))
         if cmd is not None:
             v, omega = cmd
             if v >= 0:
@@ -190,14 +199,18 @@ def test_a_way_aside_the_guard_would_not_let_it_drive_is_no_way(theta):
             pose = tuple(float(c) for c in step(pose, v, omega, DT))
         walker = [walker[0] + 0.6 * u[0] * DT, walker[1] + 0.6 * u[1] * DT]
         least = min(least, math.hypot(walker[0] - pose[0], walker[1] - pose[1]) - 0.3 - RADIUS)
-    assert least > 0.2, least
+    return least
 
 
-def _nearest_point(x: float, y: float, wall: tuple[float, float, float, float]) -> tuple[float, float]:
-    x0, y0, x1, y1 = wall
-    dx, dy = x1 - x0, y1 - y0
-    s = min(max(((x - x0) * dx + (y - y0) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
-    return x0 + s * dx, y0 + s * dy
+@pytest.mark.parametrize("theta", [0.0, 1.0, 2.0, 3.0, -1.0, -2.0])
+def test_a_way_aside_the_guard_would_not_let_it_drive_is_no_way(theta):
+    """Another robot stands 0.53 m away, the person walks by 0.5 m from it (swap-8-s6 with people). Its own
+    side grazes the other robot 0.49 m apart: room beyond both radii and the guard's gap to discs, but
+    closer than the guard keeps from robots, so the guard pinned it there while the person walked into
+    it. With that room counted as none, it steps another way and keeps clear."""
+    u = (0.830, 0.557)
+    walker = [0.5 * u[1] - 2.5 * u[0], -0.5 * u[0] - 2.5 * u[1]]
+    assert guarded_step_aside(theta, walker, u, robots=[(-0.52, -0.10)], steps=120) > 0.2
 
 
 @pytest.mark.parametrize("theta", [-math.pi / 2, 0.0, math.pi / 2, math.pi, -2.5])
@@ -206,29 +219,6 @@ def test_a_way_aside_along_a_wall_beyond_its_nearest_point_is_no_way(theta):
     is the wall, so it looks for another way; a perception shows only the wall's nearest point, and the way
     along the wall, ahead of the person, looked free: the guard then stopped it in the pocket between the
     wall and the walk, and the person walked into it. With its map's walls, it steps out the other way."""
-    from robot.give_way import statics_of
-    from robot.guard import guarded_speed
-    from world.models import Perception, SeenObstacle, SeenWall
-
     walls = [(0.37, -3.0, 0.37, 0.11), (0.37, 1.31, 0.37, 4.0)]  # the door between y = 0.11 and 1.31
     u = (0.195, -0.981)
-    walker = [-0.334 - 1.4 * u[0], -0.066 - 1.4 * u[1]]
-    side, pose, least = SideStep(RADIUS, 1.0, 2.0), (0.0, 0.0, theta), math.inf
-    for k in range(100):
-        near = [_nearest_point(pose[0], pose[1], w) for w in walls]
-        seen = Perception(t=k * DT, step=k, robot="robot-7", x=pose[0], y=pose[1], theta=pose[2], range=5.0,
-                          robots=[], walls=[SeenWall(id=f"wall-{i}", x=q[0], y=q[1], distance=math.dist(q, pose[:2]))
-                                            for i, q in enumerate(near)],
-                          obstacles=[SeenObstacle(id="person-1", x=walker[0], y=walker[1], radius=0.3, vx=0.6 * u[0],
-                                                  vy=0.6 * u[1], known=False, distance=1.0)])
-        cmd = side.away(pose[0], pose[1], pose[2], seen.obstacles, statics_of(seen, walls))
-        if cmd is not None:
-            v, omega = cmd
-            if v >= 0:
-                v = guarded_speed(seen, v, radius=RADIUS)
-            else:
-                v = -guarded_speed(seen.model_copy(update={"theta": pose[2] + math.pi}), -v, radius=RADIUS)
-            pose = tuple(float(c) for c in step(pose, v, omega, DT))
-        walker = [walker[0] + 0.6 * u[0] * DT, walker[1] + 0.6 * u[1] * DT]
-        least = min(least, math.hypot(walker[0] - pose[0], walker[1] - pose[1]) - 0.3 - RADIUS)
-    assert least > 0.2, least
+    assert guarded_step_aside(theta, [-0.334 - 1.4 * u[0], -0.066 - 1.4 * u[1]], u, walls=walls) > 0.2
