@@ -390,9 +390,11 @@ class RobotAgent(OrgMember):
                 (self.navigation_mode in ("tracking", "stop") or self.arrived):
             return self.coordinated.control(p)
         if self.give_way is not None:
+            # What it must not step into, only while it may step aside (sampling the map's walls costs).
+            near = self.give_way.state != "idle" or any(o.vx or o.vy for o in p.obstacles)
+            statics = statics_of(p, self.tracking.map.walls.values()) if near else []
             cmd = self.give_way.control(p.t, p.x, p.y, p.theta, p.obstacles, standing=self._standing(),
-                                        statics=statics_of(p, self.tracking.map.walls.values()), speed=self._v,
-                                        settled=self.arrived)
+                                        statics=statics, speed=self._v, settled=self.arrived)
             if cmd is not None:
                 self.controller = "giving-way"
                 return cmd
