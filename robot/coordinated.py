@@ -107,7 +107,6 @@ class Coordinated:
         self.settled = False  # it gave way from its goal (parked): it goes back there however long it takes
         self._v = 0.0  # the speed it drives at, measured along its heading (a person's threat is judged with it)
         self._was: tuple[float, float, float] | None = None  # (t, x, y) of the last perception
-        self._t: float | None = None
         self._moved = (0.0, (math.nan, math.nan))  # while driving: when it last got STALL_MOVE on, from where
 
     # -- the table -----------------------------------------------------------------------------
@@ -133,11 +132,10 @@ class Coordinated:
 
     def control(self, p: Perception) -> tuple[float, float]:
         robot = self.robot
-        dt = 0.0 if self._t is None else max(p.t - self._t, 0.0)
-        self._t = p.t
         # Measured, not commanded: held by the guard, a robot told to drive stands, and must be judged so.
         was, self._was = self._was, (p.t, p.x, p.y)
-        if was is not None and p.t > was[0]:
+        dt = 0.0 if was is None else max(p.t - was[0], 0.0)
+        if was is not None and dt > 0:
             self._v = ((p.x - was[1]) * math.cos(p.theta) + (p.y - was[2]) * math.sin(p.theta)) / (p.t - was[0])
         if self.state != "driving" or not math.dist((p.x, p.y), self._moved[1]) <= STALL_MOVE:
             self._moved = (p.t, (p.x, p.y))
