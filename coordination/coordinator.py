@@ -30,10 +30,10 @@ short of what it was released (held by the guard, at a limit behind a robot that
 to stand where it is: the re-solve does not wait for it.
 
 **People's walks.** Where people walked, and where they head, is learned from the poses
-(:meth:`Coordinator.observe`); a release that would leave a robot standing in a walk, or take it across
-one while someone walking there would meet it (people walking on, or turning at their walk's ends:
-:mod:`coordination.walks`), is cut back to the last vertex out of every walk, unless that would close a
-cycle of waits (:meth:`Coordinator._hold_out_of_walks`).
+(:meth:`Coordinator.observe`); a release that would leave a robot standing in a walk, or take it where
+someone walking would meet it (people walking on, or turning at their walk's ends:
+:mod:`coordination.walks`; also where nobody has walked yet), is cut back to the last vertex out of every
+walk, unless that would close a cycle of waits (:meth:`Coordinator._hold_out_of_walks`).
 
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
@@ -621,14 +621,14 @@ class Coordinator:
         return False
 
     def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
-        """How far along ``way`` (from where ``k`` stands) it would meet someone in a walk, driving it at
-        ``speed`` after turning in place at ``turn_rate`` to face each leg (:meth:`_facing` first), with
-        everyone walking on at their velocity, or to and fro between the ends of their walk seen so far
-        (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and ``walk_margin``
-        at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there (people's
-        speeds vary, the robot's tracking lags), up to :data:`GAP_HORIZON` s ahead; once held for a gap
-        :data:`GAP_PATIENCE` s, closer than both radii and :data:`TIGHT_MARGIN` from :data:`TIGHT_EARLY` s
-        before to :data:`TIGHT_LATE` s after."""
+        """How far along ``way`` (from where ``k`` stands) it would meet someone walking (in a walk or where they head,
+        walked yet or not), driving it at ``speed`` after turning in place at ``turn_rate`` to face each leg
+        (:meth:`_facing` first), with everyone walking on at their velocity, or to and fro between the ends of their
+        walk seen so far (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and
+        ``walk_margin`` at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there
+        (people's speeds vary, the robot's tracking lags), up to :data:`GAP_HORIZON` s ahead; once held for a gap
+        :data:`GAP_PATIENCE` s, closer than both radii and :data:`TIGHT_MARGIN` from :data:`TIGHT_EARLY` s before to
+        :data:`TIGHT_LATE` s after."""
         if not self._people or len(way) < 2:
             return math.inf
         w = np.asarray(way, float)
@@ -648,10 +648,6 @@ class Coordinator:
         p = np.stack([np.interp(s, at, w[:, 0]), np.interp(s, at, w[:, 1])], axis=1)
         leg = np.clip(np.searchsorted(at, s, side="right") - 1, 0, len(legs) - 1)
         arrive = leave[leg] + (s - at[leg]) / self.speed
-        inside = self._in_walk(k, p)
-        if not inside.any():
-            return math.inf
-        s, p, arrive = s[inside], p[inside], arrive[inside]
         task = self.tasks.get(self._names[k])
         radius = task.radius if task is not None else 0.2
         early, late, margin = GAP_EARLY, GAP_LATE, self.walk_margin
@@ -675,16 +671,15 @@ class Coordinator:
         return math.atan2(by - ay, bx - ax) if math.hypot(bx - ax, by - ay) > 1e-6 else default
 
     def _hold_out_of_walks(self, k: int, before: tuple[int, float]) -> str:
-        """Take back what was just released to ``k`` (``before``: what it had been) beyond the last place out
-        of people's walks, when it would stop in one, or when on its way across one it would meet someone
-        walking there (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out
-        again are released and nobody is coming, instead of waiting where people walk ("do not block the
-        box"). A robot in a walk already leaves as it can: it is only kept from going deeper in to stop
-        there (:meth:`_depth`). A robot others wait for is held all the same, unless holding it would close
-        a cycle of waits (:meth:`_holds_up`): holding back never makes anyone wait for ever, so the plan's
-        argument that nobody does still holds. A release that ends at its goal may stop there. Why it took
-        something back: ``"stop"`` (it would stop in a walk) or ``"gap"`` (it would meet someone); empty if it
-        did not."""
+        """Take back what was just released to ``k`` (``before``: what it had been) beyond the last place out of
+        people's walks, when it would stop in one, or when on its way it would meet someone walking
+        (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out again are released and
+        nobody is coming, instead of waiting where people walk ("do not block the box"). A robot in a walk already
+        leaves as it can: it is only kept from going deeper in to stop there (:meth:`_depth`). A robot others wait
+        for is held all the same, unless holding it would close a cycle of waits (:meth:`_holds_up`): holding back
+        never makes anyone wait for ever, so the plan's argument that nobody does still holds. A release that ends
+        at its goal may stop there. Why it took something back: ``"stop"`` (it would stop in a walk) or ``"gap"``
+        (it would meet someone); empty if it did not."""
         agent = self._agents[k]
         if (agent.released, agent.limit) == before or not len(self._walks):
             return ""

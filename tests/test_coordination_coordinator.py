@@ -561,6 +561,20 @@ def test_a_robot_crosses_a_walk_only_when_nobody_is_coming():
     assert across.status == "go" and across.points == ((2.0, 5.0), (3.0, 5.0), (4.0, 5.0), (5.0, 5.0)), across
 
 
+def test_a_robot_is_not_released_where_a_person_walks_before_anyone_walked_there():
+    """At the start nobody has walked anywhere yet: a person 2 m south of ``r``'s way, walking north at
+    0.6 m/s, is at (4.5, 5) in 3.3 s, when ``r`` would get there. Only what lies ahead of the person is known
+    (1.5 s of their walk, up to y = 3.9); ``r`` is held short of where they head all the same."""
+    agents = [_Agent(origin=(0.0, 5.0), moves=[1, 2, 3, 4], targets=[(2.0, 5.0), (4.0, 5.0), (6.0, 5.0),
+                                                                       (8.0, 5.0)], requirements=[{}] * 4)]
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    c._set(["r"], agents)
+    c.observe(0.0, {"r": (0.0, 5.0)}, {"person-1": Person(4.5, 3.0, 0.3, 0.0, 0.6)})
+    assert not c._in_walk(0, [(4.5, 5.0)])[0], "the way is in a walk already: the test tests nothing"
+    first = c.release("r")
+    assert first.status == "go" and first.held and first.points == ((2.0, 5.0),), first
+
+
 def test_a_robot_held_long_for_a_gap_takes_a_tighter_one():
     """The person has just crossed ``r``'s way, walking north, 0.3 m past it: a robot crossing now would pass
     closer to them than the gap rule keeps (0.85 m). ``r`` waits; held for a gap ``GAP_PATIENCE`` s (two

@@ -1,0 +1,132 @@
+"""How fast a scenario with people could go if their walks were known: prioritised planning in space-time.
+
+    .venv/bin/python bench/people_spacetime.py --kinds swap --sizes 6,8 --seeds 10 --people 2 --no-give-way
+
+A yardstick for the coordination with people (docs/coordination.md, "What it does not do yet"), not a
+planner of the product. Each generated instance (``scenarios.generate.generate``) is put on a grid of
+``h`` = 0.1 m and time steps of ``h / v_max``; each robot in turn (by name) gets the earliest space-time
+path to its goal (a breadth-first search over the 8-neighbour moves and waiting, one cell per step) in
+which it stays
+
+* ``r + r_p + walk_margin`` (0.85 m) from every person at every step, people walking exactly as the world
+  moves them (:func:`world.core._loop_position`: known to the planner from the start),
+* ``separation`` (0.7 m) from the robots planned before it, which stay at their goals once there, and
+* its radius plus 0.05 m from walls (the guard's gap),
+
+and can stay at its goal from its arrival on. It is optimistic: no turns in place, diagonal moves at
+``sqrt(2) v_max``, and a robot's start counts as free once it is planned (robots still standing there are
+not avoided), so its makespan is not a plan the robots could drive. It is no bound either: the order is
+fixed. What it says is the scale: where it finds 10-16 s, the people do not make the instance slow; the
+robots' way of dealing with them does.
+
+stdout: a markdown table (instance, makespan, sum of times, the plain lower bound's makespan for
+comparison: each robot's straight-line distance over ``v_max``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.ndimage import binary_dilation
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from scenarios.generate import generate  # noqa: E402
+from world.core import _loop_position  # noqa: E402
+
+H = 0.1
+PEOPLE_MARGIN, SEPARATION, WALL_GAP = 0.35, 0.7, 0.05
+NEIGHBOURS = np.ones((3, 3), bool)
+
+
+def plan(scenario, horizon: float) -> dict[str, float] | str:
+    """Each robot's arrival time [s] (see the module's docstring), or the name of the first robot with no path."""
+    b = scenario.bounds
+    v = scenario.v_max
+    xs = np.arange(b.x_min + H / 2, b.x_max, H)
+    ys = np.arange(b.y_min + H / 2, b.y_max, H)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    radius = max(r.radius for r in scenario.robots)
+    free = (X > b.x_min + radius) & (X < b.x_max - radius) & (Y > b.y_min + radius) & (Y < b.y_max - radius)
+    for w in scenario.walls:
+        a, d = np.array([w.x0, w.y0]), np.array([w.x1 - w.x0, w.y1 - w.y0])
+        u = np.clip(((X - a[0]) * d[0] + (Y - a[1]) * d[1]) / max(float(d @ d), 1e-12), 0.0, 1.0)
+        free &= np.hypot(X - a[0] - u * d[0], Y - a[1] - u * d[1]) > radius + WALL_GAP
+    for o in scenario.obstacles:
+        free &= np.hypot(X - o.x, Y - o.y) > radius + o.radius + WALL_GAP
+    dt = H / v
+    steps = int(horizon / dt)
+    free_of_people = np.repeat(free[None], steps, axis=0)
+    for m in scenario.moving:
+        wp = np.asarray(m.waypoints or [(m.x, m.y)], float)
+        for k in range(steps):
+            px, py = (_loop_position(wp, m.speed * k * dt)[:2] if len(wp) >= 2 else (m.x, m.y))
+            free_of_people[k] &= np.hypot(X - px, Y - py) > radius + m.radius + PEOPLE_MARGIN
+
+    def cell(x: float, y: float) -> tuple[int, int]:
+        return int((x - b.x_min) / H), int((y - b.y_min) / H)
+
+    planned: list[list[tuple[int, int]]] = []
+    arrivals: dict[str, float] = {}
+    for r in sorted(scenario.robots, key=lambda r: r.name):
+        start, goal = cell(r.start.x, r.start.y), cell(r.goal.x, r.goal.y)
+
+        def open_at(k: int) -> np.ndarray:
+            out = free_of_people[k].copy()
+            for path in planned:
+                i, j = path[min(k, len(path) - 1)]
+                out &= np.hypot(X - xs[i], Y - ys[j]) > SEPARATION
+            return out
+
+        reach = [np.zeros_like(free)]
+        reach[0][start] = True
+        arrived = None
+        for k in range(1, steps):
+            reach.append(binary_dilation(reach[-1], NEIGHBOURS) & open_at(k))
+            if reach[-1][goal] and all(open_at(j)[goal] for j in range(k, steps, 5)):
+                arrived = k
+                break
+        if arrived is None:
+            return r.name
+        path = [goal]
+        for k in range(arrived - 1, -1, -1):
+            i, j = path[-1]
+            path.append(next((i + di, j + dj) for di in (0, -1, 1) for dj in (0, -1, 1)
+                             if 0 <= i + di < len(xs) and 0 <= j + dj < len(ys) and reach[k][i + di, j + dj]))
+        planned.append(path[::-1])
+        arrivals[r.name] = arrived * dt
+    return arrivals
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--kinds", default="swap")
+    parser.add_argument("--sizes", default="6,8")
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--people", type=int, default=2)
+    parser.add_argument("--no-give-way", action="store_true")
+    parser.add_argument("--horizon", type=float, default=124.0, help="simulated seconds searched [s]")
+    args = parser.parse_args(argv)
+    print("| instance | makespan (s) | sum of times (s) | straight-line bound (s) |")
+    print("|---|---:|---:|---:|")
+    for kind in args.kinds.split(","):
+        for n in map(int, args.sizes.split(",")):
+            for seed in range(args.seeds):
+                s, _ = generate(kind, n, seed, people=args.people, give_way=not args.no_give_way)
+                out = plan(s, args.horizon)
+                bound = max(math.dist((r.start.x, r.start.y), (r.goal.x, r.goal.y)) for r in s.robots) / s.v_max
+                if isinstance(out, str):
+                    print(f"| {s.name} | no path for {out} | — | {bound:.1f} |", flush=True)
+                else:
+                    print(f"| {s.name} | {max(out.values()):.1f} | {sum(out.values()):.0f} | {bound:.1f} |",
+                          flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
