@@ -52,6 +52,7 @@ import numpy as np
 from coordination.conflicts import prefix_clear
 from coordination.dependencies import Dependencies, dependencies, makespan_estimate
 from coordination.mapf import solve
+from coordination.prioritised import Hazard
 from coordination.prioritised import plan as prioritised_plan
 from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
 from coordination.smoothing import SegmentsFree, segments_free, straight_plan, straighten
@@ -79,6 +80,9 @@ GAP_EARLY, GAP_LATE, GAP_HORIZON = 0.5, 0.75, 4.0
 #: takes a gap that keeps this much [m] from them, from this long before [s] to this long after [s] it gets to
 #: each place: what a driving robot's give-way keeps (:data:`robot.give_way.DRIVING_MARGIN`).
 GAP_PATIENCE, TIGHT_MARGIN, TIGHT_EARLY, TIGHT_LATE = 5.0, 0.15, 0.25, 0.5
+#: Planning round people (:meth:`Coordinator._hazard`): a plan step is taken to last a roadmap spacing at
+#: ``speed`` and this much more [s] (turns), over this many steps, judged at this many moments of each.
+STEP_EXTRA, HAZARD_STEPS, HAZARD_SAMPLES = 0.25, 120, 5
 #: Of each person, this many of the places they were (one per ``WALK_CELL`` walked) tell where their walk ends.
 TRAIL = 1000
 #: While a re-solve is due, a robot that asks having stood still (within ``reach``) this long [s] short of
@@ -268,6 +272,8 @@ class Coordinator:
         if people is not None:
             self._people = dict(people)
         for key, o in (people or {}).items():
+            if o.vx or o.vy:  # told of as standing (a person waiting to give way): a person, not an obstacle
+                self.learned.pop(key, None)
             trail = self._trails.get(key)
             if trail is None or math.dist(trail[-1], (o.x, o.y)) >= WALK_CELL:
                 point = np.array([[o.x, o.y]])
@@ -379,8 +385,11 @@ class Coordinator:
         first two straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
         the earlier on a tie. None if none exists."""
         plans: list[tuple[str, Roadmap, np.ndarray]] = [("lacam", roadmap, lacam)] if lacam is not None else []
+        timed = None
         if self.prioritised and len(starts) <= PRIORITISED_MAX:
-            other = prioritised_plan(roadmap, starts, goals)
+            hazard = self._hazard(roadmap)
+            timed = None if hazard is None else prioritised_plan(roadmap, starts, goals, hazard=hazard)
+            other = timed if timed is not None else prioritised_plan(roadmap, starts, goals)
             if other is not None:
                 plans.append(("prioritised", roadmap, other))
         if self.smooth:
@@ -392,9 +401,38 @@ class Coordinator:
             road, Q = straighten(base, P, free) if self.smooth and planner != "straight" else (base, P)
             deps = dependencies(road, Q)
             estimate = makespan_estimate(road.xy, Q, deps)
+            if timed is not None and planner == "prioritised":
+                return road, Q, deps, planner, estimate  # the one plan timed round the people
             if best is None or estimate < best[4] - 1e-9:
                 best = (road, Q, deps, planner, estimate)
         return best
+
+    def _hazard(self, roadmap: Roadmap) -> Hazard | None:
+        """Where the people walking now will be at each plan step (:class:`coordination.prioritised.Hazard`),
+        from the ``k``-th step's start less :data:`GAP_EARLY` to its end plus :data:`GAP_LATE`: walking on
+        for :data:`GAP_HORIZON` s, and to and fro between their walk's ends once both are known
+        (:func:`coordination.walks.positions`). Met: closer than both radii and ``walk_margin``. The first
+        step is left free (what stands in a walk now leaves it as it can). None if nobody walks."""
+        people = sorted((key, o) for key, o in self._people.items() if o.vx or o.vy)
+        if not people:
+            return None
+        step = roadmap.spacing / self.speed + STEP_EXTRA
+        k = np.arange(HAZARD_STEPS, dtype=float)[:, None]
+        when = (k - 1.0) * step - GAP_EARLY + np.linspace(0.0, 1.0, HAZARD_SAMPLES)[None, :] * (step + GAP_EARLY
+                                                                                                  + GAP_LATE)
+        radius = max((t.radius for t in self.tasks.values()), default=0.2)
+        guesses, reach = [], []
+        for key, o in people:
+            for n, (x, y) in enumerate(positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))),
+                                                 when)):
+                xy = np.stack([x, y], axis=-1)
+                if n == 0:  # walking straight on: a guess only for the next seconds
+                    xy = np.where((when <= GAP_HORIZON)[..., None], xy, np.nan)
+                guesses.append(xy)
+                reach.append(radius + o.radius + self.walk_margin)
+        where = np.stack(guesses, axis=2)  # (T, S, P, 2)
+        where[:2] = np.nan
+        return Hazard.of(roadmap, where, np.array(reach))
 
     def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray
                  ) -> tuple[Roadmap, np.ndarray, float]:
@@ -623,10 +661,10 @@ class Coordinator:
     def _meets(self, k: int, way: Sequence[tuple[float, float]]) -> float:
         """How far along ``way`` (from where ``k`` stands) it would meet someone walking (in a walk or where they head,
         walked yet or not), driving it at ``speed`` after turning in place at ``turn_rate`` to face each leg
-        (:meth:`_facing` first), with everyone walking on at their velocity, or to and fro between the ends of their
-        walk seen so far (:func:`coordination.walks.positions`); inf if nobody. Met: closer than both radii and
-        ``walk_margin`` at any time from :data:`GAP_EARLY` s before to :data:`GAP_LATE` s after it gets there
-        (people's speeds vary, the robot's tracking lags), up to :data:`GAP_HORIZON` s ahead; once held for a gap
+        (:meth:`_facing` first), with everyone walking on at their velocity for :data:`GAP_HORIZON` s, and to and
+        fro between the ends of their walk seen so far all the way (:func:`coordination.walks.positions`); inf if
+        nobody. Met: closer than both radii and ``walk_margin`` at any time from :data:`GAP_EARLY` s before to
+        :data:`GAP_LATE` s after it gets there (people's speeds vary, the robot's tracking lags); once held for a gap
         :data:`GAP_PATIENCE` s, closer than both radii and :data:`TIGHT_MARGIN` from :data:`TIGHT_EARLY` s before to
         :data:`TIGHT_LATE` s after."""
         if not self._people or len(way) < 2:
@@ -644,7 +682,7 @@ class Coordinator:
         facing = np.concatenate([[self._facing(k, headings[0])], headings[:-1]])
         turns = np.abs((headings - facing + math.pi) % (2 * math.pi) - math.pi) / self.turn_rate
         leave = np.cumsum(turns) + np.concatenate([[0.0], np.cumsum(legs[:-1])]) / self.speed  # each leg's start
-        s = np.arange(0.0, min(at[-1], GAP_HORIZON * self.speed) + 1e-9, WALK_CELL)
+        s = np.arange(0.0, at[-1] + 1e-9, WALK_CELL)
         p = np.stack([np.interp(s, at, w[:, 0]), np.interp(s, at, w[:, 1])], axis=1)
         leg = np.clip(np.searchsorted(at, s, side="right") - 1, 0, len(legs) - 1)
         arrive = leave[leg] + (s - at[leg]) / self.speed
@@ -656,9 +694,12 @@ class Coordinator:
         when = arrive[:, None] + np.linspace(-early, late, 9)[None, :]  # (N, 9)
         met = np.zeros(len(s), bool)
         for key, o in self._people.items():
-            for ox, oy in positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when):
-                d = np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy)
-                met |= (d < radius + o.radius + margin).any(axis=1)
+            guesses = positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when)
+            for n, (ox, oy) in enumerate(guesses):
+                hit = np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy) < radius + o.radius + margin
+                if n == 0 and (o.vx or o.vy):  # walking straight on: a guess for the next seconds only
+                    hit &= when <= GAP_HORIZON
+                met |= hit.any(axis=1)
         return float(s[met][0]) if met.any() else math.inf
 
     def _facing(self, k: int, default: float) -> float:
@@ -676,10 +717,11 @@ class Coordinator:
         (:meth:`_meets`): a robot crosses a walk in one go, once the moves that take it out again are released and
         nobody is coming, instead of waiting where people walk ("do not block the box"). A robot in a walk already
         leaves as it can: it is only kept from going deeper in to stop there (:meth:`_depth`). A robot others wait
-        for is held all the same, unless holding it would close a cycle of waits (:meth:`_holds_up`): holding back
-        never makes anyone wait for ever, so the plan's argument that nobody does still holds. A release that ends
-        at its goal may stop there. Why it took something back: ``"stop"`` (it would stop in a walk) or ``"gap"``
-        (it would meet someone); empty if it did not."""
+        for is held all the same, unless holding it would close a cycle of waits (:meth:`_holds_up`): then it may
+        stop in the walk, but not go where someone walking would meet it (they pass). Holding back never makes
+        anyone wait for ever, so the plan's argument that nobody does still holds. A release that ends at its goal
+        may stop there. Why it took something back: ``"stop"`` (it would stop in a walk) or ``"gap"`` (it would meet
+        someone); empty if it did not."""
         agent = self._agents[k]
         if (agent.released, agent.limit) == before or not len(self._walks):
             return ""
@@ -702,16 +744,20 @@ class Coordinator:
         if not stops_in_walk and met == math.inf:
             self._gap_since.pop(k, None)
             return ""
-        # Someone coming: a gap comes. Stopping in a walk: held for those it needs, unless they wait for it.
+        # Someone coming: a gap comes. Stopping in a walk: held for those it needs, unless they wait for it; then
+        # it may stop in the walk, but not where someone walking would meet it (they pass: no cycle in that).
         needs = self._needs(k) if stops_in_walk else frozenset()
-        if needs and self._holds_up(k, needs):
-            return ""
+        cycle = bool(needs) and self._holds_up(k, needs)
+        if cycle:
+            if met == math.inf:
+                return ""
+            stops_in_walk, needs = False, frozenset()
         self._note_hold(k, needs)
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(np.asarray(way, float), axis=0).T))])
         rs = list(range(max(before[0], agent.done) + 1, released + 1))
         ends = [agent.targets[r - 1] for r in rs]
         outside = ~self._in_walk(k, ends) if ends else np.zeros(0, bool)
-        keep = [r for r, out in zip(rs, outside) if out and along[r - agent.done] < met]
+        keep = [r for r, out in zip(rs, outside) if (out or cycle) and along[r - agent.done] < met]
         if keep:
             agent.released, agent.limit = keep[-1], 0.0
         else:

@@ -14,6 +14,11 @@ crossings, a warehouse) planning them one after the other is close to optimal:
 * it may end only where it can stay: at its goal, after the last step at which a planned move would
   conflict with its standing there (*reserved goals*).
 
+With a :class:`Hazard` (people walking, where they will be step by step), a move that would meet one of
+them at its step is not taken, nor is a wait where one will pass: the plan goes round a walk, or waits out
+of it, while someone walks there, and through it once they have passed. Standing at the goal once there is
+left to the robots (they give way).
+
 It is incomplete: a goal on an unplanned agent's start is never free (a rotation, a circle), a lane may be
 closed by robots parked in it. An agent that finds no path within ``expansions`` goes to the front of
 the order and the whole is planned again, ``restarts`` times at most; then :func:`plan` returns None and
@@ -27,6 +32,7 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,9 +48,49 @@ BUDGET = 20_000  #: A* states expanded in all at most (about 1.5 s on a slow cor
 RESTARTS = 3  #: orders tried at most
 
 
+@dataclass(frozen=True)
+class Hazard:
+    """Where people will be, by plan step: ``vertex[t, v]`` whether a robot at ``v`` during step ``t`` would
+    meet one, ``edge[t, k]`` the same for the edge at CSR position ``k`` (driving it during step ``t``). Steps
+    past the table's end are free."""
+
+    vertex: NDArray[np.bool_]
+    edge: NDArray[np.bool_]
+
+    @classmethod
+    def of(cls, roadmap: Roadmap, people: NDArray[np.float64], reach: NDArray[np.float64]) -> Hazard:
+        """From ``people`` ``(T, S, P, 2)``: where each of ``P`` people may be at ``S`` moments of each step
+        (NaN: not known), and ``reach`` ``(P,)``: the centre distance [m] closer than which a robot meets
+        them. An edge is judged at its ends and its middle."""
+        xy = np.asarray(roadmap.xy, float)
+        u = np.repeat(np.arange(roadmap.n_vertices), np.diff(roadmap.indptr))
+        middle = (xy[u] + xy[roadmap.indices]) / 2.0
+        T, S, P, _ = people.shape
+        q = people.reshape(T, S * P, 2)
+        r = np.tile(np.asarray(reach, float), S)
+
+        def met(points: NDArray[np.float64]) -> NDArray[np.bool_]:
+            d = np.hypot(points[None, :, None, 0] - q[:, None, :, 0], points[None, :, None, 1] - q[:, None, :, 1])
+            with np.errstate(invalid="ignore"):
+                return np.asarray((d < r[None, None, :]).any(axis=2))
+
+        vertex = met(xy)
+        edge = vertex[:, u] | vertex[:, roadmap.indices] | met(middle)
+        return cls(vertex, edge)
+
+    def blocks(self, roadmap: Roadmap, v: int, w: int, t: int) -> bool:
+        """Whether moving ``v -> w`` (``v == w``: waiting) during step ``t`` would meet someone."""
+        if t >= len(self.vertex):
+            return False
+        if v == w:
+            return bool(self.vertex[t, v])
+        k = int(roadmap.indptr[v]) + int(np.searchsorted(roadmap.neighbours(v), w))
+        return bool(self.edge[t, k])
+
+
 def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, expansions: int = EXPANSIONS,
-         budget: int = BUDGET, restarts: int = RESTARTS, rule: ConflictRule | None = None
-         ) -> NDArray[np.int64] | None:
+         budget: int = BUDGET, restarts: int = RESTARTS, rule: ConflictRule | None = None,
+         hazard: Hazard | None = None) -> NDArray[np.int64] | None:
     """Paths ``(N, T+1)`` from ``starts`` to ``goals`` (vertex ids), goals held at the end; None if prioritised
     planning fails (see the module's docstring)."""
     s = [int(v) for v in starts]
@@ -63,7 +109,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], *, expan
         for _ in range(restarts):
             if order is None:
                 break
-            paths, failed = _plan_in_order(roadmap, rule, s, g, hops, order, expansions, reserve, left)
+            paths, failed = _plan_in_order(roadmap, rule, s, g, hops, order, expansions, reserve, left, hazard)
             if paths is not None:
                 P = _padded(paths)
                 if not validate(roadmap, P, g):
@@ -168,7 +214,7 @@ class _Reservations:
 
 def _plan_in_order(roadmap: Roadmap, rule: ConflictRule, s: list[int], g: list[int],
                    hops: list[NDArray[np.float64]], order: list[int], expansions: int, reserve: bool,
-                   left: list[int]) -> tuple[dict[int, list[int]] | None, int]:
+                   left: list[int], hazard: Hazard | None = None) -> tuple[dict[int, list[int]] | None, int]:
     res = _Reservations(rule)
     for a in order if reserve else ():  # the unplanned stand at their starts
         res.standing[s[a]] = 0
@@ -177,7 +223,7 @@ def _plan_in_order(roadmap: Roadmap, rule: ConflictRule, s: list[int], g: list[i
     for a in order:
         if reserve:
             del res.standing[s[a]]
-        path = _search(roadmap, res, s[a], g[a], hops[a], horizon, expansions, left)
+        path = _search(roadmap, res, s[a], g[a], hops[a], horizon, expansions, left, hazard)
         if path is None:
             return None, a
         paths[a] = path
@@ -186,7 +232,7 @@ def _plan_in_order(roadmap: Roadmap, rule: ConflictRule, s: list[int], g: list[i
 
 
 def _search(roadmap: Roadmap, res: _Reservations, start: int, goal: int, h: NDArray[np.float64], horizon: int,
-            expansions: int, left: list[int]) -> list[int] | None:
+            expansions: int, left: list[int], hazard: Hazard | None = None) -> list[int] | None:
     """A* over ``(vertex, step)`` to ``goal``, ending only once it can stay there (module docstring)."""
     ready = res.last_conflict_with_standing(goal)
     if ready < 0:
@@ -211,6 +257,8 @@ def _search(roadmap: Roadmap, res: _Reservations, start: int, goal: int, h: NDAr
         for w in [*roadmap.neighbours(v).tolist(), v]:
             key = (w, t + 1)
             if key in parent or not np.isfinite(h[w]) or not res.free(v, w, t + 1):
+                continue
+            if hazard is not None and hazard.blocks(roadmap, v, w, t + 1):
                 continue
             parent[key] = (v, t)
             step = float(np.hypot(*(xy[w] - xy[v])))

@@ -236,6 +236,10 @@ class Supervisor(Agent):
             c.add(Task(robot, content.x, content.y, content.goal, content.radius))
         if content.rejoin:
             c.rejoin(robot, f"{robot} left the plan at ({content.x:.2f}, {content.y:.2f})")
+        if not c.planned and content.t <= 0.0:
+            # Its poses of t = 0 may have come before it listened (_caught_up), and people are seen walking only
+            # in the world's poses: the first plan is made from those of the next step on, round the people.
+            return MoveRelease(status="wait", plan=0, reason="the first plan waits for the world's first step")
         if not c.planned and not self._first_plan(robot):
             # Everyone's first plan is solved at once: the robots hold the clock and ask again at once.
             missing = sorted(self._members() - self._asked)

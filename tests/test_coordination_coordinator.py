@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from control.geometry import point_segment_distance
-from coordination.coordinator import Coordinator, Person, Release, Task, _Agent
+from coordination.coordinator import STEP_EXTRA, Coordinator, Person, Release, Task, _Agent
 
 DT = 0.05
 SPEED = 1.0
@@ -487,6 +487,22 @@ def test_a_robot_is_not_held_out_of_a_walk_when_that_closes_a_cycle_of_waits():
     assert not into.held
 
 
+def test_a_robot_let_into_a_walk_to_break_a_cycle_still_waits_for_a_person_coming():
+    """As above, but the person walks down the walk towards where ``r`` would enter it: stopping in the walk is
+    allowed (the cycle), meeting them there is not. ``r`` waits until they have passed; they pass, so nobody
+    waits for ever."""
+    c = across_a_walk(o_waits_for_it=True)
+    c.observe(2.05, {}, {"person-1": Person(2.5, 6.7, 0.3, 0.0, -0.6)})
+    first = c.release("r")
+    assert first.status == "go" and first.held and first.points == ((1.0, 5.0),), first
+    c.observe(2.1, {"r": (1.0, 5.0)}, {"person-1": Person(2.5, 6.6, 0.3, 0.0, -0.6)})
+    held = c.release("r")
+    assert held.status == "wait" and held.held, held
+    c.observe(5.1, {"r": (1.0, 5.0)}, {"person-1": Person(2.5, 3.8, 0.3, 0.0, -0.6)})
+    into = c.release("r")
+    assert into.status == "go" and into.points[:2] == ((2.0, 5.0), (3.0, 5.0)) and not into.held, into
+
+
 def test_a_robot_in_a_walk_is_not_sent_deeper_in_to_stop_there():
     """``r`` stands at the edge of a walk (x = 2.5) and may drive to its middle, (2.5, 5), but no further until
     ``o`` has gone by there: it waits at the edge, then crosses in one go."""
@@ -573,6 +589,64 @@ def test_a_robot_is_not_released_where_a_person_walks_before_anyone_walked_there
     assert not c._in_walk(0, [(4.5, 5.0)])[0], "the way is in a walk already: the test tests nothing"
     first = c.release("r")
     assert first.status == "go" and first.held and first.points == ((2.0, 5.0),), first
+
+
+def test_a_plan_made_while_people_walk_is_timed_round_them():
+    """Two robots cross the room west to east at y = 4 and y = 6 while a person paces x = 5 between y = 1 and
+    y = 9 (seen walking it once, up, and just turned back): the plan solved then is the prioritised one
+    timed round them (``Coordinator._hazard``), in which no robot's leg comes within reach of where the
+    person will be when it drives it."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, smooth=False)
+    c.add(Task("a", 1.0, 4.0, (9.0, 4.0)))
+    c.add(Task("b", 1.0, 6.0, (9.0, 6.0)))
+    where = {"a": (1.0, 4.0), "b": (1.0, 6.0)}
+    for k in range(81):  # up from y = 1 to 9 at 0.6 m/s, then down to 8.4
+        c.observe(k / 6, where, {"person-1": Person(5.0, 1.0 + 0.1 * k, 0.3, 0.0, 0.6)})
+    for k in range(1, 7):
+        c.observe(80 / 6 + k / 6, where, {"person-1": Person(5.0, 9.0 - 0.1 * k, 0.3, 0.0, -0.6)})
+    solved = c.plan()
+    assert solved.solved and solved.planner == "prioritised", solved
+    terminals = np.array([[1.0, 4.0], [1.0, 6.0], [9.0, 4.0], [9.0, 6.0]])
+    roadmap = c._roadmap(np.zeros((0, 3)), 0.2, terminals)[0]
+    assert c._hazard(roadmap) is not None
+    step = roadmap.spacing / c.speed + STEP_EXTRA  # what the hazard takes a step to last
+    for agent in c._agents:
+        legs = [agent.origin] + agent.targets
+        for (ax, ay), (bx, by), move in zip(legs, legs[1:], agent.moves):
+            t = (move - 0.5) * step
+            person = 8.4 - 0.6 * t
+            gap = min(math.hypot(5.0 - (ax + u * (bx - ax)), person - (ay + u * (by - ay))) for u in (0, 0.5, 1))
+            assert gap > 0.5, (agent.origin, move, (ax, ay), (bx, by), gap)
+
+
+def test_a_person_told_of_as_standing_is_forgotten_once_seen_walking():
+    """A robot tells of what it sees standing that its map does not show; a person who gives way stands
+    while they wait. Once seen walking, they are a person: no disc of theirs stays in the plans."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    c.learn("person-1", 3.0, 3.0, 0.3)
+    c.learn("crate", 6.0, 6.0, 0.4)
+    c.observe(0.0, {}, {"person-1": Person(3.0, 3.0, 0.3, 0.0, 0.0)})
+    assert set(c.learned) == {"person-1", "crate"}
+    c.observe(0.1, {}, {"person-1": Person(3.0, 3.06, 0.3, 0.0, 0.6)})
+    assert set(c.learned) == {"crate"}
+
+
+def test_a_robot_is_held_for_a_person_who_turns_back_onto_its_way_later_on():
+    """The person paces x = 7 between y = 1 and y = 9 and walks north, away from ``r``'s way (y = 5), 0.4 m
+    short of the end: back down, they are at y = 5 in 7.3 s, when ``r``, released to (9.5, 5) at once, would
+    cross there, 6 m on. Judged only 4 s ahead, the crossing looked clear; ``r`` is held short of the walk."""
+    agents = [_Agent(origin=(0.5, 5.0), moves=list(range(1, 7)),
+                     targets=[(2.0, 5.0), (3.5, 5.0), (5.0, 5.0), (6.5, 5.0), (8.0, 5.0), (9.5, 5.0)],
+                     requirements=[{}] * 6)]
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    c._set(["r"], agents)
+    where, t = {"r": (0.5, 5.0)}, 0.0
+    for y0, y1 in ((1.0, 9.0), (9.0, 1.0), (1.0, 8.6)):
+        for y in np.arange(y0, y1, 0.1 if y1 > y0 else -0.1):
+            t += 1 / 6
+            c.observe(t, where, {"person-1": Person(7.0, float(y), 0.3, 0.0, 0.6 if y1 > y0 else -0.6)})
+    first = c.release("r")
+    assert first.status == "go" and first.held and first.points == ((2.0, 5.0), (3.5, 5.0), (5.0, 5.0)), first
 
 
 def test_a_robot_held_long_for_a_gap_takes_a_tighter_one():

@@ -287,3 +287,29 @@ def test_prefix_clear_is_the_first_point_closer_than_d():
         if u < 1.0:
             s = min(u + 1e-3, 1.0)
             assert point_segment(a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), *p, *q) < D + 1e-3
+
+
+def test_a_prioritised_plan_timed_round_a_person_waits_for_them_to_pass():
+    """A robot drives east along y = 5 from x = 1 to 9; a person walks down x = 5 and is on its way (within
+    0.85 m) from step 2 to step 6. Without the hazard it drives straight through; with it, the plan never has
+    it within reach of the person at any step, and it still gets there."""
+    starts, goals = np.array([[1.0, 5.0]]), np.array([[9.0, 5.0]])
+    road, vid = build_roadmap((0, 0, 10, 10), NO_DISCS, NO_WALLS, RADIUS, separation=D,
+                              terminals=np.concatenate([starts, goals]))
+    T, S = 40, 3
+    y = np.clip(8.0 - 0.6 * (np.arange(T)[:, None] + np.linspace(-0.5, 0.5, S)[None, :]), 0.0, 10.0)
+    people = np.stack([np.full_like(y, 5.0), y], axis=-1)[:, :, None, :]  # (T, S, 1, 2)
+    reach = np.array([0.85])
+    hazard = prioritised.Hazard.of(road, people, reach)
+    plain = prioritised.plan(road, vid[:1], vid[1:])
+    timed = prioritised.plan(road, vid[:1], vid[1:], hazard=hazard)
+    assert plain is not None and timed is not None
+
+    def meets(path):
+        return [t for t in range(1, min(len(path), T))
+                if hazard.blocks(road, int(path[t - 1]), int(path[t]), t)]
+
+    assert meets(plain[0]), "the person never crosses the plain plan: the test tests nothing"
+    assert meets(timed[0]) == []
+    assert timed[0, -1] == vid[1]
+    assert hazard.blocks(road, int(vid[0]), int(vid[0]), T + 5) is False  # past the table: free

@@ -145,6 +145,20 @@ def test_moving_obstacles_move():
     assert math.isclose(loop.x, 2.0, abs_tol=1e-9) and math.isclose(loop.y, 0.0, abs_tol=1e-9)
 
 
+def test_a_walking_person_is_seen_walking_from_the_start():
+    """Not standing until the first tick: a robot would take them for a static obstacle and say so."""
+    import json
+
+    from world.process import poses_json
+    world = World()
+    world.add_robot("r", 3.0, 1.0)
+    world.put_disc(DiscBody("person", 0.0, 0.0, 0.3, waypoints=[(0, 0), (0, 4)], speed=0.6))
+    world.put_disc(DiscBody("still", 5.0, 0.0, 0.3, waypoints=[(5, 0), (5, 4)], speed=0.0))
+    person = json.loads(poses_json(world))["obstacles"]["person"]
+    assert (person["vx"], person["vy"]) == (0.0, pytest.approx(0.6))
+    assert world.discs["still"].vx == world.discs["still"].vy == 0.0
+
+
 def test_an_obstacle_added_in_front_is_sensed_and_removed_is_not():
     world = World(sensor_range=2.0)
     world.add_robot("a", 0.0, 0.0)

@@ -334,8 +334,10 @@ class World:
     def put_disc(self, disc: DiscBody) -> None:
         """Add a disc, or replace the one with the same id."""
         if disc.waypoints is not None:
-            disc.x, disc.y, _, _ = _loop_position(np.asarray(disc.waypoints, float), 0.0)
+            disc.x, disc.y, ux, uy = _loop_position(np.asarray(disc.waypoints, float), 0.0)
             disc._path_s = 0.0  # type: ignore[attr-defined]
+            if disc.moving:  # seen walking from the first perception on, not standing until the first tick
+                disc.vx, disc.vy = ux * disc.speed, uy * disc.speed
         self.discs[disc.id] = disc
         self._disc_arrays = None
 
