@@ -383,17 +383,19 @@ class Coordinator:
         """Of LaCAM's plan (None: not found in time), the prioritised one and the straight one (each robot
         straight to its goal at once; :func:`coordination.smoothing.straight_plan`), when those succeed, the
         first two straightened, the one expected to end first (:func:`coordination.dependencies.makespan_estimate`);
-        the earlier on a tie. None if none exists."""
+        the earlier on a tie. While people walk, the prioritised plan timed round them (:meth:`_hazard`) alone,
+        when it succeeds: the others know nothing of the people. None if none exists."""
         plans: list[tuple[str, Roadmap, np.ndarray]] = [("lacam", roadmap, lacam)] if lacam is not None else []
-        timed = None
-        if self.prioritised and len(starts) <= PRIORITISED_MAX:
-            hazard = self._hazard(roadmap)
-            timed = None if hazard is None else prioritised_plan(roadmap, starts, goals, hazard=hazard)
-            other = timed if timed is not None else prioritised_plan(roadmap, starts, goals)
+        prioritised = self.prioritised and len(starts) <= PRIORITISED_MAX
+        hazard = self._hazard(roadmap) if prioritised else None
+        timed = None if hazard is None else prioritised_plan(roadmap, starts, goals, hazard=hazard)
+        if timed is not None:
+            plans = [("prioritised", roadmap, timed)]
+        else:
+            other = prioritised_plan(roadmap, starts, goals) if prioritised else None
             if other is not None:
                 plans.append(("prioritised", roadmap, other))
-        if self.smooth:
-            direct = straight_plan(roadmap, np.asarray(starts), np.asarray(goals), free)
+            direct = straight_plan(roadmap, np.asarray(starts), np.asarray(goals), free) if self.smooth else None
             if direct is not None:
                 plans.append(("straight", *direct))
         best: tuple[Roadmap, np.ndarray, Dependencies, str, float] | None = None
@@ -401,8 +403,6 @@ class Coordinator:
             road, Q = straighten(base, P, free) if self.smooth and planner != "straight" else (base, P)
             deps = dependencies(road, Q)
             estimate = makespan_estimate(road.xy, Q, deps)
-            if timed is not None and planner == "prioritised":
-                return road, Q, deps, planner, estimate  # the one plan timed round the people
             if best is None or estimate < best[4] - 1e-9:
                 best = (road, Q, deps, planner, estimate)
         return best
