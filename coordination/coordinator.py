@@ -423,12 +423,9 @@ class Coordinator:
         radius = max((t.radius for t in self.tasks.values()), default=0.2)
         guesses, reach = [], []
         for key, o in people:
-            for n, (x, y) in enumerate(positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))),
-                                                 when)):
-                xy = np.stack([x, y], axis=-1)
-                if n == 0:  # walking straight on: a guess only for the next seconds
-                    xy = np.where((when <= GAP_HORIZON)[..., None], xy, np.nan)
-                guesses.append(xy)
+            for x, y in positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when,
+                                  straight_for=GAP_HORIZON):
+                guesses.append(np.stack([x, y], axis=-1))
                 reach.append(radius + o.radius + self.walk_margin)
         where = np.stack(guesses, axis=2)  # (T, S, P, 2)
         where[:2] = np.nan
@@ -694,12 +691,10 @@ class Coordinator:
         when = arrive[:, None] + np.linspace(-early, late, 9)[None, :]  # (N, 9)
         met = np.zeros(len(s), bool)
         for key, o in self._people.items():
-            guesses = positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when)
-            for n, (ox, oy) in enumerate(guesses):
-                hit = np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy) < radius + o.radius + margin
-                if n == 0 and (o.vx or o.vy):  # walking straight on: a guess for the next seconds only
-                    hit &= when <= GAP_HORIZON
-                met |= hit.any(axis=1)
+            for ox, oy in positions(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), when,
+                                    straight_for=GAP_HORIZON):
+                with np.errstate(invalid="ignore"):  # NaN: not known then
+                    met |= (np.hypot(p[:, None, 0] - ox, p[:, None, 1] - oy) < radius + o.radius + margin).any(axis=1)
         return float(s[met][0]) if met.any() else math.inf
 
     def _facing(self, k: int, default: float) -> float:

@@ -35,12 +35,15 @@ def ends(x: float, y: float, ux: float, uy: float, trail: np.ndarray) -> tuple[f
     return min(float(along[on].min()), 0.0), max(float(along[on].max()), 0.0)
 
 
-def positions(x: float, y: float, vx: float, vy: float, trail: np.ndarray, when: np.ndarray
-              ) -> list[tuple[np.ndarray, np.ndarray]]:
+def positions(x: float, y: float, vx: float, vy: float, trail: np.ndarray, when: np.ndarray,
+              straight_for: float = np.inf) -> list[tuple[np.ndarray, np.ndarray]]:
     """Where the person may be at the times ``when`` (any shape, seconds from now): straight on, and, once
     the end ahead is known, to and fro between the ends (the module's equation). A list of ``(x, y)``
-    arrays shaped as ``when``."""
+    arrays shaped as ``when``. Walking straight on is a guess for ``straight_for`` s only: NaN after."""
     straight = (x + vx * when, y + vy * when)
+    if (vx or vy) and straight_for < np.inf:
+        later = when > straight_for
+        straight = (np.where(later, np.nan, straight[0]), np.where(later, np.nan, straight[1]))
     speed = float(np.hypot(vx, vy))
     if speed < 1e-3:
         return [straight]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from coordination.walks import ends, positions
 
@@ -41,3 +42,10 @@ def test_points_off_the_line_of_the_walk_do_not_make_an_end():
 def test_someone_standing_stays_where_they_are():
     (x, y), = positions(1.0, 2.0, 0.0, 0.0, trail((0.0, 2.0), (1.0, 2.0)), np.array([0.0, 3.0]))
     assert np.allclose(x, 1.0) and np.allclose(y, 2.0)
+
+
+def test_walking_straight_on_is_a_guess_for_as_long_as_asked():
+    (x, y), = positions(2.0, 0.0, 0.6, 0.0, np.zeros((0, 2)), np.array([1.0, 4.0, 5.0]), straight_for=4.0)
+    assert x[:2].tolist() == pytest.approx([2.6, 4.4]) and np.isnan(x[2]) and np.isnan(y[2])
+    (x, _), = positions(2.0, 0.0, 0.0, 0.0, np.zeros((0, 2)), np.array([9.0]), straight_for=4.0)
+    assert x.tolist() == [2.0]  # standing: where they stand, however long
