@@ -19,8 +19,16 @@ not avoided), so its makespan is not a plan the robots could drive. It is no bou
 fixed. What it says is the scale: where it finds 10-16 s, the people do not make the instance slow; the
 robots' way of dealing with them does.
 
+Beside it, what the product's own plan timed round people gets on the same instance (``roadmap, timed``):
+the Supervisor's :class:`coordination.coordinator.Coordinator` is shown the people walking exactly as the
+world moves them, with the robots at their starts, until both ends of every walk are known (at most 12 s);
+then the prioritised plan timed round them on the roadmap (``Coordinator._hazard``,
+:func:`coordination.prioritised.plan`) is solved, and its steps times the step the hazard assumes are
+given, or ``none`` when it is not found. It is what the plan could be once the walks are known: on a 0.9 m
+roadmap with whole-step waits, against the 0.1 m, 0.1 s grid above.
+
 stdout: a markdown table (instance, makespan, sum of times, the plain lower bound's makespan for
-comparison: each robot's straight-line distance over ``v_max``).
+comparison: each robot's straight-line distance over ``v_max``, and the roadmap's timed plan).
 """
 
 from __future__ import annotations
@@ -36,7 +44,11 @@ from scipy.ndimage import binary_dilation
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from coordination.coordinator import STEP_EXTRA, Coordinator, Person, Task  # noqa: E402
+from coordination.prioritised import plan as prioritised_plan  # noqa: E402
+from coordination.walks import positions  # noqa: E402
 from scenarios.generate import generate  # noqa: E402
+from scenarios.robots import robot_map  # noqa: E402
 from world.core import _loop_position  # noqa: E402
 
 H = 0.1
@@ -103,6 +115,44 @@ def plan(scenario, horizon: float) -> dict[str, float] | str:
     return arrivals
 
 
+def roadmap_timed(scenario, known_by: float = 12.0, dt: float = 0.05) -> tuple[float, float | None]:
+    """When every walk's end was known [s], and the makespan [s] of the prioritised plan timed round the people
+    on the Coordinator's roadmap then (None: not found); see the module's docstring."""
+    m = robot_map(scenario)
+    discs = np.array([(d.x, d.y, d.radius) for d in m.discs], float).reshape(-1, 3)
+    walls = np.array([(w.x0, w.y0, w.x1, w.y1) for w in m.walls], float).reshape(-1, 4)
+    c = Coordinator(tuple(m.bounds), discs, walls, separation=SEPARATION + 0.1, speed=scenario.v_max,
+                    turn_rate=scenario.omega_max)
+    for r in scenario.robots:
+        c.add(Task(r.name, r.start.x, r.start.y, (r.goal.x, r.goal.y), r.radius))
+    where = {r.name: (r.start.x, r.start.y) for r in scenario.robots}
+
+    def people(t: float) -> dict[str, Person]:
+        out = {}
+        for d in scenario.moving:
+            x, y, ux, uy = _loop_position(np.asarray(d.waypoints, float), d.speed * t)
+            out[d.id] = Person(x, y, d.radius, ux * d.speed, uy * d.speed)
+        return out
+
+    def unknown() -> bool:
+        return any((o.vx or o.vy) and len(positions(o.x, o.y, o.vx, o.vy, c._trails.get(k, np.zeros((0, 2))),
+                                                    np.zeros(1))) < 2 for k, o in c._people.items())
+
+    t = dt
+    c.observe(t, where, people(t))
+    while unknown() and t < known_by:
+        t += dt
+        c.observe(t, where, people(t))
+    names = sorted(c.tasks)
+    xy = np.array([where[n] for n in names] + [c.tasks[n].goal for n in names], float)
+    roadmap, ids, _ = c._roadmap(discs, max(r.radius for r in scenario.robots), xy)
+    hazard = c._hazard(roadmap)
+    n = len(names)
+    paths = prioritised_plan(roadmap, ids[:n].tolist(), ids[n:].tolist(), hazard=hazard)
+    step = roadmap.spacing / c.speed + STEP_EXTRA
+    return t, None if paths is None else (paths.shape[1] - 1) * step
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--kinds", default="swap")
@@ -112,19 +162,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-give-way", action="store_true")
     parser.add_argument("--horizon", type=float, default=124.0, help="simulated seconds searched [s]")
     args = parser.parse_args(argv)
-    print("| instance | makespan (s) | sum of times (s) | straight-line bound (s) |")
-    print("|---|---:|---:|---:|")
+    print("| instance | makespan (s) | sum of times (s) | straight-line bound (s) | walks known at (s) "
+          "| roadmap, timed (s) |")
+    print("|---|---:|---:|---:|---:|---:|")
     for kind in args.kinds.split(","):
         for n in map(int, args.sizes.split(",")):
             for seed in range(args.seeds):
                 s, _ = generate(kind, n, seed, people=args.people, give_way=not args.no_give_way)
                 out = plan(s, args.horizon)
                 bound = max(math.dist((r.start.x, r.start.y), (r.goal.x, r.goal.y)) for r in s.robots) / s.v_max
+                known, timed = roadmap_timed(s) if s.moving else (0.0, None)
+                road = "—" if not s.moving else "none" if timed is None else f"{timed:.1f}"
+                tail = f"{bound:.1f} | {known:.1f} | {road} |"
                 if isinstance(out, str):
-                    print(f"| {s.name} | no path for {out} | — | {bound:.1f} |", flush=True)
+                    print(f"| {s.name} | no path for {out} | — | {tail}", flush=True)
                 else:
-                    print(f"| {s.name} | {max(out.values()):.1f} | {sum(out.values()):.0f} | {bound:.1f} |",
-                          flush=True)
+                    print(f"| {s.name} | {max(out.values()):.1f} | {sum(out.values()):.0f} | {tail}", flush=True)
     return 0
 
 
