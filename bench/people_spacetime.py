@@ -27,13 +27,13 @@ then the prioritised plan timed round them on the roadmap (``Coordinator._hazard
 given, or ``none`` when it is not found. It is what the plan could be once the walks are known: on a 0.9 m
 roadmap with whole-step waits, against the 0.1 m, 0.1 s grid above.
 
-With ``--driven`` (slow: up to minutes per instance), a third comparison (``roadmap, driven``): the same
-search as the yardstick's, but on the Coordinator's roadmap, once the walks are known, in ticks of 0.1 s:
-each robot in turn (by name) waits a tick or drives an edge, turning in place at ``omega_max`` to face it
-and then at ``v_max``, its centre checked at every tick against the people (walking as the Coordinator
-predicts from their walks, 0.85 m) and the robots planned before (0.7 m). The makespan counts from t = 0. It
-is what the roadmap allows to robots that drive a timed plan to the tick, before any margin for their
-errors; ``no path for`` a robot where the fixed order fails.
+With ``--driven``, a third comparison (``roadmap, driven``, and the planner's time): the Coordinator's
+roadmap planned in ticks of 0.1 s by :func:`coordination.timed.plan`, once the walks are known: each robot
+in turn (by name) waits a tick or drives an edge, turning in place at ``omega_max`` to face it and then at
+``v_max``, its centre checked at every tick against the people (walking as the Coordinator predicts from
+their walks, 0.85 m) and the robots planned before (0.7 m). The makespan counts from t = 0. It is what the
+roadmap allows to robots that drive a timed plan to the tick, before any margin for their errors; ``no
+path for`` a robot where the fixed order fails.
 
 stdout: a markdown table (instance, makespan, sum of times, the plain lower bound's makespan for
 comparison: each robot's straight-line distance over ``v_max``, and the roadmap's plans).
@@ -44,6 +44,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,8 @@ sys.path.insert(0, str(ROOT))
 
 from coordination.coordinator import STEP_EXTRA, Coordinator, Person, Task  # noqa: E402
 from coordination.prioritised import plan as prioritised_plan  # noqa: E402
+from coordination.timed import NoTimedPath  # noqa: E402
+from coordination.timed import plan as timed_plan  # noqa: E402
 from coordination.walks import positions  # noqa: E402
 from scenarios.generate import generate  # noqa: E402
 from scenarios.robots import robot_map  # noqa: E402
@@ -173,108 +176,43 @@ def roadmap_timed(scenario) -> tuple[float, float | None]:
     return t, None if paths is None else (paths.shape[1] - 1) * step
 
 
-TICK, HEADINGS = 0.1, 16
+TICK = 0.1
 
 
-def roadmap_driven(scenario, horizon: float = 90.0, paths: dict[str, np.ndarray] | None = None
-                   ) -> dict[str, float] | str:
+def roadmap_driven(scenario, horizon: float = 90.0, paths: dict[str, np.ndarray] | None = None,
+                   stats: dict[str, float] | None = None) -> dict[str, float] | str:
     """Each robot's arrival time [s] from t = 0 when driving the roadmap to the tick (see the module's
-    docstring), or the name of the first robot with no path; ``paths`` gets each robot's centre at every tick
-    from when the walks are known (``(T + 1, 2)``) and ``"t0"`` that time, as a 1-array."""
+    docstring; :func:`coordination.timed.plan`), or the name of the first robot with no path; ``paths`` gets
+    each robot's centre at every tick from when the walks are known (``(T + 1, 2)``) and ``"t0"`` that time, as
+    a 1-array; ``stats`` gets ``"solve_s"``, the planner's own time [s] (wall clock)."""
     c, t0, discs = _learned(scenario)
     roadmap, ids = _roadmap(c, scenario, discs)
     robots = sorted(scenario.robots, key=lambda r: r.name)
-    n, xy = len(robots), np.asarray(roadmap.xy, float)
-    T = int(horizon / TICK)
-    tau = np.arange(T + 1) * TICK
+    n = len(robots)
+    tau = np.arange(int(round(horizon / TICK)) + 1) * TICK
     radius = max(r.radius for r in robots)
-    people = []  # (x(tau), y(tau), reach): to and fro between their walk's ends, as the Coordinator predicts
+    people, reach = [], []  # to and fro between their walk's ends, as the Coordinator predicts
     for key, o in sorted(c._people.items()):
         if o.vx or o.vy:
-            px, py = positions(o.x, o.y, o.vx, o.vy, c._trails.get(key, np.zeros((0, 2))), tau)[-1]
-            people.append((px, py, radius + o.radius + PEOPLE_MARGIN))
-    u = np.repeat(np.arange(roadmap.n_vertices), np.diff(roadmap.indptr))
-    w = np.asarray(roadmap.indices)
-    length = np.hypot(*(xy[w] - xy[u]).T)
-    heading = np.arctan2(xy[w, 1] - xy[u, 1], xy[w, 0] - xy[u, 0])
-    planned: list[np.ndarray] = []
-
-    def clear(points: np.ndarray, ticks: np.ndarray) -> bool:
-        for px, py, reach in people:
-            if (np.hypot(points[:, 0] - px[ticks], points[:, 1] - py[ticks]) < reach).any():
-                return False
-        return all((np.hypot(points[:, 0] - q[ticks, 0], points[:, 1] - q[ticks, 1]) >= SEPARATION).all()
-                   for q in planned)
-
-    def hbin(theta: float) -> int:
-        return int(round(theta % (2 * math.pi) / (2 * math.pi) * HEADINGS)) % HEADINGS
-
-    def drive(e: int, h: int) -> tuple[float, int]:
-        """Turning from heading bin ``h`` to face edge ``e`` [s], and the ticks the move takes."""
-        turn = abs((heading[e] - h / HEADINGS * 2 * math.pi + math.pi) % (2 * math.pi) - math.pi) / scenario.omega_max
-        return turn, int(math.ceil((turn + length[e] / scenario.v_max) / TICK))
-
-    def along(e: int, turn: float, ticks: np.ndarray) -> np.ndarray:
-        """Where the centre is, ``ticks`` ticks after setting off along ``e`` (turning first)."""
-        f = np.clip((ticks * TICK - turn) * scenario.v_max / max(length[e], 1e-9), 0.0, 1.0)
-        return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
-
-    arrivals: dict[str, float] = {}
-    for a, r in enumerate(robots):
-        s, g = int(ids[a]), int(ids[n + a])
-        stand = np.ones((T + 1, roadmap.n_vertices), bool)  # whether standing at v during tick k is clear
-        for v in range(roadmap.n_vertices):
-            p = np.broadcast_to(xy[v], (T + 1, 2))
-            ok = np.ones(T + 1, bool)
-            for px, py, reach in people:
-                ok &= np.hypot(p[:, 0] - px, p[:, 1] - py) >= reach
-            for q in planned:
-                ok &= np.hypot(p[:, 0] - q[:, 0], p[:, 1] - q[:, 1]) >= SEPARATION
-            stand[:, v] = ok
-        parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
-        layer = {(s, hbin(r.start.theta))}
-        later: dict[int, set[tuple[int, int]]] = {}
-        arrived = None
-        for k in range(T):
-            layer |= later.pop(k, set())
-            if any(v == g for v, _ in layer) and stand[k:, g].all():
-                arrived = (k, g, next(h for v, h in layer if v == g))
-                break
-            nxt: set[tuple[int, int]] = set()
-            for v, h in layer:
-                if stand[k + 1, v] and (v, h, k + 1) not in parent:
-                    nxt.add((v, h))
-                    parent[(v, h, k + 1)] = (v, h, k)
-                for e in range(int(roadmap.indptr[v]), int(roadmap.indptr[v + 1])):
-                    turn, d = drive(e, h)
-                    h2, wv = hbin(heading[e]), int(w[e])
-                    if k + d > T or (wv, h2, k + d) in parent:
-                        continue
-                    if clear(along(e, turn, np.arange(1, d + 1)), k + np.arange(1, d + 1)):
-                        parent[(wv, h2, k + d)] = (v, h, k)
-                        later.setdefault(k + d, set()).add((wv, h2))
-            layer = nxt
-        if arrived is None:
-            return r.name
-        k, v, h = arrived
-        path = np.tile(xy[g], (T + 1, 1))
-        node = (v, h, k)
-        while node in parent:
-            prev = parent[node]
-            k0, k1 = prev[2], node[2]
-            if prev[0] == node[0]:
-                path[k0:k1 + 1] = xy[node[0]]
-            else:
-                e = int(roadmap.indptr[prev[0]]) + int(np.searchsorted(roadmap.neighbours(prev[0]), node[0]))
-                path[k0:k1 + 1] = along(e, drive(e, prev[1])[0], np.arange(k1 - k0 + 1))
-            node = prev
-        planned.append(path)
-        arrivals[r.name] = t0 + k * TICK
-        if paths is not None:
-            paths[r.name] = path
+            people.append(np.stack(positions(o.x, o.y, o.vx, o.vy, c._trails.get(key, np.zeros((0, 2))), tau)[-1],
+                                   axis=-1))
+            reach.append(radius + o.radius + PEOPLE_MARGIN)
+    started = time.perf_counter()
+    try:
+        planned = timed_plan(roadmap, ids[:n].tolist(), ids[n:].tolist(), [r.start.theta for r in robots],
+                             v_max=scenario.v_max, omega_max=scenario.omega_max, separation=SEPARATION,
+                             people=np.array(people).reshape(-1, len(tau), 2), reach=reach, tick=TICK,
+                             horizon=horizon, t0=t0)
+    except NoTimedPath as exc:
+        return robots[exc.index].name
+    finally:
+        if stats is not None:
+            stats["solve_s"] = time.perf_counter() - started
     if paths is not None:
+        for r, trajectory in zip(robots, planned):
+            paths[r.name] = trajectory.poses[np.minimum(np.arange(len(tau)), len(trajectory.t) - 1), :2]
         paths["t0"] = np.array([t0])
-    return arrivals
+    return {r.name: float(trajectory.t[-1]) for r, trajectory in zip(robots, planned)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -288,8 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--driven", action="store_true", help="add the roadmap driven to the tick (slow)")
     args = parser.parse_args(argv)
     print("| instance | makespan (s) | sum of times (s) | straight-line bound (s) | walks known at (s) "
-          "| roadmap, timed (s) |" + (" roadmap, driven (s) |" if args.driven else ""))
-    print("|---|---:|---:|---:|---:|---:|" + ("---:|" if args.driven else ""))
+          "| roadmap, timed (s) |" + (" roadmap, driven (s) | its solve (s) |" if args.driven else ""))
+    print("|---|---:|---:|---:|---:|---:|" + ("---:|---:|" if args.driven else ""))
     for kind in args.kinds.split(","):
         for n in map(int, args.sizes.split(",")):
             for seed in range(args.seeds):
@@ -300,9 +238,11 @@ def main(argv: list[str] | None = None) -> int:
                 road = "—" if not s.moving else "none" if timed is None else f"{timed:.1f}"
                 tail = f"{bound:.1f} | {known:.1f} | {road} |"
                 if args.driven:
-                    driven = roadmap_driven(s) if s.moving else {}
+                    stats: dict[str, float] = {}
+                    driven = roadmap_driven(s, stats=stats) if s.moving else {}
                     tail += (f" no path for {driven} |" if isinstance(driven, str)
                              else f" {max(driven.values(), default=0.0):.1f} |")
+                    tail += f" {stats['solve_s']:.2f} |" if stats else " — |"
                 if isinstance(out, str):
                     print(f"| {s.name} | no path for {out} | — | {tail}", flush=True)
                 else:

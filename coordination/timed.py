@@ -1,0 +1,225 @@
+"""Timed paths on the roadmap: robots planned one after another in space-time, driving as unicycles do.
+
+The joint plan (:mod:`coordination.mapf`, :mod:`coordination.prioritised`) counts steps, and the
+dependencies (:mod:`coordination.dependencies`) keep its order whatever the robots' timing: nothing in it
+says *when* a robot is somewhere, which is what meeting people who walk on needs. Here time is counted in
+ticks of ``tick`` seconds, and each robot in turn (by index first) either waits a tick at a
+vertex or drives an edge ``u -> w``: it turns in place at ``omega_max`` to face it, then drives it at
+``v_max``; ``k`` ticks after it set off its centre is at
+
+    p(k) = u + clip((k tick - turn) v_max / |w - u|, 0, 1) (w - u),    turn = |wrap(phi_e - theta)| / omega_max,
+
+with ``phi_e`` the edge's heading and ``theta`` the robot's. Every tick of the way is checked against
+
+* the people: ``reach[i]`` [m] from person ``i``'s predicted centre at that tick (NaN: not known then,
+  not avoided), and
+* the robots planned before it: ``separation`` [m] from their centres at that tick (they stay at their
+  goals once there).
+
+The search is breadth first over ``(vertex, heading)`` layers, one per tick (headings kept in ``bins``
+sectors, the first to get to a sector keeps its exact heading), so the first tick at which the robot
+stands at its goal and may stay there (no robot planned before comes closer than ``separation`` for the
+rest of ``horizon``) is the earliest arrival in this order. Standing at the goal once there is left to
+the robot's give-way where people walk through it, as in :class:`coordination.prioritised.Hazard`.
+
+It is incomplete: robots not planned yet are not avoided, so a robot whose start a robot planned before
+drives through must have left by then. A robot that finds no path within ``horizon`` (or ``expansions``
+states) goes to the front of the order and all are planned again, ``restarts`` times at most (as
+:mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it. Each path comes as a
+:class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from control.tracking import Trajectory
+from coordination.roadmap import Roadmap
+
+__all__ = ["NoTimedPath", "plan"]
+
+EXPANSIONS = 200_000  #: A* states expanded per robot and order at most: a count, not a clock
+
+
+class NoTimedPath(ValueError):
+    """Robot ``index`` finds no timed path within the horizon, behind the robots planned before it."""
+
+    def __init__(self, index: int, horizon: float):
+        super().__init__(f"robot {index}: no timed path within {horizon:.0f} s behind the robots planned before it")
+        self.index = index
+
+
+def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings: Sequence[float], *,
+         v_max: float, omega_max: float, separation: float, people: NDArray[np.float64] | None = None,
+         reach: Sequence[float] = (), tick: float = 0.1, horizon: float = 90.0, t0: float = 0.0,
+         bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS) -> list[Trajectory]:
+    """One :class:`Trajectory` per robot (``starts``, ``goals``: vertex ids; ``headings`` [rad] at the start),
+    each from ``t0`` to its arrival; ``people`` ``(P, T + 1, 2)``: each person's predicted centre at every tick
+    from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``. See the module's docstring."""
+    xy = np.asarray(roadmap.xy, float)
+    T = int(round(horizon / tick))
+    walkers = np.zeros((0, T + 1, 2)) if people is None else np.asarray(people, float)
+    if walkers.shape[1:] != (T + 1, 2):
+        raise ValueError(f"people: expected shape (P, {T + 1}, 2) for {horizon} s in ticks of {tick} s, "
+                         f"got {walkers.shape}")
+    within = np.asarray(reach, float).reshape(-1)
+    if len(within) != len(walkers):
+        raise ValueError(f"reach: one per person ({len(walkers)}), got {len(within)}")
+    u = np.repeat(np.arange(roadmap.n_vertices), np.diff(roadmap.indptr))
+    w = np.asarray(roadmap.indices)
+    length = np.hypot(*(xy[w] - xy[u]).T)
+    phi = np.arctan2(xy[w, 1] - xy[u, 1], xy[w, 0] - xy[u, 0])
+    graph = csr_matrix((np.maximum(length, 1e-9), w, roadmap.indptr), shape=(roadmap.n_vertices,) * 2)
+    with np.errstate(invalid="ignore"):  # NaN: not known then, not avoided
+        # Whether standing at each vertex during each tick keeps clear of the people: (T + 1, V).
+        d = np.hypot(xy[None, None, :, 0] - walkers[:, :, None, 0], xy[None, None, :, 1] - walkers[:, :, None, 1])
+        clear_of_people = ~(d < within[:, None, None]).any(axis=0)
+    clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
+    planned: list[NDArray[np.float64]] = []  # centres (T + 1, 2) of the robots planned so far
+
+    def sector(theta: float) -> int:
+        return int(round(theta % (2 * math.pi) / (2 * math.pi) * bins)) % bins
+
+    def turn_of(e: int, theta: float) -> float:
+        return abs((phi[e] - theta + math.pi) % (2 * math.pi) - math.pi) / omega_max
+
+    def along(e: int, turn: float, ticks: NDArray[np.int64]) -> NDArray[np.float64]:
+        f = np.clip((ticks * tick - turn) * v_max / max(length[e], 1e-9), 0.0, 1.0)
+        return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
+
+    def near_edges(q: NDArray[np.float64], r: float) -> NDArray[np.bool_]:
+        """Whether a centre at ``q`` ``(T + 1, 2)`` is closer than ``r`` to each edge at each tick: ``(E, T + 1)``."""
+        a, ab = xy[u], xy[w] - xy[u]
+        with np.errstate(invalid="ignore"):
+            f = np.clip(((q[None, :, 0] - a[:, None, 0]) * ab[:, None, 0] + (q[None, :, 1] - a[:, None, 1])
+                         * ab[:, None, 1]) / np.maximum(length**2, 1e-12)[:, None], 0.0, 1.0)
+            return np.hypot(a[:, None, 0] + f * ab[:, None, 0] - q[None, :, 0],
+                            a[:, None, 1] + f * ab[:, None, 1] - q[None, :, 1]) < r
+
+    def window(near: NDArray[np.bool_]) -> NDArray[np.int64]:
+        """Running counts of ``near`` along the ticks, a zero column first: any in ticks ``i..j`` is
+        ``c[:, j + 1] > c[:, i]``."""
+        return np.concatenate([np.zeros((len(near), 1), np.int64), np.cumsum(near, axis=1)], axis=1)
+
+    # Edge by edge, the ticks at which someone is near enough to need a close look (most are not).
+    people_near = window(np.any([near_edges(q, r) for q, r in zip(walkers, within)], axis=0)
+                         if len(walkers) else np.zeros((len(u), T + 1), bool))
+    robots_near = window(np.zeros((len(u), T + 1), bool))
+
+    def clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64]) -> bool:
+        first, last = int(ticks[0]), int(ticks[-1]) + 1
+        if people_near[e, last] > people_near[e, first]:
+            with np.errstate(invalid="ignore"):
+                if (np.hypot(points[None, :, 0] - walkers[:, ticks, 0], points[None, :, 1] - walkers[:, ticks, 1])
+                        < within[:, None]).any():
+                    return False
+        if robots_near[e, last] > robots_near[e, first]:
+            return all(bool((np.hypot(*(points - q[ticks]).T) >= separation).all()) for q in planned)
+        return True
+
+    def unroll(arrived: tuple[int, int, int], parent: dict[tuple[int, int, int], tuple[int, int, int]],
+               theta_of: dict[tuple[int, int], float]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The path found, tick by tick: centres for the whole horizon (at the goal after the arrival) and
+        headings (unwrapped) up to the arrival."""
+        chain = [arrived]
+        while chain[-1] in parent:
+            chain.append(parent[chain[-1]])
+        chain.reverse()
+        g, _, k_end = arrived
+        centres = np.tile(xy[g], (T + 1, 1))
+        theta = np.zeros(k_end + 1)
+        heading = theta_of[chain[0][:2]]
+        centres[0], theta[0] = xy[chain[0][0]], heading
+        for (va, _, k0), (vb, _, k1) in zip(chain, chain[1:]):
+            ticks = np.arange(1, k1 - k0 + 1)
+            if va == vb:
+                centres[k0 + 1:k1 + 1], theta[k0 + 1:k1 + 1] = xy[va], heading
+                continue
+            e = int(roadmap.indptr[va]) + int(np.searchsorted(roadmap.neighbours(va), vb))
+            turn = turn_of(e, heading)
+            delta = (phi[e] - heading + math.pi) % (2 * math.pi) - math.pi
+            centres[k0 + 1:k1 + 1] = along(e, turn, ticks)
+            theta[k0 + 1:k1 + 1] = heading + np.sign(delta) * np.minimum(ticks * tick, turn) * omega_max
+            heading += delta
+        return centres, theta
+
+    def in_order(order: list[int]) -> list[Trajectory]:
+        """Every robot planned in ``order``, behind those before it; by index."""
+        nonlocal clear_of_robots, robots_near
+        planned.clear()
+        clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
+        robots_near = window(np.zeros((len(u), T + 1), bool))
+        trajectories: dict[int, Trajectory] = {}
+        for a in order:
+            s, g = int(starts[a]), int(goals[a])
+            stand = clear_of_people & clear_of_robots
+            # May it stay at its goal from tick k on (robots only: see the module's docstring)?
+            stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
+            # Ticks left at least: the roadmap's shortest way at v_max (turns left out), the A* heuristic.
+            left = shortest_path(graph, indices=g) / v_max / tick
+            # (vertex, sector, tick) -> (vertex, sector, tick) before, and the exact heading of each state.
+            parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
+            first = (s, sector(headings[a]))
+            theta_of: dict[tuple[int, int], float] = {first: float(headings[a])}
+            heap = [(float(left[s]), 0, *first)]
+            done: set[tuple[int, int, int]] = set()
+            arrived: tuple[int, int, int] | None = None
+            while heap and len(done) < expansions:
+                _, negk, v, h = heapq.heappop(heap)
+                k = -negk
+                if (v, h, k) in done:
+                    continue
+                done.add((v, h, k))
+                if v == g and stays[k]:
+                    arrived = (v, h, k)
+                    break
+                if k >= T:
+                    continue
+                if stand[k + 1, v] and (v, h, k + 1) not in parent:
+                    parent[(v, h, k + 1)] = (v, h, k)
+                    heapq.heappush(heap, (k + 1 + float(left[v]), -(k + 1), v, h))
+                theta = theta_of[(v, h)]
+                for e in range(int(roadmap.indptr[v]), int(roadmap.indptr[v + 1])):
+                    turn = turn_of(e, theta)
+                    n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
+                    state = (int(w[e]), sector(phi[e]))
+                    if k + n > T or (*state, k + n) in parent or not np.isfinite(left[state[0]]):
+                        continue
+                    ticks = np.arange(1, n + 1)
+                    if clear(e, along(e, turn, ticks), k + ticks):
+                        parent[(*state, k + n)] = (v, h, k)
+                        theta_of.setdefault(state, float(phi[e]))
+                        heapq.heappush(heap, (k + n + float(left[state[0]]), -(k + n), *state))
+            if arrived is None:
+                raise NoTimedPath(a, horizon)
+            centres, facing = unroll(arrived, parent, theta_of)
+            k_end = arrived[2]
+            # Speeds over each tick, from the samples: the reference's feed-forward (held at the last).
+            speed = np.append(np.hypot(*np.diff(centres[:k_end + 1], axis=0).T) / tick, 0.0)
+            rate = np.append(np.diff(facing) / tick, 0.0)
+            trajectory = Trajectory(t0 + np.arange(k_end + 1) * tick, centres[:k_end + 1, 0], centres[:k_end + 1, 1],
+                                    facing, speed, rate)
+            trajectories[a] = trajectory
+            planned.append(centres)
+            clear_of_robots &= np.hypot(xy[None, :, 0] - centres[:, None, 0], xy[None, :, 1] - centres[:, None, 1]) \
+                >= separation
+            robots_near += window(near_edges(centres, separation))
+        return [trajectories[a] for a in range(len(starts))]
+
+    order = list(range(len(starts)))
+    for attempt in range(restarts + 1):
+        try:
+            return in_order(order)
+        except NoTimedPath as exc:
+            if attempt == restarts:
+                raise
+            order = [exc.index] + [a for a in order if a != exc.index]
+    raise AssertionError("unreachable")
+

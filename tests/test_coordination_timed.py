@@ -1,0 +1,134 @@
+"""Timed paths on the roadmap: clear of people and of each other at every tick, drivable, tracked by Kanayama."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from control.tracking import KanayamaGains, track
+from control.unicycle import UnicycleLimits, step
+from coordination.roadmap import build_roadmap
+from coordination.timed import NoTimedPath, plan
+
+DOOR_WALLS = np.array([[5.0, 0.0, 5.0, 4.4], [5.0, 5.6, 5.0, 10.0]])  # a 1.2 m door in a wall at x = 5
+TICK, HORIZON, V, W, SEP = 0.1, 60.0, 1.0, 2.0, 0.7
+TAU = np.arange(int(round(HORIZON / TICK)) + 1) * TICK
+
+
+def pacing(a, b, speed, tau=TAU):
+    """Someone walking to and fro between ``a`` and ``b`` from ``a`` at ``speed``: centres ``(T + 1, 2)``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    leg = float(np.hypot(*(b - a)))
+    s = (speed * tau) % (2 * leg)
+    f = np.where(s <= leg, s, 2 * leg - s) / leg
+    return a[None] + f[:, None] * (b - a)[None]
+
+
+def door_swap(people=None, reach=(), horizon=HORIZON):
+    """Two robots each side of the door, each going to the other side's mirror place."""
+    starts = np.array([[3.0, 4.5], [3.0, 5.5], [7.0, 4.5], [7.0, 5.5]])
+    goals = starts[[2, 3, 0, 1]]
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
+                              separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
+    headings = [0.0, 0.0, math.pi, math.pi]
+    paths = plan(road, ids[:4].tolist(), ids[4:].tolist(), headings, v_max=V, omega_max=W, separation=SEP,
+                 people=people, reach=reach, tick=TICK, horizon=horizon, t0=2.0)
+    return paths, starts, goals, headings
+
+
+def centres(paths):
+    """Every robot's centre at every tick of the horizon (at its goal after it arrives): ``(N, T + 1, 2)``."""
+    return np.stack([p.poses[np.minimum(np.arange(len(TAU)), len(p.t) - 1), :2] for p in paths])
+
+
+def test_robots_swap_through_a_door_past_a_person_pacing_before_it_clear_of_her_and_of_each_other():
+    walker = pacing((4.0, 3.0), (4.0, 7.0), 0.6)  # to and fro across the door's west side
+    paths, starts, goals, _ = door_swap(people=walker[None], reach=[0.85])
+    c = centres(paths)
+    np.testing.assert_allclose(c[:, 0], starts)
+    np.testing.assert_allclose(c[:, -1], goals)
+    # At the ticks (what the search checks) and half-way between them (what a robot drives through).
+    mid = (c[:, 1:] + c[:, :-1]) / 2
+    person_mid = (walker[1:] + walker[:-1]) / 2
+    arrivals = [len(p.t) - 1 for p in paths]
+    for k in range(len(TAU)):
+        moving = [i for i, a in enumerate(arrivals) if k <= a]  # at its goal once there: its give-way's job
+        assert np.hypot(*(c[moving, k] - walker[k]).T).min(initial=math.inf) >= 0.85 - 1e-9, k
+        gaps = np.hypot(*(c[:, None, k] - c[None, :, k]).transpose(2, 0, 1))
+        assert gaps[np.triu_indices(4, 1)].min() >= SEP - 1e-9, k
+    for k in range(len(TAU) - 1):
+        moving = [i for i, a in enumerate(arrivals) if k < a]
+        assert np.hypot(*(mid[moving, k] - person_mid[k]).T).min(initial=math.inf) >= 0.85 - 0.1, k
+    assert all(p.t[0] == 2.0 for p in paths)
+    # It waited for her: slower than the same swap with nobody walking.
+    alone, *_ = door_swap()
+    assert max(p.t[-1] for p in paths) > max(p.t[-1] for p in alone)
+
+
+def test_each_path_is_drivable_and_kanayama_tracks_it_closely():
+    paths, starts, _, headings = door_swap(people=pacing((4.0, 3.0), (4.0, 7.0), 0.6)[None], reach=[0.85])
+    limits = UnicycleLimits(v_max=V, omega_max=W)
+    for path, start, heading in zip(paths, starts, headings):
+        assert np.all(path.v <= V + 1e-6) and np.all(np.abs(path.omega) <= W + 1e-6)
+        pose = np.array([*start, heading])
+        worst = 0.0
+        dt = 0.01
+        for t in np.arange(path.t[0], path.t[-1] + 1.0, dt):
+            v, omega = track(path, t, pose, KanayamaGains(k_x=2.0, k_y=6.0, k_theta=3.0), limits)
+            pose = step(pose, v, omega, dt, v_max=V, omega_max=W)
+            ref, _, _ = path.at(t + dt)
+            worst = max(worst, float(np.hypot(*(pose[:2] - ref[:2]))))
+        assert worst < 0.15, worst
+        assert np.hypot(*(pose[:2] - path.poses[-1, :2])) < 0.05
+
+
+def test_without_people_a_lone_robot_turns_then_drives_straight_at_full_speed():
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), np.zeros((0, 4)), 0.2, separation=0.8,
+                              terminals=np.array([[2.0, 2.0], [2.0, 8.0]]))
+    (path,) = plan(road, [int(ids[0])], [int(ids[1])], [0.0], v_max=V, omega_max=W, separation=SEP, tick=TICK,
+                   horizon=HORIZON)
+    turn = (math.pi / 2) / W
+    # The roadmap's way from one terminal to the other is not quite straight: a few turns more.
+    assert turn + 6.0 <= path.t[-1] <= turn + 6.0 + 0.6
+    assert np.all(path.v <= V + 1e-6) and np.isclose(path.v, V).sum() >= 50
+    assert path.theta[-1] % (2 * math.pi) == pytest.approx(math.pi / 2, abs=0.3)
+
+
+def test_a_door_someone_stands_in_for_good_has_no_timed_path_and_says_whose():
+    standing = np.broadcast_to([5.0, 5.0], (101, 2))[None]
+    with pytest.raises(NoTimedPath) as caught:
+        door_swap(people=standing, reach=[0.85], horizon=10.0)
+    assert caught.value.index == 0 and "robot 0" in str(caught.value)
+
+
+def test_people_predicted_for_the_wrong_horizon_are_refused_with_the_shape_expected():
+    with pytest.raises(ValueError, match=r"people: expected shape \(P, 601, 2\)"):
+        door_swap(people=np.zeros((1, 10, 2)), reach=[0.85])
+    with pytest.raises(ValueError, match="reach: one per person"):
+        door_swap(people=np.zeros((1, len(TAU), 2)), reach=[])
+
+
+def test_the_same_input_gives_the_same_paths():
+    walker = pacing((4.0, 3.0), (4.0, 7.0), 0.6)[None]
+    one, *_ = door_swap(people=walker, reach=[0.85])
+    two, *_ = door_swap(people=walker, reach=[0.85])
+    assert all(np.array_equal(a.poses, b.poses) and np.array_equal(a.t, b.t) for a, b in zip(one, two))
+
+
+def test_a_robot_boxed_in_where_another_goes_is_planned_first_on_a_restart():
+    """Robot 1 stands in a niche, robot 0 goes there: planned in index order robot 1 cannot get out before robot
+    0 drives in; planned again with robot 1 first, it leaves and robot 0 waits for it."""
+    walls = np.array([[5.4, 4.4, 7.0, 4.4], [5.4, 5.6, 7.0, 5.6], [7.0, 4.4, 7.0, 5.6]])  # open to the west
+    starts, goals = np.array([[4.2, 5.0], [6.4, 5.0]]), np.array([[6.4, 5.0], [2.0, 8.0]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), walls, 0.2, clearance=0.05, separation=0.8,
+                              terminals=np.vstack([starts, goals]))
+    args = (road, ids[:2].tolist(), ids[2:].tolist(), [0.0, math.pi])
+    with pytest.raises(NoTimedPath) as caught:
+        plan(*args, v_max=V, omega_max=W, separation=SEP, horizon=HORIZON, restarts=0)
+    assert caught.value.index == 1
+    paths = plan(*args, v_max=V, omega_max=W, separation=SEP, horizon=HORIZON)
+    c = centres(paths)
+    assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
+    np.testing.assert_allclose(c[:, -1], goals)
