@@ -16,10 +16,15 @@ with ``phi_e`` the edge's heading and ``theta`` the robot's. Every tick of the w
 * the robots planned before it: ``separation`` [m] from their centres at that tick (they stay at their
   goals once there).
 
-The search is breadth first over ``(vertex, heading)`` layers, one per tick (headings kept in ``bins``
-sectors, the first to get to a sector keeps its exact heading), so the first tick at which the robot
-stands at its goal and may stay there (no robot planned before comes closer than ``separation`` for the
-rest of ``horizon``) is the earliest arrival in this order. Standing at the goal once there is left to
+The search is safe-interval path planning (SIPP, Phillips and Likhachev 2011) in ticks: a vertex's *safe
+intervals* are the runs of ticks during which standing there keeps clear of both, a state is ``(vertex,
+safe interval, heading sector)`` (headings kept in ``bins`` sectors, each state with the exact heading it
+was reached with) and holds its earliest arrival, since a robot may wait anywhere in the interval; from
+it each edge is driven at the earliest tick that keeps clear and ends in a safe interval of the next
+vertex, one successor per such interval. A* orders the states by arrival plus the roadmap's shortest way
+at ``v_max`` (turns left out: admissible), ties to the shorter way in metres, so the first state at the
+goal from which the robot may stay there (no robot planned before comes closer than ``separation`` for
+the rest of ``horizon``) is its earliest arrival in this order. Standing at the goal once there is left to
 the robot's give-way where people walk through it, as in :class:`coordination.prioritised.Hazard`.
 
 It is incomplete: robots not planned yet are not avoided, so a robot whose start a robot planned before
@@ -124,30 +129,26 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             return all(bool((np.hypot(*(points - q[ticks]).T) >= separation).all()) for q in planned)
         return True
 
-    def unroll(arrived: tuple[int, int, int], parent: dict[tuple[int, int, int], tuple[int, int, int]],
-               theta_of: dict[tuple[int, int], float]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The path found, tick by tick: centres for the whole horizon (at the goal after the arrival) and
-        headings (unwrapped) up to the arrival."""
-        chain = [arrived]
-        while chain[-1] in parent:
-            chain.append(parent[chain[-1]])
-        chain.reverse()
-        g, _, k_end = arrived
-        centres = np.tile(xy[g], (T + 1, 1))
-        theta = np.zeros(k_end + 1)
-        heading = theta_of[chain[0][:2]]
-        centres[0], theta[0] = xy[chain[0][0]], heading
-        for (va, _, k0), (vb, _, k1) in zip(chain, chain[1:]):
-            ticks = np.arange(1, k1 - k0 + 1)
-            if va == vb:
-                centres[k0 + 1:k1 + 1], theta[k0 + 1:k1 + 1] = xy[va], heading
-                continue
-            e = int(roadmap.indptr[va]) + int(np.searchsorted(roadmap.neighbours(va), vb))
-            turn = turn_of(e, heading)
-            delta = (phi[e] - heading + math.pi) % (2 * math.pi) - math.pi
-            centres[k0 + 1:k1 + 1] = along(e, turn, ticks)
-            theta[k0 + 1:k1 + 1] = heading + np.sign(delta) * np.minimum(ticks * tick, turn) * omega_max
-            heading += delta
+    def runs(free: NDArray[np.bool_]) -> list[tuple[int, int]]:
+        """The safe intervals of a vertex: the runs of ticks ``(first, last)`` during which standing there is clear."""
+        edges = np.diff(np.concatenate([[0], free.astype(np.int8), [0]]))
+        return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
+
+    def unroll(hops: list[tuple[int, int, int, float, float]], start: int, heading: float, k_end: int
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The path found, tick by tick, from its hops ``(edge, departure tick, arrival tick, turn, heading
+        before)``: centres for the whole horizon (at the goal after the arrival) and headings (unwrapped) up
+        to the arrival."""
+        centres = np.tile(xy[start], (T + 1, 1))
+        theta = np.full(k_end + 1, heading)
+        for e, kd, ka, turn, before in hops:
+            ticks = np.arange(1, ka - kd + 1)
+            delta = (phi[e] - before + math.pi) % (2 * math.pi) - math.pi
+            centres[kd + 1:ka + 1] = along(e, turn, ticks)
+            centres[ka + 1:] = xy[w[e]]
+            theta[kd + 1:ka + 1] = heading + np.sign(delta) * np.minimum(ticks * tick, turn) * omega_max
+            heading += delta  # unwrapped: the trajectory's headings turn on, never jump
+            theta[ka + 1:] = heading
         return centres, theta
 
     def in_order(order: list[int]) -> list[Trajectory]:
@@ -160,52 +161,76 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         for a in order:
             s, g = int(starts[a]), int(goals[a])
             stand = clear_of_people & clear_of_robots
-            # May it stay at its goal from tick k on (robots only: see the module's docstring)?
+            stand[0, s] = True  # it stands there now: what it must get away from, it gets away from at once
+            safe: dict[int, list[tuple[int, int]]] = {}
+            # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
+            settle = int(np.argmax(stays)) if stays.any() else T + 1
             # Ticks left at least: the roadmap's shortest way at v_max (turns left out), the A* heuristic.
             left = shortest_path(graph, indices=g) / v_max / tick
-            # (vertex, sector, tick) -> (vertex, sector, tick) before, and the exact heading of each state.
-            parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
-            first = (s, sector(headings[a]))
-            theta_of: dict[tuple[int, int], float] = {first: float(headings[a])}
-            heap = [(float(left[s]), 0, *first)]
-            done: set[tuple[int, int, int]] = set()
-            arrived: tuple[int, int, int] | None = None
-            while heap and len(done) < expansions:
-                _, negk, v, h = heapq.heappop(heap)
-                k = -negk
-                if (v, h, k) in done:
+            # Safe-interval A* (SIPP): a state is (vertex, its safe interval's first tick, heading sector), with
+            # its earliest arrival tick, its exact heading and the hop that got it there.
+            Key = tuple[int, int, int]
+            first: Key = (s, 0, sector(headings[a]))
+            best: dict[Key, int] = {first: 0}
+            facing: dict[Key, float] = {first: float(headings[a])}
+            came: dict[Key, tuple[Key, tuple[int, int, int, float, float]]] = {}
+            driven: dict[Key, float] = {first: 0.0}  # metres, to break ties: the shorter way, then the later
+            heap: list[tuple[float, float, int, Key]] = [(float(left[s]), 0.0, 0, first)]
+            expanded = 0
+            arrived: tuple[Key, int] | None = None
+            while heap and expanded < expansions:
+                _, far, negka, key = heapq.heappop(heap)
+                ka = -negka
+                if (ka, far) > (best[key], driven[key]):
                     continue
-                done.add((v, h, k))
-                if v == g and stays[k]:
-                    arrived = (v, h, k)
+                expanded += 1
+                v, begin, _ = key
+                end = next(last for b, last in safe.setdefault(v, runs(stand[:, v])) if b == begin)
+                if v == g and max(ka, settle) <= max(end, ka):
+                    arrived = (key, max(ka, settle))
                     break
-                if k >= T:
-                    continue
-                if stand[k + 1, v] and (v, h, k + 1) not in parent:
-                    parent[(v, h, k + 1)] = (v, h, k)
-                    heapq.heappush(heap, (k + 1 + float(left[v]), -(k + 1), v, h))
-                theta = theta_of[(v, h)]
+                theta = facing[key]
                 for e in range(int(roadmap.indptr[v]), int(roadmap.indptr[v + 1])):
+                    wv = int(w[e])
+                    if not np.isfinite(left[wv]):
+                        continue
                     turn = turn_of(e, theta)
                     n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
-                    state = (int(w[e]), sector(phi[e]))
-                    if k + n > T or (*state, k + n) in parent or not np.isfinite(left[state[0]]):
-                        continue
                     ticks = np.arange(1, n + 1)
-                    if clear(e, along(e, turn, ticks), k + ticks):
-                        parent[(*state, k + n)] = (v, h, k)
-                        theta_of.setdefault(state, float(phi[e]))
-                        heapq.heappush(heap, (k + n + float(left[state[0]]), -(k + n), *state))
+                    points = along(e, turn, ticks)
+                    intervals = safe.setdefault(wv, runs(stand[:, wv]))
+                    kd = ka
+                    for b, last in intervals:
+                        if last < kd + n:
+                            continue
+                        kd = max(kd, b - n)
+                        while kd <= end and kd + n <= min(last, T) and not clear(e, points, kd + ticks):
+                            kd += 1
+                        if kd > end or kd + n > min(last, T):
+                            if kd > end:
+                                break
+                            continue
+                        state = (wv, b, sector(phi[e]))
+                        metres = driven[key] + float(length[e])
+                        if (kd + n, metres) < (best.get(state, T + 1), driven.get(state, math.inf)):
+                            best[state], facing[state], driven[state] = kd + n, float(phi[e]), metres
+                            came[state] = (key, (e, kd, kd + n, turn, theta))
+                            heapq.heappush(heap, (kd + n + float(left[wv]), metres, -(kd + n), state))
+                        kd = last - n + 1  # a later interval of w: depart later still
             if arrived is None:
                 raise NoTimedPath(a, horizon)
-            centres, facing = unroll(arrived, parent, theta_of)
-            k_end = arrived[2]
+            key, k_end = arrived
+            hops = []
+            while key in came:
+                key, hop = came[key]
+                hops.append(hop)
+            centres, heading_at = unroll(hops[::-1], s, float(headings[a]), k_end)
             # Speeds over each tick, from the samples: the reference's feed-forward (held at the last).
             speed = np.append(np.hypot(*np.diff(centres[:k_end + 1], axis=0).T) / tick, 0.0)
-            rate = np.append(np.diff(facing) / tick, 0.0)
+            rate = np.append(np.diff(heading_at) / tick, 0.0)
             trajectory = Trajectory(t0 + np.arange(k_end + 1) * tick, centres[:k_end + 1, 0], centres[:k_end + 1, 1],
-                                    facing, speed, rate)
+                                    heading_at, speed, rate)
             trajectories[a] = trajectory
             planned.append(centres)
             clear_of_robots &= np.hypot(xy[None, :, 0] - centres[:, None, 0], xy[None, :, 1] - centres[:, None, 1]) \
