@@ -28,7 +28,9 @@ the rest of ``horizon``) is its earliest arrival in this order. Standing at the 
 the robot's give-way where people walk through it, as in :class:`coordination.prioritised.Hazard`.
 
 It is incomplete: robots not planned yet are not avoided, so a robot whose start a robot planned before
-drives through must have left by then. A robot that finds no path within ``horizon`` (or ``expansions``
+drives through must have left by then; with ``hold`` [s], every robot keeps ``separation`` from where the
+robots after it stand for the first ``hold`` seconds, to give them that long (those it already stands
+closer to are left out: they part). A robot that finds no path within ``horizon`` (or ``expansions``
 states) goes to the front of the order and all are planned again, ``restarts`` times at most (as
 :mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it. Each path comes as a
 :class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
@@ -64,12 +66,14 @@ class NoTimedPath(ValueError):
 def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings: Sequence[float], *,
          v_max: float, omega_max: float, separation: float, people: NDArray[np.float64] | None = None,
          reach: Sequence[float] = (), tick: float = 0.1, horizon: float = 90.0, t0: float = 0.0,
-         bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS) -> list[Trajectory]:
+         bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS, hold: float = 0.0
+         ) -> list[Trajectory]:
     """One :class:`Trajectory` per robot (``starts``, ``goals``: vertex ids; ``headings`` [rad] at the start),
     each from ``t0`` to its arrival; ``people`` ``(P, T + 1, 2)``: each person's predicted centre at every tick
     from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``. See the module's docstring."""
     xy = np.asarray(roadmap.xy, float)
     T = int(round(horizon / tick))
+    hold_ticks = int(round(hold / tick))
     walkers = np.zeros((0, T + 1, 2)) if people is None else np.asarray(people, float)
     if walkers.shape[1:] != (T + 1, 2):
         raise ValueError(f"people: expected shape (P, {T + 1}, 2) for {horizon} s in ticks of {tick} s, "
@@ -118,8 +122,18 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                          if len(walkers) else np.zeros((len(u), T + 1), bool))
     robots_near = window(np.zeros((len(u), T + 1), bool))
 
+    # Where robots not planned yet stand, kept clear of for the first ``hold`` seconds (they leave meanwhile):
+    # the points, and which edges pass near them.
+    waiting = np.zeros((0, 2))
+    waiting_near = np.zeros(len(u), bool)
+
     def clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64]) -> bool:
         first, last = int(ticks[0]), int(ticks[-1]) + 1
+        if waiting_near[e] and first <= hold_ticks:
+            early = points[ticks <= hold_ticks]
+            if (np.hypot(early[:, None, 0] - waiting[None, :, 0], early[:, None, 1] - waiting[None, :, 1])
+                    < separation).any():
+                return False
         if people_near[e, last] > people_near[e, first]:
             with np.errstate(invalid="ignore"):
                 if (np.hypot(points[None, :, 0] - walkers[:, ticks, 0], points[None, :, 1] - walkers[:, ticks, 1])
@@ -158,9 +172,25 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
         robots_near = window(np.zeros((len(u), T + 1), bool))
         trajectories: dict[int, Trajectory] = {}
-        for a in order:
+        nonlocal waiting, waiting_near
+        for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
             stand = clear_of_people & clear_of_robots
+            # The robots after it, where they stand (but those it stands too close to already: they part).
+            later = xy[[int(starts[b]) for b in order[i + 1:]]].reshape(-1, 2)
+            waiting = later[np.hypot(*(later - xy[s]).T) >= separation]
+            if hold_ticks > 0 and len(waiting):
+                near = np.hypot(xy[:, None, 0] - waiting[None, :, 0], xy[:, None, 1] - waiting[None, :, 1]) \
+                    < separation
+                stand[:hold_ticks + 1] &= ~near.any(axis=1)[None]
+                a_, ab = xy[u], xy[w] - xy[u]
+                f = np.clip(((waiting[None, :, 0] - a_[:, None, 0]) * ab[:, None, 0] + (waiting[None, :, 1]
+                             - a_[:, None, 1]) * ab[:, None, 1]) / np.maximum(length**2, 1e-12)[:, None], 0.0, 1.0)
+                waiting_near = (np.hypot(a_[:, None, 0] + f * ab[:, None, 0] - waiting[None, :, 0],
+                                         a_[:, None, 1] + f * ab[:, None, 1] - waiting[None, :, 1])
+                                < separation).any(axis=1)
+            else:
+                waiting_near = np.zeros(len(u), bool)
             stand[0, s] = True  # it stands there now: what it must get away from, it gets away from at once
             safe: dict[int, list[tuple[int, int]]] = {}
             # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:

@@ -132,3 +132,24 @@ def test_a_robot_boxed_in_where_another_goes_is_planned_first_on_a_restart():
     c = centres(paths)
     assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
     np.testing.assert_allclose(c[:, -1], goals)
+
+
+def test_with_a_hold_the_robots_planned_first_keep_off_where_the_others_stand_for_that_long():
+    """Robot 1 stands on robot 0's straight way: planned first, robot 0 drives through there at once, unless
+    ``hold`` keeps it clear of the robots not planned yet for the first seconds."""
+    starts, goals = np.array([[2.0, 5.0], [4.0, 5.0]]), np.array([[8.0, 5.0], [4.0, 8.0]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), np.zeros((0, 4)), 0.2, clearance=0.05,
+                              separation=0.8, terminals=np.vstack([starts, goals]))
+    args = (road, ids[:2].tolist(), ids[2:].tolist(), [0.0, 0.0])
+
+    def closest_to_robot_1s_start(paths, until):
+        c = centres(paths)
+        return float(np.hypot(*(c[0, :round(until / TICK) + 1] - starts[1]).T).min())
+
+    rushed = plan(*args, v_max=V, omega_max=W, separation=SEP, horizon=HORIZON)
+    assert closest_to_robot_1s_start(rushed, 3.0) < SEP
+    held = plan(*args, v_max=V, omega_max=W, separation=SEP, horizon=HORIZON, hold=3.0)
+    assert closest_to_robot_1s_start(held, 3.0) >= SEP - 1e-9
+    c = centres(held)
+    assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
+    np.testing.assert_allclose(c[:, -1], goals)
