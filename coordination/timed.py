@@ -104,7 +104,8 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
 
     def near_edges(q: NDArray[np.float64], r: float) -> NDArray[np.bool_]:
-        """Whether a centre at ``q`` ``(T + 1, 2)`` is closer than ``r`` to each edge at each tick: ``(E, T + 1)``."""
+        """Whether each of the points ``q`` ``(K, 2)`` (a centre at each tick) is closer than ``r`` to each edge:
+        ``(E, K)``."""
         a, ab = xy[u], xy[w] - xy[u]
         with np.errstate(invalid="ignore"):
             f = np.clip(((q[None, :, 0] - a[:, None, 0]) * ab[:, None, 0] + (q[None, :, 1] - a[:, None, 1])
@@ -167,12 +168,11 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
 
     def in_order(order: list[int]) -> list[Trajectory]:
         """Every robot planned in ``order``, behind those before it; by index."""
-        nonlocal clear_of_robots, robots_near
+        nonlocal clear_of_robots, robots_near, waiting, waiting_near
         planned.clear()
         clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
         robots_near = window(np.zeros((len(u), T + 1), bool))
         trajectories: dict[int, Trajectory] = {}
-        nonlocal waiting, waiting_near
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
             stand = clear_of_people & clear_of_robots
@@ -183,12 +183,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                 near = np.hypot(xy[:, None, 0] - waiting[None, :, 0], xy[:, None, 1] - waiting[None, :, 1]) \
                     < separation
                 stand[:hold_ticks + 1] &= ~near.any(axis=1)[None]
-                a_, ab = xy[u], xy[w] - xy[u]
-                f = np.clip(((waiting[None, :, 0] - a_[:, None, 0]) * ab[:, None, 0] + (waiting[None, :, 1]
-                             - a_[:, None, 1]) * ab[:, None, 1]) / np.maximum(length**2, 1e-12)[:, None], 0.0, 1.0)
-                waiting_near = (np.hypot(a_[:, None, 0] + f * ab[:, None, 0] - waiting[None, :, 0],
-                                         a_[:, None, 1] + f * ab[:, None, 1] - waiting[None, :, 1])
-                                < separation).any(axis=1)
+                waiting_near = np.asarray(near_edges(waiting, separation).any(axis=1))
             else:
                 waiting_near = np.zeros(len(u), bool)
             stand[0, s] = True  # it stands there now: what it must get away from, it gets away from at once
