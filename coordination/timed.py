@@ -30,7 +30,9 @@ the robot's give-way where people walk through it, as in :class:`coordination.pr
 It is incomplete: robots not planned yet are not avoided, so a robot whose start a robot planned before
 drives through must have left by then; with ``hold`` [s], every robot keeps ``separation`` from where the
 robots after it stand for the first ``hold`` seconds, to give them that long (those it already stands
-closer to are left out: they part). A robot that finds no path within ``horizon`` (or ``expansions``
+closer to are left out: they part); with ``grace`` [s], a robot may stand at its start, and set off from
+there, as if nobody walked for the first ``grace`` seconds (someone walking at a robot that stands is its
+give-way's to meet, as at its goal). A robot that finds no path within ``horizon`` (or ``expansions``
 states) goes to the front of the order and all are planned again, ``restarts`` times at most (as
 :mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it. Each path comes as a
 :class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
@@ -66,14 +68,14 @@ class NoTimedPath(ValueError):
 def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings: Sequence[float], *,
          v_max: float, omega_max: float, separation: float, people: NDArray[np.float64] | None = None,
          reach: Sequence[float] = (), tick: float = 0.1, horizon: float = 90.0, t0: float = 0.0,
-         bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS, hold: float = 0.0
-         ) -> list[Trajectory]:
+         bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS, hold: float = 0.0,
+         grace: float = 0.0) -> list[Trajectory]:
     """One :class:`Trajectory` per robot (``starts``, ``goals``: vertex ids; ``headings`` [rad] at the start),
     each from ``t0`` to its arrival; ``people`` ``(P, T + 1, 2)``: each person's predicted centre at every tick
     from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``. See the module's docstring."""
     xy = np.asarray(roadmap.xy, float)
     T = int(round(horizon / tick))
-    hold_ticks = int(round(hold / tick))
+    hold_ticks, grace_ticks = int(round(hold / tick)), int(round(grace / tick))
     walkers = np.zeros((0, T + 1, 2)) if people is None else np.asarray(people, float)
     if walkers.shape[1:] != (T + 1, 2):
         raise ValueError(f"people: expected shape (P, {T + 1}, 2) for {horizon} s in ticks of {tick} s, "
@@ -128,14 +130,14 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     waiting = np.zeros((0, 2))
     waiting_near = np.zeros(len(u), bool)
 
-    def clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64]) -> bool:
+    def clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64], people_too: bool = True) -> bool:
         first, last = int(ticks[0]), int(ticks[-1]) + 1
         if waiting_near[e] and first <= hold_ticks:
             early = points[ticks <= hold_ticks]
             if (np.hypot(early[:, None, 0] - waiting[None, :, 0], early[:, None, 1] - waiting[None, :, 1])
                     < separation).any():
                 return False
-        if people_near[e, last] > people_near[e, first]:
+        if people_too and people_near[e, last] > people_near[e, first]:
             with np.errstate(invalid="ignore"):
                 if (np.hypot(points[None, :, 0] - walkers[:, ticks, 0], points[None, :, 1] - walkers[:, ticks, 1])
                         < within[:, None]).any():
@@ -186,7 +188,9 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                 waiting_near = np.asarray(near_edges(waiting, separation).any(axis=1))
             else:
                 waiting_near = np.zeros(len(u), bool)
-            stand[0, s] = True  # it stands there now: what it must get away from, it gets away from at once
+            # Where it stands now, someone walking at it is its give-way's to meet (as at its goal), for a while.
+            stand[:grace_ticks + 1, s] = clear_of_robots[:grace_ticks + 1, s]
+            stand[0, s] = True
             safe: dict[int, list[tuple[int, int]]] = {}
             # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
@@ -230,7 +234,8 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                         if last < kd + n:
                             continue
                         kd = max(kd, b - n)
-                        while kd <= end and kd + n <= min(last, T) and not clear(e, points, kd + ticks):
+                        while kd <= end and kd + n <= min(last, T) and not clear(
+                                e, points, kd + ticks, people_too=not (v == s and kd < grace_ticks)):
                             kd += 1
                         if kd > end or kd + n > min(last, T):
                             if kd > end:

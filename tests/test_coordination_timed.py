@@ -153,3 +153,21 @@ def test_with_a_hold_the_robots_planned_first_keep_off_where_the_others_stand_fo
     c = centres(held)
     assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
     np.testing.assert_allclose(c[:, -1], goals)
+
+
+def test_with_a_grace_a_robot_someone_walks_at_may_set_off_and_keeps_clear_of_them_after_it():
+    """Someone walks straight at a robot's start: it can neither stand there nor leave clear of them, unless
+    the first seconds at its start are left to its give-way."""
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), np.zeros((0, 4)), 0.2, separation=0.8,
+                              terminals=np.array([[2.0, 5.0], [8.0, 5.0]]))
+    walker = pacing((2.6, 5.0), (2.6, 9.0), 0.6)[None]  # 0.6 m from the start, walking off northwards
+    args = (road, [int(ids[0])], [int(ids[1])], [0.0])
+    with pytest.raises(NoTimedPath):
+        plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON, restarts=0)
+    (path,) = plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON,
+                   grace=2.0)
+    c = centres([path])[0]
+    after = np.arange(len(TAU)) * TICK > 2.0 + 2.0  # past the grace and the move it set off on meanwhile
+    after &= np.arange(len(TAU)) < len(path.t)
+    assert np.hypot(*(c[after] - walker[0, after]).T).min() >= 0.85 - 1e-9
+    np.testing.assert_allclose(c[-1], [8.0, 5.0])
