@@ -29,11 +29,11 @@ roadmap with whole-step waits, against the 0.1 m, 0.1 s grid above.
 
 With ``--driven``, a third comparison (``roadmap, driven``, and the planner's time): the Coordinator's
 roadmap planned in ticks of 0.1 s by :func:`coordination.timed.plan`, once the walks are known: each robot
-in turn (by name) waits a tick or drives an edge, turning in place at ``omega_max`` to face it and then at
+in turn (by name first) waits a tick or drives an edge, turning in place at ``omega_max`` to face it and then at
 ``v_max``, its centre checked at every tick against the people (walking as the Coordinator predicts from
 their walks, 0.85 m) and the robots planned before (0.7 m). The makespan counts from t = 0. It is what the
 roadmap allows to robots that drive a timed plan to the tick, before any margin for their errors; ``no
-path for`` a robot where the fixed order fails.
+path for`` a robot where no order tried gets it one.
 
 stdout: a markdown table (instance, makespan, sum of times, the plain lower bound's makespan for
 comparison: each robot's straight-line distance over ``v_max``, and the roadmap's plans).
@@ -182,7 +182,7 @@ TICK = 0.1
 def roadmap_driven(scenario, horizon: float = 90.0, paths: dict[str, np.ndarray] | None = None,
                    stats: dict[str, float] | None = None) -> dict[str, float] | str:
     """Each robot's arrival time [s] from t = 0 when driving the roadmap to the tick (see the module's
-    docstring; :func:`coordination.timed.plan`), or the name of the first robot with no path; ``paths`` gets
+    docstring; :func:`coordination.timed.plan`), or the name of the robot no order tried gets a path; ``paths`` gets
     each robot's centre at every tick from when the walks are known (``(T + 1, 2)``) and ``"t0"`` that time, as
     a 1-array; ``stats`` gets ``"solve_s"``, the planner's own time [s] (wall clock)."""
     c, t0, discs = _learned(scenario)
@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--people", type=int, default=2)
     parser.add_argument("--no-give-way", action="store_true")
     parser.add_argument("--horizon", type=float, default=124.0, help="simulated seconds searched [s]")
-    parser.add_argument("--driven", action="store_true", help="add the roadmap driven to the tick (slow)")
+    parser.add_argument("--driven", action="store_true", help="add the roadmap driven to the tick (coordination.timed)")
     args = parser.parse_args(argv)
     print("| instance | makespan (s) | sum of times (s) | straight-line bound (s) | walks known at (s) "
           "| roadmap, timed (s) |" + (" roadmap, driven (s) | its solve (s) |" if args.driven else ""))
