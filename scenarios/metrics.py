@@ -65,6 +65,7 @@ from world.models import (
     ObstacleRemove,
     PlannedPath,
     Poses,
+    RobotPose,
 )
 
 #: How many unparsable messages the report keeps (the count is kept for all).
@@ -89,9 +90,7 @@ class Metrics:
         self.must_arrive = [r.name for r in scenario.robots if r.goal is not None and (must is None or r.name in must)]
         self.tolerance = scenario.expected.goal_tolerance
         names = list(self.radius)
-        # From where each starts, not from the first poses message received: a run's first message (t = 0) may
-        # go out before the world's session knows the runner listens, and the report must not depend on it.
-        self.last: dict[str, tuple[float, float]] = {r.name: (r.start.x, r.start.y) for r in scenario.robots}
+        self.last: dict[str, tuple[float, float]] = {}
         self.heading: dict[str, float] = {}
         self.path = dict.fromkeys(names, 0.0)
         self.reached_at: dict[str, float | None] = dict.fromkeys(names, None)
@@ -108,7 +107,7 @@ class Metrics:
         self.started_close = 0
         self.supervised_closest: dict[str, Any] | None = None
         self.contact_log: list[dict[str, Any]] = []  # the first CONTACTS_KEPT contacts, with where and in which modes
-        self.trail: dict[str, list[tuple[float, float]]] = {n: [self.last[n]] for n in names}  # for the picture
+        self.trail: dict[str, list[tuple[float, float]]] = {n: [] for n in names}  # for the picture
         self.planned: dict[str, list[tuple[float, float]]] = {}
         self.controllers: dict[str, str] = {}  # robot -> its latest world/mode (its controller)
         self.driving: dict[str, str] = {}  # robot -> the controller of its latest poses (world/poses' "mode")
@@ -141,6 +140,12 @@ class Metrics:
         self._remove = wkeys.obstacles_remove(run_id)
         self._unexpected = wkeys.unexpected(run_id)
         self._formation = f"{prefix}/formation/"
+        # Step 0 is the scenario's starts, counted here and not from the first poses message received: that
+        # message may go out before the world's session knows the runner listens, and the report must not
+        # depend on it (the same message received later changes nothing).
+        self.add(Poses(t=0.0, robots={r.name: RobotPose(x=r.start.x, y=r.start.y, theta=r.start.theta, v=0.0,
+                                                         omega=0.0) for r in scenario.robots}))
+        self.messages = 0
 
     def keys(self) -> list[str]:
         """The key expressions to subscribe to for :meth:`on_message`."""

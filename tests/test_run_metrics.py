@@ -114,6 +114,23 @@ def test_the_report_does_not_depend_on_hearing_the_first_poses():
     assert missed.robots()["robot-1"]["path_length_m"] == pytest.approx(0.1)
 
 
+def test_separations_and_clearances_count_the_starts_heard_or_not():
+    """Where every robot moves away from the others at once, the smallest gaps are at the starts: a run that
+    missed the t = 0 poses reports them too (a lock-step run's report was seen to differ in just that)."""
+    heard, missed = Metrics(load("distributed").scenario, "r"), Metrics(load("distributed").scenario, "r")
+    starts = {r.name: (r.start.x, r.start.y) for r in heard.s.robots}
+    cx, cy = (sum(x for x, _ in starts.values()) / len(starts), sum(y for _, y in starts.values()) / len(starts))
+    away = {n: (x + 0.2 * (x - cx), y + 0.2 * (y - cy)) for n, (x, y) in starts.items()}
+    heard.on_message(wkeys.poses("r"), poses(0.0, **starts))
+    for m in (heard, missed):
+        m.on_message(wkeys.poses("r"), poses(0.05, **away))
+    assert heard.robots() == missed.robots()
+    assert heard.run_wide() == missed.run_wide()
+    first = min(math.dist(starts[a], starts[b]) - heard.radius[a] - heard.radius[b]
+                for a in starts for b in starts if a < b)
+    assert missed.run_wide()["min_separation_m"] == pytest.approx(first, abs=1e-4)
+
+
 def test_the_mode_at_a_time_is_the_last_one_said_for_it():
     """Whether the runner hears the "waiting" a robot says as it starts depends on when it subscribed: at one
     simulated time only the last mode counts, so a lock-step run reports the same switches every time."""
