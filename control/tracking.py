@@ -90,6 +90,21 @@ class Trajectory:
         """The samples as poses ``[N, 3]``."""
         return np.stack([self.x, self.y, self.theta], axis=-1)
 
+    def knots(self, tol: float = 1e-9) -> Trajectory:
+        """The same reference from fewer samples: those where it bends (a sample ``k`` is dropped when every
+        field at ``k`` is the linear interpolation of ``k - 1`` and ``k + 1``, within ``tol``), so
+        :meth:`at` gives the same everywhere for a piecewise-linear reference (turns in place, straight
+        drives, waits: what a timed plan is)."""
+        if len(self.t) < 3:
+            return self
+        fields = np.stack([self.x, self.y, self._unwrapped, self.v, self.omega])
+        w = (self.t[1:-1] - self.t[:-2]) / (self.t[2:] - self.t[:-2])
+        between = fields[:, :-2] + w * (fields[:, 2:] - fields[:, :-2])
+        keep = np.ones(len(self.t), bool)
+        keep[1:-1] = np.any(np.abs(fields[:, 1:-1] - between) > tol, axis=0)
+        return Trajectory(self.t[keep], self.x[keep], self.y[keep], self._unwrapped[keep], self.v[keep],
+                          self.omega[keep])
+
     def at(self, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Reference ``(pose_r [..., 3], v_r, omega_r)`` at time(s) ``t`` (any shape)."""
         tq = np.asarray(t, dtype=float)

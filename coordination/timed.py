@@ -14,7 +14,9 @@ with ``phi_e`` the edge's heading and ``theta`` the robot's. Every tick of the w
 * the people: ``reach[i]`` [m] from person ``i``'s predicted centre at that tick (NaN: not known then,
   not avoided), and
 * the robots planned before it: ``separation`` [m] from their centres at that tick (they stay at their
-  goals once there).
+  goals once there); from one it starts closer to than that (packed at a door, back from giving way),
+  ``min(separation, d0 - PART_SLACK + part k tick)`` with ``d0`` their distance at the start: they part
+  at ``part`` [m/s] at least, instead of being no plan at all (``part=None``: ``separation`` all the same).
 
 The search is safe-interval path planning (SIPP, Phillips and Likhachev 2011) in ticks: a vertex's *safe
 intervals* are the runs of ticks during which standing there keeps clear of both, a state is ``(vertex,
@@ -55,6 +57,8 @@ from coordination.roadmap import Roadmap
 __all__ = ["NoTimedPath", "plan"]
 
 EXPANSIONS = 200_000  #: A* states expanded per robot and order at most: a count, not a clock
+#: Two robots that start closer than ``separation`` keep at least what they stand apart less this [m].
+PART_SLACK = 0.05
 
 
 class NoTimedPath(ValueError):
@@ -69,14 +73,25 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
          v_max: float, omega_max: float, separation: float, people: NDArray[np.float64] | None = None,
          reach: Sequence[float] = (), tick: float = 0.1, horizon: float = 90.0, t0: float = 0.0,
          bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS, hold: float = 0.0,
-         grace: float = 0.0) -> list[Trajectory]:
+         grace: float = 0.0, part: float | None = 0.25, fixed: NDArray[np.float64] | None = None,
+         budget: int | None = None, lenient: set[int] | None = None) -> list[Trajectory]:
     """One :class:`Trajectory` per robot (``starts``, ``goals``: vertex ids; ``headings`` [rad] at the start),
     each from ``t0`` to its arrival; ``people`` ``(P, T + 1, 2)``: each person's predicted centre at every tick
-    from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``. See the module's docstring."""
+    from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``; ``fixed`` ``(F, T + 1, 2)``: the centres of
+    robots whose paths are kept, avoided by all as robots planned before them; ``budget``: A* states expanded
+    at most over all robots and orders, then :class:`NoTimedPath`; ``lenient`` (a set, given empty): a robot
+    that still finds no path after the restarts is planned clear of the robots only (people are its
+    give-way's to meet), and its index is added to the set. See the module's docstring."""
     xy = np.asarray(roadmap.xy, float)
     T = int(round(horizon / tick))
     hold_ticks, grace_ticks = int(round(hold / tick)), int(round(grace / tick))
     walkers = np.zeros((0, T + 1, 2)) if people is None else np.asarray(people, float)
+    kept = np.zeros((0, T + 1, 2)) if fixed is None else np.asarray(fixed, float)
+    if kept.shape[1:] != (T + 1, 2):
+        raise ValueError(f"fixed: expected shape (F, {T + 1}, 2), got {kept.shape}")
+    spent = [0]  # A* states expanded so far, against ``budget``
+    blind: set[int] = set() if lenient is None else lenient  # the robots planned clear of robots only
+    blind_now = False  # whether the robot being planned is one of them
     if walkers.shape[1:] != (T + 1, 2):
         raise ValueError(f"people: expected shape (P, {T + 1}, 2) for {horizon} s in ticks of {tick} s, "
                          f"got {walkers.shape}")
@@ -92,8 +107,9 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         # Whether standing at each vertex during each tick keeps clear of the people: (T + 1, V).
         d = np.hypot(xy[None, None, :, 0] - walkers[:, :, None, 0], xy[None, None, :, 1] - walkers[:, :, None, 1])
         clear_of_people = ~(d < within[:, None, None]).any(axis=0)
-    clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
     planned: list[NDArray[np.float64]] = []  # centres (T + 1, 2) of the robots planned so far
+    gaps: list[NDArray[np.float64]] = []  # what the robot being planned keeps from each of them, at each tick
+    others_at, gaps_at = np.zeros((0, T + 1, 2)), np.zeros((0, T + 1))  # the two, as arrays
 
     def sector(theta: float) -> int:
         return int(round(theta % (2 * math.pi) / (2 * math.pi) * bins)) % bins
@@ -121,30 +137,58 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         return np.concatenate([np.zeros((len(near), 1), np.int64), np.cumsum(near, axis=1)], axis=1)
 
     # Edge by edge, the ticks at which someone is near enough to need a close look (most are not).
-    people_near = window(np.any([near_edges(q, r) for q, r in zip(walkers, within)], axis=0)
-                         if len(walkers) else np.zeros((len(u), T + 1), bool))
+    near_each = [near_edges(q, r) for q, r in zip(walkers, within)]
+    people_near = window(np.any(near_each, axis=0) if len(walkers) else np.zeros((len(u), T + 1), bool))
+    walker_edge = np.array([near.any(axis=1) for near in near_each], bool).reshape(-1, len(u))  # (P, E) ever
+    del near_each
     robots_near = window(np.zeros((len(u), T + 1), bool))
+    robot_edge = np.zeros((0, len(u)), bool)  # (Q, E): whether each robot planned so far ever comes near each edge
 
     # Where robots not planned yet stand, kept clear of for the first ``hold`` seconds (they leave meanwhile):
     # the points, and which edges pass near them.
     waiting = np.zeros((0, 2))
     waiting_near = np.zeros(len(u), bool)
 
-    def clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64], people_too: bool = True) -> bool:
-        first, last = int(ticks[0]), int(ticks[-1]) + 1
-        if waiting_near[e] and first <= hold_ticks:
-            early = points[ticks <= hold_ticks]
-            if (np.hypot(early[:, None, 0] - waiting[None, :, 0], early[:, None, 1] - waiting[None, :, 1])
-                    < separation).any():
-                return False
-        if people_too and people_near[e, last] > people_near[e, first]:
-            with np.errstate(invalid="ignore"):
-                if (np.hypot(points[None, :, 0] - walkers[:, ticks, 0], points[None, :, 1] - walkers[:, ticks, 1])
-                        < within[:, None]).any():
-                    return False
-        if robots_near[e, last] > robots_near[e, first]:
-            return all(bool((np.hypot(*(points - q[ticks]).T) >= separation).all()) for q in planned)
-        return True
+    def first_clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64], lo: int, hi: int,
+                    from_start: bool) -> int | None:
+        """The first departure tick ``kd`` in ``lo..hi`` at which driving edge ``e`` (its centre at ``points``,
+        ``ticks`` after departing) keeps clear of everyone, or None; judged for runs of departures at once
+        (one that leaves its start within ``grace`` does not look at people)."""
+        kd, size = lo, 8
+        hold_near = None
+        while kd <= hi:
+            ks = np.arange(kd, min(hi, kd + size - 1) + 1)
+            at = ks[:, None] + ticks[None, :]  # (K, n) the ticks each departure drives at
+            first, last = at[:, 0], at[:, -1] + 1
+            ok = np.ones(len(ks), bool)
+            if waiting_near[e] and ks[0] + 1 <= hold_ticks:
+                if hold_near is None:
+                    hold_near = np.asarray((np.hypot(points[:, None, 0] - waiting[None, :, 0], points[:, None, 1]
+                                                     - waiting[None, :, 1]) < separation).any(axis=1))
+                ok &= ~((at <= hold_ticks) & hold_near[None]).any(axis=1)
+            look = ok & (people_near[e, last] > people_near[e, first])
+            if blind_now:
+                look[:] = False
+            elif from_start:
+                look &= ks >= grace_ticks
+            if look.any():
+                who = np.flatnonzero(walker_edge[:, e])[:, None, None]  # only those who ever come near this edge
+                ats = at[look][None]
+                with np.errstate(invalid="ignore"):  # NaN: not known then, not avoided
+                    met = (np.hypot(points[:, 0] - walkers[who, ats, 0], points[:, 1] - walkers[who, ats, 1])
+                           < within[who]).any(axis=(0, 2))
+                ok[np.flatnonzero(look)[met]] = False
+            look = ok & (robots_near[e, last] > robots_near[e, first])
+            if look.any():
+                who = np.flatnonzero(robot_edge[:, e])[:, None, None]
+                ats = at[look][None]
+                close = (np.hypot(points[:, 0] - others_at[who, ats, 0], points[:, 1] - others_at[who, ats, 1])
+                         < gaps_at[who, ats]).any(axis=(0, 2))
+                ok[np.flatnonzero(look)[close]] = False
+            if ok.any():
+                return int(ks[int(np.argmax(ok))])
+            kd, size = int(ks[-1]) + 1, min(2 * size, 256)
+        return None
 
     def runs(free: NDArray[np.bool_]) -> list[tuple[int, int]]:
         """The safe intervals of a vertex: the runs of ticks ``(first, last)`` during which standing there is clear."""
@@ -170,14 +214,27 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
 
     def in_order(order: list[int]) -> list[Trajectory]:
         """Every robot planned in ``order``, behind those before it; by index."""
-        nonlocal clear_of_robots, robots_near, waiting, waiting_near
-        planned.clear()
-        clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
-        robots_near = window(np.zeros((len(u), T + 1), bool))
+        nonlocal robots_near, robot_edge, waiting, waiting_near, others_at, gaps_at, blind_now
+        planned[:] = list(kept)
+        near_kept = [near_edges(q, separation) for q in kept]
+        robots_near = window(np.any(near_kept, axis=0) if len(kept) else np.zeros((len(u), T + 1), bool))
+        robot_edge = np.array([near.any(axis=1) for near in near_kept], bool).reshape(-1, len(u))
         trajectories: dict[int, Trajectory] = {}
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
-            stand = clear_of_people & clear_of_robots
+            # From each robot planned before, ``separation`` at every tick; from one it starts closer to, a gap
+            # that opens from a little less than they stand apart at ``part`` m/s (they part).
+            gaps[:] = [np.full(T + 1, separation) if part is None else np.minimum(
+                separation, max(float(np.hypot(*(xy[s] - q[0]))) - PART_SLACK, 0.0) + part * tick * np.arange(T + 1))
+                for q in planned]
+            others_at = np.array(planned).reshape(-1, T + 1, 2)
+            gaps_at = np.array(gaps).reshape(-1, T + 1)
+            clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
+            for q, apart in zip(planned, gaps):
+                clear_of_robots &= np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1]) \
+                    >= apart[:, None]
+            blind_now = a in blind
+            stand = clear_of_robots.copy() if blind_now else clear_of_people & clear_of_robots
             # The robots after it, where they stand (but those it stands too close to already: they part).
             later = xy[[int(starts[b]) for b in order[i + 1:]]].reshape(-1, 2)
             waiting = later[np.hypot(*(later - xy[s]).T) >= separation]
@@ -192,6 +249,12 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             stand[:grace_ticks + 1, s] = clear_of_robots[:grace_ticks + 1, s]
             stand[0, s] = True
             safe: dict[int, list[tuple[int, int]]] = {}
+
+            def intervals_of(vertex: int, safe: dict[int, list[tuple[int, int]]] = safe,
+                             stand: NDArray[np.bool_] = stand) -> list[tuple[int, int]]:
+                if vertex not in safe:
+                    safe[vertex] = runs(stand[:, vertex])
+                return safe[vertex]
             # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
             settle = int(np.argmax(stays)) if stays.any() else T + 1
@@ -208,14 +271,15 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             heap: list[tuple[float, float, int, Key]] = [(float(left[s]), 0.0, 0, first)]
             expanded = 0
             arrived: tuple[Key, int] | None = None
-            while heap and expanded < expansions:
+            while heap and expanded < expansions and (budget is None or spent[0] < budget):
                 _, far, negka, key = heapq.heappop(heap)
                 ka = -negka
                 if (ka, far) > (best[key], driven[key]):
                     continue
                 expanded += 1
+                spent[0] += 1
                 v, begin, _ = key
-                end = next(last for b, last in safe.setdefault(v, runs(stand[:, v])) if b == begin)
+                end = next(last for b, last in intervals_of(v) if b == begin)
                 if v == g and max(ka, settle) <= max(end, ka):
                     arrived = (key, max(ka, settle))
                     break
@@ -228,19 +292,19 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                     n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
                     ticks = np.arange(1, n + 1)
                     points = along(e, turn, ticks)
-                    intervals = safe.setdefault(wv, runs(stand[:, wv]))
+                    intervals = intervals_of(wv)
                     kd = ka
                     for b, last in intervals:
                         if last < kd + n:
                             continue
                         kd = max(kd, b - n)
-                        while kd <= end and kd + n <= min(last, T) and not clear(
-                                e, points, kd + ticks, people_too=not (v == s and kd < grace_ticks)):
-                            kd += 1
-                        if kd > end or kd + n > min(last, T):
-                            if kd > end:
+                        hi = min(end, min(last, T) - n)
+                        found = first_clear(e, points, ticks, kd, hi, v == s)
+                        if found is None:
+                            if max(kd, hi + 1) > end:
                                 break
                             continue
+                        kd = found
                         state = (wv, b, sector(phi[e]))
                         metres = driven[key] + float(length[e])
                         if (kd + n, metres) < (best.get(state, T + 1), driven.get(state, math.inf)):
@@ -263,18 +327,22 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                                     heading_at, speed, rate)
             trajectories[a] = trajectory
             planned.append(centres)
-            clear_of_robots &= np.hypot(xy[None, :, 0] - centres[:, None, 0], xy[None, :, 1] - centres[:, None, 1]) \
-                >= separation
-            robots_near += window(near_edges(centres, separation))
+            near = near_edges(centres, separation)
+            robots_near += window(near)
+            robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
         return [trajectories[a] for a in range(len(starts))]
 
     order = list(range(len(starts)))
-    for attempt in range(restarts + 1):
+    for attempt in range(restarts + 1 + (len(starts) if lenient is not None else 0)):
         try:
             return in_order(order)
         except NoTimedPath as exc:
-            if attempt == restarts:
+            if budget is not None and spent[0] >= budget:
                 raise
+            if attempt >= restarts:
+                if lenient is None or exc.index in blind:
+                    raise
+                blind.add(exc.index)
             order = [exc.index] + [a for a in order if a != exc.index]
     raise AssertionError("unreachable")
 

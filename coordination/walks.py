@@ -55,3 +55,59 @@ def positions(x: float, y: float, vx: float, vy: float, trail: np.ndarray, when:
     d = np.mod(-behind + speed * when, 2 * length)
     s = behind + np.where(d <= length, d, 2 * length - d)
     return [straight, (x + s * ux, y + s * uy)]
+
+
+def free_ahead(x: float, y: float, ux: float, uy: float, walls: np.ndarray,
+               bounds: tuple[float, float, float, float], radius: float = 0.0) -> float:
+    """How far [m] a disc of ``radius`` at ``(x, y)`` can walk along the unit ``(ux, uy)`` before a wall
+    ``(M, 4)`` or the ``bounds`` ``(x_min, y_min, x_max, y_max)`` stop it: there it must turn, at the latest.
+
+    The ray ``p + s u`` meets the segment ``a + r (b - a)``, ``r`` in [0, 1], where ``s = ((a - p) x e) / (u x e)``
+    with ``e = b - a`` and ``x`` the 2-D cross product."""
+    x0, y0, x1, y1 = bounds
+    along = [np.inf]
+    for lo, hi, p, u in ((x0, x1, x, ux), (y0, y1, y, uy)):
+        if u > 1e-12:
+            along.append((hi - p) / u)
+        elif u < -1e-12:
+            along.append((lo - p) / u)
+    segments = np.asarray(walls, float).reshape(-1, 4)
+    if len(segments):
+        ex, ey = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
+        ax, ay = segments[:, 0] - x, segments[:, 1] - y
+        denominator = ux * ey - uy * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (ax * ey - ay * ex) / denominator
+            r = (ax * uy - ay * ux) / denominator
+        hit = (np.abs(denominator) > 1e-12) & (s >= 0) & (r >= 0) & (r <= 1)
+        if hit.any():
+            along.append(float(s[hit].min()))
+    return max(min(along) - radius, 0.0)
+
+
+def possible_walks(x: float, y: float, vx: float, vy: float, trail: np.ndarray, when: np.ndarray,
+                   farthest: float, spacing: float = 0.5) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Every to-and-fro the person may be on at the times ``when`` (seconds from now), each a pair of ``(x, y)``
+    arrays shaped as ``when``: the one between the known ends (the module's equation), or, before the end
+    ahead is known, one for each place ahead they may turn at: every ``spacing`` m up to ``farthest``
+    (:func:`free_ahead`), where they must. Someone standing is where they stand."""
+    speed = float(np.hypot(vx, vy))
+    if speed < 1e-3:
+        return [(np.full(np.shape(when), x, float), np.full(np.shape(when), y, float))]
+    ux, uy = vx / speed, vy / speed
+    behind, ahead = ends(x, y, ux, uy, trail)
+    if ahead >= KNOWN_AHEAD:
+        turns = np.array([ahead])
+    else:
+        turns = np.append(np.arange(spacing, farthest, spacing), max(farthest, 0.0))
+    when = np.asarray(when, float)
+    walks = []
+    for turn in turns:
+        length = max(turn - behind, 1e-6)
+        d = np.mod(-behind + speed * when, 2 * length)
+        s = behind + np.where(d <= length, d, 2 * length - d)
+        if ahead < KNOWN_AHEAD:
+            # A guess until they are back where they came from: by then they have turned, and the walk is known.
+            s = np.where(when <= (2 * turn - behind) / speed, s, np.nan)
+        walks.append((x + s * ux, y + s * uy))
+    return walks

@@ -72,3 +72,20 @@ def test_trajectory_interpolation_and_ends():
     assert traj.duration == 2.0 and traj.poses.shape == (3, 3)
     with pytest.raises(ValueError):
         Trajectory(t=[0, 0], x=[0, 0], y=[0, 0], theta=[0, 0], v=[0, 0], omega=[0, 0])
+
+
+def test_knots_keep_a_piecewise_linear_reference_as_it_is():
+    """Turn in place, wait, drive: from its 401 samples the knots are a handful, and the reference is the same
+    between them and between the samples."""
+    t = np.arange(401) * 0.1
+    theta = np.clip(t, 0, 1.0) * 1.5  # turns at 1.5 rad/s for 1 s
+    s = np.clip(t - 2.0, 0, None) * 0.8  # waits 1 s, then drives at 0.8 m/s
+    x, y = 1.0 + s * np.cos(1.5), 2.0 + s * np.sin(1.5)
+    v = np.where(t >= 2.0, 0.8, 0.0)
+    omega = np.where(t < 1.0, 1.5, 0.0)
+    reference = Trajectory(t, x, y, theta, v, omega)
+    knots = reference.knots()
+    assert len(knots.t) <= 8 and knots.t[0] == t[0] and knots.t[-1] == t[-1]
+    q = np.linspace(-1.0, 41.0, 2001)
+    for a, b in zip(reference.at(q), knots.at(q)):
+        np.testing.assert_allclose(a, b, atol=1e-9)

@@ -171,3 +171,59 @@ def test_with_a_grace_a_robot_someone_walks_at_may_set_off_and_keeps_clear_of_th
     after &= np.arange(len(TAU)) < len(path.t)
     assert np.hypot(*(c[after] - walker[0, after]).T).min() >= 0.85 - 1e-9
     np.testing.assert_allclose(c[-1], [8.0, 5.0])
+
+
+def test_robots_that_start_too_close_part_instead_of_having_no_plan():
+    """Packed at a door (0.5 m apart, the separation 0.7): each is planned, neither gets closer than it stands
+    less PART_SLACK, and they are the separation apart within a few seconds."""
+    starts = np.array([[4.0, 5.0], [4.0, 5.5]])
+    goals = np.array([[7.0, 4.5], [7.0, 5.5]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
+                              separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
+    paths = plan(road, ids[:2].tolist(), ids[2:].tolist(), [0.0, 0.0], v_max=V, omega_max=W, separation=SEP,
+                 tick=TICK, horizon=HORIZON, part=0.25)
+    c = centres(paths)
+    gap = np.hypot(*(c[0] - c[1]).T)
+    assert gap.min() >= 0.5 - 0.05 - 1e-9
+    apart = TAU[np.argmax(gap >= SEP - 1e-9)]
+    assert gap[TAU >= apart].min() >= SEP - 1e-9 and apart <= (SEP - 0.45) / 0.25 + 1e-9
+
+
+def test_a_robot_planned_round_a_kept_path_keeps_clear_of_it():
+    """Repairing a plan: one robot's path is kept (``fixed``) and the other is planned round it, as it would be
+    behind a robot planned before it; without it, the two would meet in the door."""
+    starts, goals = np.array([[3.0, 5.0], [7.0, 5.0]]), np.array([[7.0, 5.0], [3.0, 5.0]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
+                              separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
+    first, alone = plan(road, [int(ids[0]), int(ids[1])], [int(ids[2]), int(ids[3])], [0.0, math.pi], v_max=V,
+                        omega_max=W, separation=SEP, tick=TICK, horizon=HORIZON)
+    kept = first.poses[np.minimum(np.arange(len(TAU)), len(first.t) - 1), :2]
+    (other,) = plan(road, [int(ids[1])], [int(ids[3])], [math.pi], v_max=V, omega_max=W, separation=SEP, tick=TICK,
+                    horizon=HORIZON, fixed=kept[None])
+    mine = other.poses[np.minimum(np.arange(len(TAU)), len(other.t) - 1), :2]
+    assert np.hypot(*(mine - kept).T).min() >= SEP - 1e-9
+    np.testing.assert_allclose(mine[-1], goals[1])
+    with pytest.raises(ValueError, match="fixed"):
+        plan(road, [int(ids[1])], [int(ids[3])], [math.pi], v_max=V, omega_max=W, separation=SEP, tick=TICK,
+             horizon=HORIZON, fixed=kept[None, :10])
+
+
+def test_leniently_a_robot_boxed_in_by_people_is_timed_round_the_robots_only():
+    """Someone paces over a robot's start for the whole horizon: no path keeps clear of them. Leniently the
+    robot is planned clear of the other robot only (the person is its give-way's), and said to be."""
+    starts, goals = np.array([[3.0, 5.0], [3.0, 7.0]]), np.array([[7.0, 5.0], [7.0, 7.0]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
+                              separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
+    walker = pacing((2.6, 5.0), (3.4, 5.0), 0.6)[None]
+    args = (road, ids[:2].tolist(), ids[2:].tolist(), [0.0, 0.0])
+    with pytest.raises(NoTimedPath):
+        plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON)
+    blind: set[int] = set()
+    paths = plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON,
+                 lenient=blind)
+    assert blind == {0}
+    c = centres(paths)
+    assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
+    np.testing.assert_allclose(c[:, -1], goals)
+    person = np.hypot(*(c[1] - walker[0]).T)
+    assert person[: len(paths[1].t)].min() >= 0.85 - 1e-9  # the other still keeps clear of her

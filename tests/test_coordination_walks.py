@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coordination.walks import ends, positions
+from coordination.walks import ends, free_ahead, positions, possible_walks
 
 
 def trail(a, b, step=0.1):
@@ -49,3 +49,36 @@ def test_walking_straight_on_is_a_guess_for_as_long_as_asked():
     assert x[:2].tolist() == pytest.approx([2.6, 4.4]) and np.isnan(x[2]) and np.isnan(y[2])
     (x, _), = positions(2.0, 0.0, 0.0, 0.0, np.zeros((0, 2)), np.array([9.0]), straight_for=4.0)
     assert x.tolist() == [2.0]  # standing: where they stand, however long
+
+
+def test_free_ahead_stops_at_the_first_wall_or_the_bounds_less_the_radius():
+    walls = np.array([[5.0, 0.0, 5.0, 4.0], [8.0, 0.0, 8.0, 10.0]])
+    assert free_ahead(1.0, 2.0, 1.0, 0.0, walls, (0, 0, 10, 10), radius=0.3) == pytest.approx(3.7)
+    assert free_ahead(1.0, 6.0, 1.0, 0.0, walls, (0, 0, 10, 10)) == pytest.approx(7.0)  # over the first wall
+    assert free_ahead(1.0, 6.0, 0.0, -1.0, walls, (0, 0, 10, 10)) == pytest.approx(6.0)  # the bounds
+    u = np.sqrt(0.5)
+    assert free_ahead(1.0, 1.0, u, u, np.zeros((0, 4)), (0, 0, 10, 10)) == pytest.approx(9.0 / u)
+
+
+def test_before_the_end_ahead_is_known_every_place_they_may_turn_at_is_a_walk_of_its_own():
+    """Walked x = 0 .. 1 along y = 0 at 0.5 m/s, a wall 3 m ahead: turning at 1.5, 2, 2.5 or 3 m (every 0.5 m,
+    and where the wall makes them), each walk guessed until they would be back at x = 0."""
+    seen = trail((0.0, 0.0), (1.0, 0.0))
+    when = np.arange(0.0, 20.0, 0.5)
+    walks = possible_walks(1.0, 0.0, 0.5, 0.0, seen, when, farthest=2.0, spacing=0.5)
+    assert len(walks) == 4
+    for turn, (x, y) in zip([1.5, 2.0, 2.5, 3.0], walks):
+        guessed = when <= (2 * (turn - 1.0) + 1.0) / 0.5
+        assert np.all(np.isnan(x[~guessed])) and np.allclose(y[guessed], 0.0)
+        assert np.nanmax(x) == pytest.approx(turn) and np.nanmin(x) == pytest.approx(0.0)
+        k = int(round((turn - 1.0) / 0.5 / 0.5))  # when they get to the turn
+        assert x[k] == pytest.approx(turn)
+    # Once they have turned, the walk is known: one, for ever.
+    back = np.vstack([seen, trail((1.0, 0.0), (2.0, 0.0)), trail((2.0, 0.0), (1.5, 0.0))])
+    (x, y), = possible_walks(1.5, 0.0, -0.5, 0.0, back, when, farthest=1.5)
+    assert not np.isnan(x).any() and x.min() == pytest.approx(0.0) and x.max() == pytest.approx(2.0)
+
+
+def test_someone_standing_is_where_they_stand():
+    (x, y), = possible_walks(1.0, 2.0, 0.0, 0.0, np.zeros((0, 2)), np.arange(5.0), farthest=3.0)
+    assert np.allclose(x, 1.0) and np.allclose(y, 2.0)
