@@ -35,6 +35,14 @@ someone walking would meet it (people walking on, or turning at their walk's end
 :mod:`coordination.walks`; also where nobody has walked yet), is cut back to the last vertex out of every
 walk, unless that would close a cycle of waits (:meth:`Coordinator._hold_out_of_walks`).
 
+**Timed paths.** Where people walk (``timed="auto"``, once the poses show someone walking; ``"always"``;
+``"never"``), each plan is also timed to the tick round the people's predicted walks and between the
+robots (:func:`coordination.timed.plan`), and a release is that robot's :class:`control.tracking.Trajectory`
+to track in simulated time, not moves to drive. It is planned again when a robot is ``TIMED_LATE`` off
+its reference, when a walk becomes known (someone starts walking, or turns and so shows where their walk
+ends: until then every place ahead they may turn at is avoided), and when something the plan did not foresee
+happens, at most every ``TIMED_EVERY`` s. Where no timed plan is found, releases are the roadmap plan's.
+
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
 """
@@ -49,6 +57,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from control.tracking import Trajectory
 from coordination.conflicts import prefix_clear
 from coordination.dependencies import Dependencies, dependencies, makespan_estimate
 from coordination.mapf import solve
@@ -56,7 +65,9 @@ from coordination.prioritised import Hazard
 from coordination.prioritised import plan as prioritised_plan
 from coordination.roadmap import Roadmap, TerminalInCollision, build_roadmap
 from coordination.smoothing import SegmentsFree, segments_free, straight_plan, straighten
-from coordination.walks import positions
+from coordination.timed import NoTimedPath
+from coordination.timed import plan as timed_plan
+from coordination.walks import free_ahead, positions, possible_walks
 
 Status = Literal["go", "wait", "done"]
 
@@ -88,6 +99,21 @@ TRAIL = 1000
 #: While a re-solve is due, a robot that asks having stood still (within ``reach``) this long [s] short of
 #: what it was released is told to stand: the re-solve need not wait for it (:meth:`Coordinator.release`).
 STILL = 1.0
+#: Timed paths (``timed``, :mod:`coordination.timed`): planned over this long [s] in ticks of this long [s];
+#: a robot further than this [m] from its reference is re-planned, at most once every this long [s].
+TIMED_HORIZON, TIMED_TICK, TIMED_LATE, TIMED_EVERY = 90.0, 0.1, 0.3, 1.0
+#: Each robot keeps off where the robots planned after it stand for this long [s], and may stand at its start
+#: as if nobody walked for this long [s] (its give-way meets who walks at it): the planner's hold and grace.
+TIMED_HOLD, TIMED_GRACE, TIMED_RESTARTS = 3.0, 2.0, 10
+#: A* states a timed plan may expand over all its robots and orders: it bounds the time a solve takes.
+TIMED_BUDGET = 500_000
+#: Whether the robots that fell behind are timed again round the others' paths first; how fast [m/s] robots that
+#: start too close must part (None: they keep the separation from the start).
+TIMED_REPAIR, TIMED_PART = True, 0.25
+#: Before a person's walk has an end ahead, they may turn every this far [m] (coordination.walks.possible_walks).
+WALK_SPACING = 0.5
+#: A timed path ends this close [m] to where the robot stands once its time is up: it is done.
+TIMED_DONE = 0.1
 
 
 class Person(NamedTuple):
@@ -138,6 +164,8 @@ class Release:
     limit: tuple[float, float] | None = None  # a point on the way to the last of ``points``: no further yet
     held: bool = False  # held back out of people's walks (:meth:`Coordinator._hold_out_of_walks`)
     stop: bool = False  # what it was released and has not driven is taken back: it stands where it is
+    #: A timed plan's: ``(t, x, y, theta, v, omega)`` knots of the reference to track (see MoveRelease)
+    trajectory: tuple[tuple[float, float, float, float, float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -216,6 +244,12 @@ class Coordinator:
     # Held out of walks, for whom: (at, since then, before then); see _note_hold.
     _holds: dict[int, tuple[float, frozenset[int], frozenset[int]]] = field(default_factory=dict)
     _gap_since: dict[int, float] = field(default_factory=dict)  # held for a gap since (simulated time)
+    timed: Literal["auto", "always", "never"] = "auto"
+    headings: dict[str, float] = field(default_factory=dict)  # latest observed headings [rad]
+    _timed: dict[str, Trajectory] = field(default_factory=dict)  # this plan's timed paths, when it has them
+    _known_walks: set[tuple[str, str]] = field(default_factory=set)  # (person, "walks" | "turns") seen
+    _timed_at: float = -math.inf  # simulated time of the last timed plan tried
+    _late: set[str] | None = field(default_factory=set)  # whom the next solve is for (None: everyone)
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -252,18 +286,31 @@ class Coordinator:
             agent = self._agents[self._names.index(name)]
             agent.released, agent.limit = agent.done, 0.0
         if self.planned:
-            self.replan_needed(why)
+            self.replan_needed(why, {name})
 
-    def replan_needed(self, why: str) -> None:
+    def replan_needed(self, why: str, robots: set[str] | None = None) -> None:
+        """The plan is to be solved again (:meth:`release` does it), for ``robots`` (None: everyone, which is
+        what changes to the map and the fleet need): a timed plan is repaired for them first (the module's
+        docstring); for none (empty: only what is known of people changed), it is kept if no other is found."""
         if self._pending is None:
             self._pending = (self.t, why)
+        if robots is None or self._late is None:
+            self._late = None
+        else:
+            self._late |= robots
 
     def observe(self, t: float, where: Mapping[str, tuple[float, float]],
-                people: Mapping[str, Person] | None = None) -> None:
+                people: Mapping[str, Person] | None = None, theta: Mapping[str, float] | None = None) -> None:
         """Poses at simulated time ``t`` (in order): who has done its next move; ``people``: the moving obstacles,
         learned as walks with where they head (:meth:`release` keeps robots from stopping in them)."""
         self.t = t
         self.where.update(where)
+        self.headings.update(theta or {})
+        for name, reference in sorted(self._timed.items()):
+            if name in where and (self._late is None or name not in self._late):
+                off = math.dist(where[name], tuple(reference.at(t)[0][:2]))
+                if off > TIMED_LATE:
+                    self.replan_needed(f"{name} is {off:.2f} m off its timed path", {name})
         for name, at in where.items():
             known = self._still.get(name)
             if known is None or math.dist(known[1], at) > self.reach:
@@ -283,6 +330,13 @@ class Coordinator:
                 cell = (round((o.x + s * o.vx) / WALK_CELL), round((o.y + s * o.vy) / WALK_CELL))
                 if self.walked.get(cell, 0.0) < o.radius:
                     self.walked[cell], new = o.radius, True
+        if people and self.timed != "never":
+            seen: set[tuple[str, str]] = {(key, "walks") for key, o in self._people.items() if o.vx or o.vy}
+            seen |= {(key, "turns") for key, o in self._people.items() if (o.vx or o.vy) and len(positions(
+                o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), np.zeros(1))) > 1}
+            if not seen <= self._known_walks and self.planned and self._timing:
+                self.replan_needed("someone walks, or turns, where it was not known", set())
+            self._known_walks |= seen
         if new:
             self._walks = np.array([(i * WALK_CELL, j * WALK_CELL, q) for (i, j), q in sorted(self.walked.items())])
         for k, agent in enumerate(self._agents):
@@ -371,7 +425,62 @@ class Coordinator:
             self._set(names, self._agents_of(road.xy, paths, deps))
             solved = Solved(self.plan_id, self.t, n, True, elapsed, int(paths.shape[1] - 1), int(len(roadmap.xy)),
                             planner=planner, estimate_s=round(estimate, 3))
+        old, late = self._timed, self._late
+        self._timed, self._timed_at, self._late = {}, self.t, set()
+        if self._timing:
+            started = time.perf_counter()
+            # Repaired first: the robots that fell behind or left are timed again round the others' paths, kept.
+            tries = [late] if TIMED_REPAIR and old and late and set(old) == set(names) and late < set(names) else []
+            reason = ""
+            for again in tries + [None]:
+                try:
+                    self._timed = self._timed_plan(roadmap, names, ids, radius,
+                                                   {} if again is None else {m: old[m] for m in names
+                                                                             if m not in again})
+                    break
+                except NoTimedPath as exc:
+                    reason = f"no timed plan: {exc}"
+            if not self._timed and old and late == set() and set(old) == set(names):
+                # Only what is known of people changed: the old plan avoided every walk they might be on then.
+                self._timed, reason = old, reason + "; the timed plan before is kept"
+            solved = replace(solved, time_s=solved.time_s + time.perf_counter() - started, reason=reason)
+            if self._timed:
+                solved = replace(solved, planner="timed",
+                                 estimate_s=round(max(r.t[-1] for r in self._timed.values()) - self.t, 3))
         return self._record(solved, why, due)
+
+    @property
+    def _timing(self) -> bool:
+        """Whether plans are timed (see the module's docstring)."""
+        return self.timed == "always" or (self.timed == "auto" and bool(self._known_walks))
+
+    def _timed_plan(self, roadmap: Roadmap, names: list[str], ids: np.ndarray, radius: float,
+                    keep: Mapping[str, Trajectory]) -> dict[str, Trajectory]:
+        """The timed paths of the robots not in ``keep`` from where they stand (:func:`coordination.timed.plan`),
+        round every walk each person may be on (:func:`coordination.walks.possible_walks`) and round the paths
+        kept; with those, every robot's. :class:`NoTimedPath` if there are none."""
+        n = len(names)
+        tau = np.arange(int(round(TIMED_HORIZON / TIMED_TICK)) + 1) * TIMED_TICK
+        walls = np.asarray(self.walls, float).reshape(-1, 4)
+        people, reach = [], []
+        for key, o in sorted(self._people.items()):
+            speed = math.hypot(o.vx, o.vy)
+            if speed == 0:
+                continue  # someone standing is in the roadmap's way only while they stand: left to the give-way
+            farthest = free_ahead(o.x, o.y, o.vx / speed, o.vy / speed, walls, self.bounds, o.radius)
+            for walk in possible_walks(o.x, o.y, o.vx, o.vy, self._trails.get(key, np.zeros((0, 2))), tau,
+                                       farthest, spacing=WALK_SPACING):
+                people.append(np.stack(walk, axis=-1))
+                reach.append(radius + o.radius + self.walk_margin)
+        who = [k for k, m in enumerate(names) if m not in keep]
+        fixed = np.array([keep[m].at(self.t + tau)[0][:, :2] for m in names if m in keep]).reshape(-1, len(tau), 2)
+        plans = timed_plan(roadmap, ids[who].tolist(), ids[[n + k for k in who]].tolist(),
+                           [self.headings.get(names[k], 0.0) for k in who], v_max=self.speed,
+                           omega_max=self.turn_rate, separation=self.separation,
+                           people=np.array(people, float).reshape(-1, len(tau), 2), reach=reach, tick=TIMED_TICK,
+                           horizon=TIMED_HORIZON, t0=self.t, grace=TIMED_GRACE, restarts=TIMED_RESTARTS,
+                           hold=TIMED_HOLD, fixed=fixed, budget=TIMED_BUDGET, part=TIMED_PART)
+        return dict(keep) | {names[k]: p for k, p in zip(who, plans)}
 
     def _record(self, solved: Solved, why: str, due: float) -> Solved:
         solved = replace(solved, why=why, due=due)
@@ -521,6 +630,11 @@ class Coordinator:
 
     def release(self, name: str) -> Release:
         """What ``name`` may do now (see the module's docstring)."""
+        if self._timing and self._pending is not None and self.t - self._timed_at >= TIMED_EVERY:
+            self.plan()  # from where everyone stands: timed paths need not wait for released moves to be done
+        reference = self._timed.get(name)
+        if reference is not None:
+            return self._follow(name, reference)
         stop = self._pending is not None and self._stand(name)
         if self._pending is not None and (self._settled() or self.t - self._pending[0] >= self.settle):
             self.plan()
@@ -760,6 +874,20 @@ class Coordinator:
         if not stops_in_walk:
             self._gap_since.setdefault(k, self.t)
         return "stop" if stops_in_walk else "gap"
+
+    def _follow(self, name: str, reference: Trajectory) -> Release:
+        """A timed plan's release: the rest of ``name``'s reference (from the knot before now), or ``done``
+        once its time is up and it stands at its end, at its goal."""
+        end = (float(reference.x[-1]), float(reference.y[-1]))
+        at, goal = self.where.get(name), self.tasks[name].goal
+        if self.t >= reference.t[-1] and at is not None and math.dist(at, end) <= TIMED_DONE and (
+                goal is None or math.dist(end, goal) <= self.reach):
+            self._waits.pop(name, None)
+            return Release("done", self.plan_id, 0)
+        knots = reference.knots()
+        k = max(int(np.searchsorted(knots.t, self.t, side="right")) - 1, 0)
+        rows = np.stack([knots.t, knots.x, knots.y, knots.theta, knots.v, knots.omega], axis=-1)[k:]
+        return Release("go", self.plan_id, 0, points=(end,), trajectory=tuple(map(tuple, rows.tolist())))
 
     def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:
         known = self._waits.get(name)

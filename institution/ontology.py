@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, field_validator
 
 from agents import Ontology
 from institution.spec.model import ContextualSpec, FunctionalSpec, StructuralSpec
@@ -256,6 +257,19 @@ class MoveRelease(BaseModel):
     #: With ``wait``: what it was released and has not driven is taken back (the plan is about to be
     #: solved again from where everyone stands): stand where it is.
     stop: bool = False
+    #: With ``go``, in a timed plan (:mod:`coordination.timed`): the reference to track in simulated time
+    #: instead of driving ``points``, as ``(t, x, y, theta, v, omega)`` knots (SI units) between which it
+    #: is linear (:meth:`control.tracking.Trajectory.knots`); empty: drive ``points``.
+    trajectory: list[tuple[float, float, float, float, float, float]] = Field(default_factory=list)
+
+    @field_validator("trajectory")
+    @classmethod
+    def _a_reference(cls, knots: list[tuple[float, ...]]) -> list[tuple[float, ...]]:
+        if not all(map(math.isfinite, (v for knot in knots for v in knot))):
+            raise ValueError("every (t, x, y, theta, v, omega) must be finite")
+        if any(b[0] <= a[0] for a, b in zip(knots, knots[1:])):
+            raise ValueError("the knots' times must increase strictly")
+        return knots
 
 
 class Wait(BaseModel):

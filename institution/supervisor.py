@@ -168,17 +168,21 @@ class Supervisor(Agent):
         discs = np.array([(d["x"], d["y"], d["radius"]) for d in world_map.get("discs", [])], float).reshape(-1, 3)
         walls = np.array([(w["x0"], w["y0"], w["x1"], w["y1"]) for w in world_map.get("walls", [])],
                          float).reshape(-1, 4)
+        timed = self.config.get("timed_paths", "auto")
+        if timed not in ("auto", "always", "never"):
+            raise ValueError(f"timed_paths: {timed!r} is not one of 'auto', 'always', 'never'")
         # The plan keeps the safety radius between centres plus what tracking may lose on either side.
         separation = float(self.config.get("separation", self.safety_radius + 0.1))
         return Coordinator(tuple(bounds), discs, walls, separation=separation,
                            seed=int(self.config.get("seed", 0)), speed=float(self.config.get("v_max", 1.0)),
-                           turn_rate=float(self.config.get("omega_max", 2.0)))
+                           turn_rate=float(self.config.get("omega_max", 2.0)), timed=timed)
 
     def _on_poses(self, batch: list[tuple[str, bytes]]) -> None:
         for _key, payload in batch:  # each in turn: progress is judged at every step
             try:
                 poses = json.loads(payload)
                 self.standing = {name: (float(p["x"]), float(p["y"])) for name, p in poses["robots"].items()}
+                headings = {name: float(p.get("theta", 0.0)) for name, p in poses["robots"].items()}
                 self.sim_time = float(poses["t"])
                 # People as the world sees them (in a building: its cameras): where they walk, robots do not wait.
                 people = {key: Person(float(o["x"]), float(o["y"]), float(o.get("radius", PERSON_RADIUS)),
@@ -189,7 +193,8 @@ class Supervisor(Agent):
             if self.coordinator is not None:
                 # Not those of t = 0: whether it heard the first poses depends on when it listened (see
                 # _caught_up), and its first answers must not.
-                self.coordinator.observe(self.sim_time, self.standing, people if self.sim_time > 0 else None)
+                self.coordinator.observe(self.sim_time, self.standing, people if self.sim_time > 0 else None,
+                                         headings)
         self._observed.set()
 
     def _on_commands(self, batch: list[tuple[str, bytes]]) -> None:
@@ -253,7 +258,7 @@ class Supervisor(Agent):
         self.report.coordination.held_out_of_walks += answer.held
         return MoveRelease(status=answer.status, plan=answer.plan, first=answer.first, points=list(answer.points),
                            waiting_for=list(answer.waiting_for), reason=answer.reason,
-                           limit=answer.limit, stop=answer.stop)
+                           limit=answer.limit, stop=answer.stop, trajectory=list(answer.trajectory))
 
     def _first_plan(self, robot: str) -> bool:
         """The first plan waits for every member (at most ``plan_wait`` wall seconds after the first asked):

@@ -24,6 +24,11 @@ state           event                           next state      what it does
 ``returning``   ``back``                        ``holding``
 ``returning``   ``person``                      ``giving-way``
 ``driving``     ``person`` walking into it      ``giving-way``  leaves its leg for it, comes back to drive on
+``asking``      ``follow`` (a timed path)       ``following``   tracks it in simulated time (Kanayama's law)
+``following``   ``check`` (every ``check`` s)   ``asking``      asks, tracking on: the plan may be re-timed
+``following``   ``end`` (time up, at its end)   ``holding``     stands; asks at once
+``following``   ``obstacle`` on its way         ``blocked``     the spec's ``blocked``; or re-solve
+``following``   ``person`` walking into it      ``giving-way``  as from ``driving``; back there, it asks
 ``returning``   ``resume`` (back on its leg)    ``driving``
 ``returning``   ``give-up`` (no closer in 4 s)  ``blocked``     its place is taken or walked through: rejoins
 ``blocked``     ``rejoin`` (tracking again)     ``holding``     asks at once with ``rejoin``: a plan from here
@@ -32,6 +37,10 @@ state           event                           next state      what it does
 It gives up its way back (``give-up``) when that gets no closer for 4 s while it tries, or when people
 keep it from its place for 10 s, though it may have got back in between (:class:`robot.give_way.SideStep`):
 a place people walk through is no place to wait.
+
+A timed path (where people walk, :mod:`coordination.timed`) says where the robot is to be at each
+moment: it tracks it, and asks again every ``check`` s while it does (the answer is the same path, or
+one timed again round what the Supervisor has seen since). Its way is the rest of the reference.
 
 A robot held short of a *limit* (it follows a robot still on its move) is on its last leg: it asks
 again every ``poll`` s, and each answer moves the limit on. A ``wait`` that takes back what it was
@@ -49,6 +58,8 @@ from typing import TYPE_CHECKING
 
 from agents.protocols import ProtocolError, request
 from control.geometry import point_segment_distance
+from control.tracking import KanayamaGains, Trajectory, track
+from control.unicycle import UnicycleLimits
 from institution.ontology import MoveRelease, MoveRequest
 from robot.give_way import SideStep, driving_threat, statics_of
 from robot.route import RouteDriver
@@ -59,6 +70,9 @@ if TYPE_CHECKING:
 
 #: A driving robot that has not got this far [m] on for this long [s] asks again (``stalled``).
 STALL_MOVE, STALL = 0.05, 1.0
+#: Tracking a timed path: the gains (stiffer than the route driver's: the path says *when*), and how close
+#: [m] to its end it stands once its time is up.
+FOLLOW_GAINS, FOLLOW_END = KanayamaGains(k_x=2.0, k_y=6.0, k_theta=3.0), 0.05
 
 #: (state, event) -> next state: the table of the module's docstring, checked at every change.
 TRANSITIONS: dict[tuple[str, str], str] = {
@@ -80,19 +94,26 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("returning", "resume"): "driving",
     ("returning", "give-up"): "blocked",
     ("blocked", "rejoin"): "holding",
+    ("asking", "follow"): "following",
+    ("following", "check"): "asking",
+    ("following", "end"): "holding",
+    ("following", "obstacle"): "blocked",
+    ("following", "person"): "giving-way",
 }
 
 
 class Coordinated:
     """The robot's side of joint coordination (see the module's docstring); ``robot`` is the agent."""
 
-    def __init__(self, robot: RobotAgent, *, poll: float = 0.1, parked_poll: float = 1.0):
+    def __init__(self, robot: RobotAgent, *, poll: float = 0.1, parked_poll: float = 1.0, check: float = 0.5):
         self.robot = robot
         c = robot.robot_config
         self.route = RouteDriver(c.v_max, c.omega_max)
         self.side = SideStep(robot.tracking.radius, c.v_max, c.omega_max)  # giving way and the way back
         self.state = "holding"
-        self.poll, self.parked_poll = poll, parked_poll
+        self.poll, self.parked_poll, self.check = poll, parked_poll, check
+        self.limits = UnicycleLimits(v_max=c.v_max, omega_max=c.omega_max)
+        self.reference: Trajectory | None = None  # a timed path to track (``following``)
         self.next_ask = -math.inf  # simulated time of the next poll
         self.driving_on = False  # asking while driving (on its last leg)
         self.asked_for = -1  # the released count it last asked for more of, while driving
@@ -121,12 +142,13 @@ class Coordinated:
     @property
     def supervised(self) -> bool:
         """On released legs of the joint plan (what the collision guard keeps the safety radius on)."""
-        return self.state == "driving" or (self.state == "asking" and self.driving_on)
+        return self.state in ("driving", "following") or (self.state == "asking" and self.driving_on)
 
     def left_plan(self) -> None:
         """It avoided or re-planned (it left its legs): the next ask asks for a plan from where it is."""
         self.rejoin = True
         self.state = "blocked"
+        self.reference = None
 
     # -- one control period --------------------------------------------------------------------
 
@@ -165,14 +187,16 @@ class Coordinated:
         # driving (or asking for more while driving its last leg)
         if self._obstacle_on_route(p):
             return self._blocked(p)
-        if self.state == "driving":
+        if self.state in ("driving", "following"):
             # The guard would stop it in a person's way, and people who do not give way walk on: leave the leg.
             # Only someone who would reach it whether it drives on or stops: else driving on (or the guard's
-            # braking) lets the person pass.
+            # braking) lets the person pass. A timed path is late once left: back there, it asks.
             if driving_threat(p.x, p.y, p.theta, self._v, robot.tracking.radius, p.obstacles) is not None:
-                self.standing_at, self.resume, self.settled = (p.x, p.y), True, False
+                self.standing_at, self.resume, self.settled = (p.x, p.y), self.state == "driving", False
                 self.on("person")
                 return self._give_way(p, dt)
+        if self.reference is not None:
+            return self._follow(p, dt)
         v, omega = self.route.command((p.x, p.y, p.theta), dt)
         robot.controller = "tracking"
         if self.state == "driving" and self.route.at_end:
@@ -193,6 +217,28 @@ class Coordinated:
             self._ask(p, driving=True)
         return v, omega
 
+    def _follow(self, p: Perception, dt: float) -> tuple[float, float]:
+        """Track the timed path; once its time is up, the last centimetres to its end as a route."""
+        reference = self.reference
+        assert reference is not None
+        self.robot.controller = "tracking"
+        if p.t < reference.t[-1]:
+            v, omega = track(reference, p.t, (p.x, p.y, p.theta), FOLLOW_GAINS, self.limits)
+            v, omega = float(v), float(omega)
+        else:
+            v, omega = self.route.command((p.x, p.y, p.theta), dt)
+            if self.state == "following" and (self.route.at_end or math.dist(
+                    (p.x, p.y), (reference.x[-1], reference.y[-1])) <= FOLLOW_END):
+                self.on("end")
+                self.reference = None
+                self.next_ask = p.t
+                return 0.0, 0.0
+        if self.state == "following" and p.t >= self.next_ask:
+            self.next_ask = p.t + self.check
+            self.on("check")
+            self._ask(p, driving=True)
+        return v, omega
+
     def _ask(self, p: Perception, driving: bool) -> None:
         self.driving_on = driving
         if not self.robot.deliberate(lambda: self._request(p)):
@@ -202,6 +248,8 @@ class Coordinated:
             self.next_ask = p.t
             if driving:
                 self.asked_for = -1
+                if self.reference is not None:
+                    self.state = "following"
 
     async def _request(self, p: Perception) -> None:
         robot = self.robot
@@ -234,12 +282,16 @@ class Coordinated:
             self.route.extend(release.plan, release.first, release.points, release.limit)
         if release.status == "wait":
             self._say(release.reason)
+        self.reference = _reference(release.trajectory) if release.status == "go" else None
         self._settle(release.status, p)
 
     def _settle(self, status: str, p: Perception) -> None:
         """The answer's event, from ``asking``."""
         driving, self.driving_on = self.driving_on, False
         if self.state != "asking":
+            return
+        if self.reference is not None:
+            self.on("follow")
             return
         if status == "go" or (driving and not self.route.at_end):
             self.on("go")
@@ -270,9 +322,14 @@ class Coordinated:
     # -- what the plan did not foresee -----------------------------------------------------------------
 
     def _obstacle_on_route(self, p: Perception) -> bool:
-        """An unexpected static obstacle within reach of the legs still to drive."""
+        """An unexpected static obstacle within reach of the legs still to drive (of a timed path: its knots
+        from now on)."""
         robot = self.robot
-        legs = [(p.x, p.y)] + self.route.points[self.route.leg:]
+        if self.reference is not None:
+            ahead = self.reference.t > p.t
+            legs = [(p.x, p.y)] + list(zip(self.reference.x[ahead].tolist(), self.reference.y[ahead].tolist()))
+        else:
+            legs = [(p.x, p.y)] + self.route.points[self.route.leg:]
         if len(legs) < 2:
             return False
         a, b = legs[:-1], legs[1:]
@@ -287,6 +344,7 @@ class Coordinated:
     def _blocked(self, p: Perception) -> tuple[float, float]:
         robot = self.robot
         self.on("obstacle")
+        self.reference = None
         self.rejoin = True
         robot.tracking.learn(p)
         spec_has_it = robot.transitions is not None and \
@@ -334,3 +392,11 @@ class Coordinated:
             self.next_ask = p.t
             self.standing_at, self.resume = None, False
         return v, omega
+
+
+def _reference(knots: list[tuple[float, float, float, float, float, float]]) -> Trajectory | None:
+    """A release's timed path (:attr:`institution.ontology.MoveRelease.trajectory`), None if it has none."""
+    if not knots:
+        return None
+    t, x, y, theta, v, omega = (list(column) for column in zip(*knots))
+    return Trajectory(t, x, y, theta, v, omega)

@@ -48,6 +48,9 @@ ScenarioMode = Literal["centralised", "distributed", "prp", "formation", "hetero
 #: asked, slowed or delayed against those already authorised); ``mapf`` plans every robot jointly on a
 #: roadmap and releases each move once the robots planned to pass before it have left (docs/coordination.md).
 Coordination = Literal["fifo", "mapf"]
+#: Under ``mapf``, whether plans are also timed to the tick round people's walks (coordination.timed): ``auto``
+#: once someone is seen walking, ``always``, ``never`` (docs/coordination.md).
+TimedPaths = Literal["auto", "always", "never"]
 #: Scenario modes whose robots are organised in formations (every robot has a ``group``, one leader per group).
 FORMATION_MODES: frozenset[str] = frozenset({"formation", "heterogeneous"})
 Speed = Annotated[float, Field(gt=0)]
@@ -145,6 +148,7 @@ class ScenarioFile(BaseModel):
     organisation: str  # the specification XML, relative to this file
     mode: ScenarioMode  # what the run is (the organisation's kind), not a robot's navigation mode
     coordination: Coordination = "mapf"
+    timed_paths: TimedPaths = "auto"
     bounds: Bounds
     border_walls: bool = True  # the map's edges are walls the robots perceive
     sensor_range: float = Field(default=2.0, gt=0)

@@ -24,9 +24,10 @@ SWAPS = {"a": ((2.0, 5.0), (8.0, 5.0)), "b": ((8.0, 5.0), (2.0, 5.0)),
 
 def coordinator(lacam_grid_plan: bool = False) -> Coordinator:
     """``lacam_grid_plan``: LaCAM's plan on the grid itself (neither prioritised nor straightened), for the tests
-    that read its timeline off (who waits where)."""
+    that read its timeline off (who waits where). Releases are the roadmap plan's moves, people or not (timed
+    paths are tested on their own)."""
     c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, clearance=0.05, spacing=0.85,  # the layout the tests read off
-                    smooth=not lacam_grid_plan, prioritised=not lacam_grid_plan)
+                    smooth=not lacam_grid_plan, prioritised=not lacam_grid_plan, timed="never")
     for name, (start, goal) in SWAPS.items():
         c.add(Task(name, *start, goal))
     solved = c.plan()
@@ -596,7 +597,7 @@ def test_a_plan_made_while_people_walk_is_timed_round_them():
     y = 9 (seen walking it once, up, and just turned back): the plan solved then is the prioritised one
     timed round them (``Coordinator._hazard``), in which no robot's leg comes within reach of where the
     person will be when it drives it."""
-    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, smooth=False)
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, smooth=False, timed="never")
     c.add(Task("a", 1.0, 4.0, (9.0, 4.0)))
     c.add(Task("b", 1.0, 6.0, (9.0, 6.0)))
     where = {"a": (1.0, 4.0), "b": (1.0, 6.0)}
@@ -705,3 +706,108 @@ def test_with_people_the_answers_do_not_depend_on_who_asks_first():
     assert sorted(a, key=lambda e: (e[0], e[1])) == sorted(b, key=lambda e: (e[0], e[1]))
     assert any(r.held for _, _, r in runs[0].releases), "nobody was held out of the walk: the test tests nothing"
     runs[0].assert_at_goals()
+
+
+def _timed_run(c: Coordinator, robots: dict, walker, *, held: tuple[str, float, float] | None = None,
+               until: float = 60.0):
+    """Robots that are exactly where their timed releases say (asked every 0.5 s, as a following robot does),
+    one of them ``held`` still from ``t0`` to ``t1``; the person at ``walker(t)``. Returns the closest each came to
+    the person and to each other, and when each was done."""
+    where = {n: start for n, (start, _) in robots.items()}
+    for n, (start, goal) in sorted(robots.items()):
+        c.add(Task(n, *start, goal))
+    references: dict[str, Release] = {}
+    done: dict[str, float] = {}
+    person_gap, robot_gap = math.inf, math.inf
+    for k in range(1, int(until / 0.1) + 1):
+        t = round(k * 0.1, 6)
+        px, py, vx, vy = walker(t)
+        c.observe(t, dict(where), {"person-1": Person(px, py, 0.3, vx, vy)},
+                  {n: 0.0 for n in where} if k == 1 else None)
+        if k == 1:
+            c.plan()
+        for n in sorted(robots):
+            if n not in done and (n not in references or k % 5 == 0):
+                answer = c.release(n)
+                if answer.status == "done":
+                    done[n] = t
+                    continue
+                assert answer.status == "go" and answer.trajectory, (t, n, answer)
+                references[n] = answer
+        for n, answer in references.items():
+            if n in done or (held and n == held[0] and held[1] <= t < held[2]):
+                continue
+            knots = np.array(answer.trajectory)
+            where[n] = (float(np.interp(t, knots[:, 0], knots[:, 1])), float(np.interp(t, knots[:, 0], knots[:, 2])))
+        xy = np.array(list(where.values()))
+        person_gap = min(person_gap, float(np.hypot(*(xy - (px, py)).T).min()))
+        gaps = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+        robot_gap = min(robot_gap, float(gaps[np.triu_indices(len(xy), 1)].min()))
+        if len(done) == len(robots):
+            break
+    return person_gap, robot_gap, done
+
+
+def _pacer(t: float):
+    """Someone pacing x = 5 between y = 2 and y = 8 at 0.6 m/s, up first: (x, y, vx, vy)."""
+    s = (0.6 * t) % 12.0
+    return (5.0, 2.0 + s, 0.0, 0.6) if s <= 6.0 else (5.0, 14.0 - s, 0.0, -0.6)
+
+
+CROSSERS = {"a": ((1.0, 4.0), (9.0, 4.0)), "b": ((1.0, 6.0), (9.0, 6.0)), "c": ((9.0, 5.0), (1.0, 5.0))}
+
+
+def test_once_someone_walks_releases_are_timed_paths_that_keep_clear_of_them_and_of_each_other():
+    """Three robots cross a room a person paces across: each release is a timed path (its knots), every robot
+    is done at its goal, never within reach of the person nor closer than the separation to another."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    person_gap, robot_gap, done = _timed_run(c, CROSSERS, _pacer)
+    assert set(done) == set(CROSSERS), done
+    assert all(s.planner == "timed" for s in c.solves if s.solved), c.solves
+    assert person_gap >= 0.2 + 0.3 + c.walk_margin - 0.05  # the reach, less a tick's walk between checks
+    assert robot_gap >= c.separation - 1e-6
+
+
+def test_a_robot_held_back_is_timed_again_from_where_it_stands():
+    """Held still 3 s early on (the guard, a give-way), robot a is soon TIMED_LATE off its reference: the plan is
+    timed again (from where everyone is) and everyone still gets there, clear of the person and of each other."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    person_gap, robot_gap, done = _timed_run(c, CROSSERS, _pacer, held=("a", 1.0, 4.0))
+    assert set(done) == set(CROSSERS), done
+    assert any("a is" in s.why and "off its timed path" in s.why for s in c.solves), [s.why for s in c.solves]
+    assert person_gap >= 0.2 + 0.3 + c.walk_margin - 0.05 and robot_gap >= c.separation - 1e-6
+
+
+def test_never_timed_releases_are_moves_even_where_people_walk():
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS, timed="never")
+    for n, (start, goal) in CROSSERS.items():
+        c.add(Task(n, *start, goal))
+    for k in range(1, 4):
+        c.observe(k * 0.1, {n: s for n, (s, _) in CROSSERS.items()}, {"person-1": Person(*_pacer(k * 0.1)[:2], 0.3,
+                                                                                          0.0, 0.6)})
+    c.plan()
+    assert all(not c.release(n).trajectory for n in CROSSERS) and c.solves[-1].planner != "timed"
+
+
+def test_a_robot_off_its_timed_path_is_repaired_round_the_others_kept_paths():
+    """Robot a is pushed 0.5 m off its reference: the next solve times a again from where it stands and keeps b's
+    and c's paths as they were (they need not change for it)."""
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
+    where = {n: start for n, (start, _) in CROSSERS.items()}
+    for n, (start, goal) in sorted(CROSSERS.items()):
+        c.add(Task(n, *start, goal))
+    c.observe(0.1, where, {"person-1": Person(*_pacer(0.1))}, {n: 0.0 for n in where})
+    c.plan()
+    before = {n: c.release(n) for n in sorted(CROSSERS)}
+    assert all(r.trajectory for r in before.values()) and c.solves[-1].planner == "timed"
+    t = 2.0
+    at = {n: (float(np.interp(t, k[:, 0], k[:, 1])), float(np.interp(t, k[:, 0], k[:, 2])))
+          for n, k in ((n, np.array(r.trajectory)) for n, r in before.items())}  # each where its path says
+    at["a"] = (at["a"][0], at["a"][1] - 0.5)
+    c.observe(t, at, {"person-1": Person(*_pacer(t))})
+    after = {n: c.release(n) for n in sorted(CROSSERS)}
+    solve = c.solves[-1]
+    assert "a is 0.5" in solve.why and solve.planner == "timed" and not solve.reason, solve
+    assert after["b"].trajectory == before["b"].trajectory[-len(after["b"].trajectory):]
+    assert after["c"].trajectory == before["c"].trajectory[-len(after["c"].trajectory):]
+    assert after["a"].trajectory[0][0] == pytest.approx(t) and after["a"].trajectory[0][1:3] == pytest.approx(at["a"])

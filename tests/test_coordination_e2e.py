@@ -93,11 +93,12 @@ def test_lockstep_crossing_gives_the_same_report_twice(processes, tmp_path, run_
 
 
 def test_lockstep_with_people_gives_the_same_report_twice(processes, tmp_path, run_id):
-    """People who do not give way: the Supervisor learns their walks from the world's poses and holds robots
-    out of them, from what it observed by the simulated time of each ask, never from when it heard it."""
+    """People who do not give way: the Supervisor learns their walks from the world's poses and times the
+    robots' paths round them (``timed_paths: auto``), from what it observed by the simulated time of each ask,
+    never from when it heard it."""
     first, second = _run_twice(processes, tmp_path, run_id, "crossing", 4, seed=1, people=2, give_way=False)
     _check(first)
-    assert first["coordination"]["held_out_of_walks"] > 0
+    assert any(s["planner"] == "timed" for s in first["coordination"]["solves"]), first["coordination"]["solves"]
     assert _without_wall_clock(first) == _without_wall_clock(second)
 
 
@@ -123,14 +124,13 @@ def test_people_who_do_not_give_way_are_never_touched(tmp_path, run_id):
     _check(_run(tmp_path, run_id, "crossing", 8, seed=2, people=3, give_way=False))
 
 
-@pytest.mark.slow
 def test_robots_swap_through_a_door_people_walk_through(tmp_path, run_id):
-    """Two people who do not give way pace across the door's approaches. Robots wait out of their walks and
-    cross in gaps (half the door swaps measured in docs/coordination.md complete; this is one of them,
-    which failed with 2 contacts before robots were held out of walks)."""
+    """Two people who do not give way pace across the door's approaches. The robots' paths are timed round
+    their walks, and each robot tracks its own (it failed with 2 contacts before robots were held out of
+    walks, and took 2-3x as long before its paths were timed)."""
     report = _run(tmp_path, run_id, "swap", 6, seed=4, people=2, give_way=False)
     _check(report)
-    assert report["coordination"]["held_out_of_walks"] > 0
+    assert any(s["planner"] == "timed" for s in report["coordination"]["solves"])
 
 
 @pytest.mark.slow

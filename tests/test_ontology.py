@@ -84,3 +84,19 @@ async def test_nulls_inside_content_survive_the_wire(bus, run_id):
         await me.send(Message(performative="inform", receivers=["robot"], content=Sighting(obstacle=None)))
         got = await robot.receive(timeout=5)
         assert got.content == Sighting(obstacle=None)
+
+
+def test_a_timed_release_is_checked_knot_by_knot():
+    """A move-release's timed path comes from the network: times that do not increase, or a value that is not
+    finite, are refused with the field named, before the robot tracks it."""
+    from pydantic import ValidationError
+
+    from institution.ontology import MoveRelease
+
+    good = MoveRelease(status="go", plan=1, trajectory=[(0.0, 1, 2, 0, 0, 0), (0.5, 1.5, 2, 0, 1, 0)])
+    assert good.trajectory[1] == (0.5, 1.5, 2.0, 0.0, 1.0, 0.0)
+    for bad, why in [([(0.5, 1, 2, 0, 0, 0), (0.5, 1, 2, 0, 0, 0)], "increase strictly"),
+                     ([(0.0, float("nan"), 2, 0, 0, 0)], "finite"), ([(0.0, 1, 2, 0)], "trajectory")]:
+        with pytest.raises(ValidationError, match=why) as caught:
+            MoveRelease(status="go", plan=1, trajectory=bad)
+        assert caught.value.errors()[0]["loc"][0] == "trajectory"

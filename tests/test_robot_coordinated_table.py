@@ -91,7 +91,7 @@ def reachable(start: str) -> set[str]:
 
 def test_every_state_is_reachable_from_holding():
     states = {s for s, _ in TRANSITIONS} | set(TRANSITIONS.values())
-    assert states == {"asking", "driving", "holding", "parked", "giving-way", "returning", "blocked"}
+    assert states == {"asking", "driving", "following", "holding", "parked", "giving-way", "returning", "blocked"}
     assert reachable("holding") == states
 
 
