@@ -246,7 +246,7 @@ class Coordinator:
     _gap_since: dict[int, float] = field(default_factory=dict)  # held for a gap since (simulated time)
     timed: Literal["auto", "always", "never"] = "auto"
     headings: dict[str, float] = field(default_factory=dict)  # latest observed headings [rad]
-    _timed: dict[str, Trajectory] = field(default_factory=dict)  # this plan's timed paths, when it has them
+    _timed: dict[str, Trajectory] = field(default_factory=dict)  # this plan's timed paths (knots), if it has them
     _known_walks: set[tuple[str, str]] = field(default_factory=set)  # (person, "walks" | "turns") seen
     _timed_at: float = -math.inf  # simulated time of the last timed plan tried
     _late: set[str] | None = field(default_factory=set)  # whom the next solve is for (None: everyone)
@@ -480,7 +480,7 @@ class Coordinator:
                            people=np.array(people, float).reshape(-1, len(tau), 2), reach=reach, tick=TIMED_TICK,
                            horizon=TIMED_HORIZON, t0=self.t, grace=TIMED_GRACE, restarts=TIMED_RESTARTS,
                            hold=TIMED_HOLD, fixed=fixed, budget=TIMED_BUDGET, part=TIMED_PART)
-        return dict(keep) | {names[k]: p for k, p in zip(who, plans)}
+        return dict(keep) | {names[k]: p.knots() for k, p in zip(who, plans)}  # knots: what releases carry
 
     def _record(self, solved: Solved, why: str, due: float) -> Solved:
         solved = replace(solved, why=why, due=due)
@@ -884,9 +884,9 @@ class Coordinator:
                 goal is None or math.dist(end, goal) <= self.reach):
             self._waits.pop(name, None)
             return Release("done", self.plan_id, 0)
-        knots = reference.knots()
-        k = max(int(np.searchsorted(knots.t, self.t, side="right")) - 1, 0)
-        rows = np.stack([knots.t, knots.x, knots.y, knots.theta, knots.v, knots.omega], axis=-1)[k:]
+        k = max(int(np.searchsorted(reference.t, self.t, side="right")) - 1, 0)
+        rows = np.stack([reference.t, reference.x, reference.y, reference.theta, reference.v, reference.omega],
+                        axis=-1)[k:]
         return Release("go", self.plan_id, 0, points=(end,), trajectory=tuple(map(tuple, rows.tolist())))
 
     def _wait(self, name: str, on: tuple[str, ...], reason: str) -> Release:

@@ -51,10 +51,17 @@ def positions(x: float, y: float, vx: float, vy: float, trail: np.ndarray, when:
     behind, ahead = ends(x, y, ux, uy, trail)
     if ahead < KNOWN_AHEAD:
         return [straight]
-    length = ahead - behind
+    return [straight, _to_and_fro(x, y, ux, uy, speed, behind, ahead, np.asarray(when, float))]
+
+
+def _to_and_fro(x: float, y: float, ux: float, uy: float, speed: float, behind: float, ahead: float,
+                when: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The module's triangle wave: at ``(x, y)`` walking at ``speed`` along ``(ux, uy)`` between the ends
+    ``behind <= 0`` and ``ahead`` of the line, where they are ``when`` seconds from now."""
+    length = max(ahead - behind, 1e-6)
     d = np.mod(-behind + speed * when, 2 * length)
     s = behind + np.where(d <= length, d, 2 * length - d)
-    return [straight, (x + s * ux, y + s * uy)]
+    return x + s * ux, y + s * uy
 
 
 def free_ahead(x: float, y: float, ux: float, uy: float, walls: np.ndarray,
@@ -90,7 +97,8 @@ def possible_walks(x: float, y: float, vx: float, vy: float, trail: np.ndarray, 
     """Every to-and-fro the person may be on at the times ``when`` (seconds from now), each a pair of ``(x, y)``
     arrays shaped as ``when``: the one between the known ends (the module's equation), or, before the end
     ahead is known, one for each place ahead they may turn at: every ``spacing`` m up to ``farthest``
-    (:func:`free_ahead`), where they must. Someone standing is where they stand."""
+    (:func:`free_ahead`), where they must, each until they would be back where they came from (NaN after:
+    by then they have turned, and the walk is known). Someone standing is where they stand."""
     speed = float(np.hypot(vx, vy))
     if speed < 1e-3:
         return [(np.full(np.shape(when), x, float), np.full(np.shape(when), y, float))]
@@ -103,11 +111,10 @@ def possible_walks(x: float, y: float, vx: float, vy: float, trail: np.ndarray, 
     when = np.asarray(when, float)
     walks = []
     for turn in turns:
-        length = max(turn - behind, 1e-6)
-        d = np.mod(-behind + speed * when, 2 * length)
-        s = behind + np.where(d <= length, d, 2 * length - d)
+        wx, wy = _to_and_fro(x, y, ux, uy, speed, behind, float(turn), when)
         if ahead < KNOWN_AHEAD:
             # A guess until they are back where they came from: by then they have turned, and the walk is known.
-            s = np.where(when <= (2 * turn - behind) / speed, s, np.nan)
-        walks.append((x + s * ux, y + s * uy))
+            guessed = when <= (2 * turn - behind) / speed
+            wx, wy = np.where(guessed, wx, np.nan), np.where(guessed, wy, np.nan)
+        walks.append((wx, wy))
     return walks
