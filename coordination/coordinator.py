@@ -41,7 +41,9 @@ robots (:func:`coordination.timed.plan`), and a release is that robot's :class:`
 to track in simulated time, not moves to drive. It is planned again when a robot is ``TIMED_LATE`` off
 its reference, when a walk becomes known (someone starts walking, or turns and so shows where their walk
 ends: until then every place ahead they may turn at is avoided), and when something the plan did not foresee
-happens, at most every ``TIMED_EVERY`` s. Where no timed plan is found, releases are the roadmap plan's.
+happens, at most every ``TIMED_EVERY`` s. A robot that finds no timed path for now (boxed in by people and
+robots) stands where it is, the others timed round it, and it is timed again at the next plan. Where no
+timed plan is found, releases are the roadmap plan's.
 
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
@@ -114,6 +116,13 @@ TIMED_REPAIR, TIMED_PART = True, 0.25
 WALK_SPACING = 0.5
 #: A timed path ends this close [m] to where the robot stands once its time is up: it is done.
 TIMED_DONE = 0.1
+#: Timed paths are planned on a grid this fine [m]: they keep the separation tick by tick, not vertex by vertex
+#: as the joint plan's steps do (its grid is at least the separation), and a finer one has the ways round a
+#: person's walk and the places to wait beside it that a 0.85 m grid has not (a door with a walk through it).
+TIMED_SPACING = 0.5
+#: Timed paths drive and turn at this fraction of the robots' top speeds: a robot that fell behind (a step's
+#: delay, the guard's braking) catches up instead of staying behind until it is re-planned.
+TIMED_SLACK = 0.9
 
 
 class Person(NamedTuple):
@@ -250,6 +259,7 @@ class Coordinator:
     _known_walks: set[tuple[str, str]] = field(default_factory=set)  # (person, "walks" | "turns") seen
     _timed_at: float = -math.inf  # simulated time of the last timed plan tried
     _late: set[str] | None = field(default_factory=set)  # whom the next solve is for (None: everyone)
+    _standing: set[str] = field(default_factory=set)  # of the timed plan, those with no path for now: they stand
 
     # -- what the Supervisor is told ---------------------------------------------------------------
 
@@ -426,27 +436,39 @@ class Coordinator:
             solved = Solved(self.plan_id, self.t, n, True, elapsed, int(paths.shape[1] - 1), int(len(roadmap.xy)),
                             planner=planner, estimate_s=round(estimate, 3))
         old, late = self._timed, self._late
-        self._timed, self._timed_at, self._late = {}, self.t, set()
+        self._timed, self._timed_at, self._late, standing = {}, self.t, set(), self._standing
+        self._standing = set()
         if self._timing:
             started = time.perf_counter()
+            try:
+                fine, fine_ids, _ = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
+                                                  np.vstack([starts, goals]), TIMED_SPACING)
+            except ValueError:
+                fine, fine_ids = roadmap, ids
             # Repaired first: the robots that fell behind or left are timed again round the others' paths, kept.
             tries = [late] if TIMED_REPAIR and old and late and set(old) == set(names) and late < set(names) else []
             reason = ""
             for again in tries + [None]:
                 try:
-                    self._timed = self._timed_plan(roadmap, names, ids, radius,
-                                                   {} if again is None else {m: old[m] for m in names
-                                                                             if m not in again})
+                    self._timed, self._standing = self._timed_plan(
+                        fine, names, fine_ids, radius, {} if again is None else {m: old[m] for m in names
+                                                                                 if m not in again})
                     break
                 except NoTimedPath as exc:
                     reason = f"no timed plan: {exc}"
             if not self._timed and old and late == set() and set(old) == set(names):
                 # Only what is known of people changed: the old plan avoided every walk they might be on then.
-                self._timed, reason = old, reason + "; the timed plan before is kept"
+                self._timed, self._standing, reason = old, standing, reason + "; the timed plan before is kept"
             solved = replace(solved, time_s=solved.time_s + time.perf_counter() - started, reason=reason)
             if self._timed:
                 solved = replace(solved, planner="timed",
-                                 estimate_s=round(max(r.t[-1] for r in self._timed.values()) - self.t, 3))
+                                 estimate_s=round(max((r.t[-1] for m, r in self._timed.items()
+                                                       if m not in self._standing), default=self.t) - self.t, 3))
+            if self._standing - standing:
+                solved = replace(solved, reason=(solved.reason + "; " if solved.reason else "") +
+                                 f"{', '.join(sorted(self._standing - standing))}: no timed path for now, standing")
+            if self._standing:
+                self.replan_needed(f"{', '.join(sorted(self._standing))} stood with no timed path", self._standing)
         return self._record(solved, why, due)
 
     @property
@@ -455,10 +477,11 @@ class Coordinator:
         return self.timed == "always" or (self.timed == "auto" and bool(self._known_walks))
 
     def _timed_plan(self, roadmap: Roadmap, names: list[str], ids: np.ndarray, radius: float,
-                    keep: Mapping[str, Trajectory]) -> dict[str, Trajectory]:
+                    keep: Mapping[str, Trajectory]) -> tuple[dict[str, Trajectory], set[str]]:
         """The timed paths of the robots not in ``keep`` from where they stand (:func:`coordination.timed.plan`),
         round every walk each person may be on (:func:`coordination.walks.possible_walks`) and round the paths
-        kept; with those, every robot's. :class:`NoTimedPath` if there are none."""
+        kept; with those, every robot's, and who stands for want of one. :class:`NoTimedPath` if there are
+        none."""
         n = len(names)
         tau = np.arange(int(round(TIMED_HORIZON / TIMED_TICK)) + 1) * TIMED_TICK
         walls = np.asarray(self.walls, float).reshape(-1, 4)
@@ -474,13 +497,15 @@ class Coordinator:
                 reach.append(radius + o.radius + self.walk_margin)
         who = [k for k, m in enumerate(names) if m not in keep]
         fixed = np.array([keep[m].at(self.t + tau)[0][:, :2] for m in names if m in keep]).reshape(-1, len(tau), 2)
+        stuck: set[int] = set()
         plans = timed_plan(roadmap, ids[who].tolist(), ids[[n + k for k in who]].tolist(),
-                           [self.headings.get(names[k], 0.0) for k in who], v_max=self.speed,
-                           omega_max=self.turn_rate, separation=self.separation,
+                           [self.headings.get(names[k], 0.0) for k in who], v_max=self.speed * TIMED_SLACK,
+                           omega_max=self.turn_rate * TIMED_SLACK, separation=self.separation,
                            people=np.array(people, float).reshape(-1, len(tau), 2), reach=reach, tick=TIMED_TICK,
                            horizon=TIMED_HORIZON, t0=self.t, grace=TIMED_GRACE, restarts=TIMED_RESTARTS,
-                           hold=TIMED_HOLD, fixed=fixed, budget=TIMED_BUDGET, part=TIMED_PART)
-        return dict(keep) | {names[k]: p.knots() for k, p in zip(who, plans)}  # knots: what releases carry
+                           hold=TIMED_HOLD, fixed=fixed, budget=TIMED_BUDGET, part=TIMED_PART, stand=stuck)
+        # knots: what releases carry
+        return dict(keep) | {names[k]: p.knots() for k, p in zip(who, plans)}, {names[who[i]] for i in stuck}
 
     def _record(self, solved: Solved, why: str, due: float) -> Solved:
         solved = replace(solved, why=why, due=due)
@@ -540,16 +565,17 @@ class Coordinator:
         where[:2] = np.nan
         return Hazard.of(roadmap, where, np.array(reach))
 
-    def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray
+    def _roadmap(self, discs: np.ndarray, radius: float, terminals: np.ndarray, spacing: float | None = None
                  ) -> tuple[Roadmap, np.ndarray, float]:
         """The roadmap with ``clearance``; a robot that avoided something may stand closer to it than that, and
-        the roadmap is then built with less (:data:`CLEARANCE_FALLBACK`; the guard keeps its own gap)."""
+        the roadmap is then built with less (:data:`CLEARANCE_FALLBACK`; the guard keeps its own gap).
+        ``spacing``: the grid's (default: the Coordinator's, else :func:`build_roadmap`'s)."""
         walls = np.asarray(self.walls, float).reshape(-1, 4)
         *first, last = [self.clearance, *(c for c in CLEARANCE_FALLBACK if c < self.clearance)]
 
         def build(clearance: float) -> tuple[Roadmap, np.ndarray, float]:
-            return (*build_roadmap(self.bounds, discs, walls, radius, clearance=clearance,
-                                   separation=self.separation, spacing=self.spacing, terminals=terminals), clearance)
+            return (*build_roadmap(self.bounds, discs, walls, radius, clearance=clearance, separation=self.separation,
+                                   spacing=spacing or self.spacing, terminals=terminals), clearance)
 
         for clearance in first:
             try:
@@ -633,6 +659,8 @@ class Coordinator:
         if self._timing and self._pending is not None and self.t - self._timed_at >= TIMED_EVERY:
             self.plan()  # from where everyone stands: timed paths need not wait for released moves to be done
         reference = self._timed.get(name)
+        if name in self._standing:  # it stands where it is (its give-way meets whoever walks at it)
+            return replace(self._wait(name, (), "no timed path for now: standing until the next plan"), stop=True)
         if reference is not None:
             return self._follow(name, reference)
         stop = self._pending is not None and self._stand(name)

@@ -15,7 +15,8 @@ with ``phi_e`` the edge's heading and ``theta`` the robot's. Every tick of the w
   not avoided), and
 * the robots planned before it: ``separation`` [m] from their centres at that tick (they stay at their
   goals once there); from one it starts closer to than that (packed at a door, back from giving way),
-  ``min(separation, d0 - PART_SLACK + part k tick)`` with ``d0`` their distance at the start: they part
+  ``min(separation, d0 - PART_SLACK + part max(k tick - pi / omega_max, 0))`` with ``d0`` their distance at
+  the start: they part, once each has had the time to turn about
   at ``part`` [m/s] at least, instead of being no plan at all (``part=None``: ``separation`` all the same).
 
 The search is safe-interval path planning (SIPP, Phillips and Likhachev 2011) in ticks: a vertex's *safe
@@ -31,12 +32,14 @@ the robot's give-way where people walk through it, as in :class:`coordination.pr
 
 It is incomplete: robots not planned yet are not avoided, so a robot whose start a robot planned before
 drives through must have left by then; with ``hold`` [s], every robot keeps ``separation`` from where the
-robots after it stand for the first ``hold`` seconds, to give them that long (those it already stands
-closer to are left out: they part); with ``grace`` [s], a robot may stand at its start, and set off from
-there, as if nobody walked for the first ``grace`` seconds (someone walking at a robot that stands is its
-give-way's to meet, as at its goal). A robot that finds no path within ``horizon`` (or ``expansions``
-states) goes to the front of the order and all are planned again, ``restarts`` times at most (as
-:mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it. Each path comes as a
+robots after it stand for the first ``hold`` seconds, to give them that long (from one it already stands
+closer to, it parts at ``part``, as that one will from it); with ``grace`` [s], a robot may stand at its
+start, and set off from there, as if nobody walked for the first ``grace`` seconds (someone walking at a
+robot that stands is its give-way's to meet, as at its goal). A robot that finds no path within
+``horizon`` (or ``expansions`` states) goes to the front of the order and all are planned again,
+``restarts`` times at most (as :mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it,
+or, with ``stand``, it stands where it is (a robot boxed in by people and robots for now: its give-way
+meets them, and it is planned again later) and the others are planned round it. Each path comes as a
 :class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
 """
 
@@ -74,14 +77,14 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
          reach: Sequence[float] = (), tick: float = 0.1, horizon: float = 90.0, t0: float = 0.0,
          bins: int = 16, restarts: int = 3, expansions: int = EXPANSIONS, hold: float = 0.0,
          grace: float = 0.0, part: float | None = 0.25, fixed: NDArray[np.float64] | None = None,
-         budget: int | None = None, lenient: set[int] | None = None) -> list[Trajectory]:
+         budget: int | None = None, stand: set[int] | None = None) -> list[Trajectory]:
     """One :class:`Trajectory` per robot (``starts``, ``goals``: vertex ids; ``headings`` [rad] at the start),
     each from ``t0`` to its arrival; ``people`` ``(P, T + 1, 2)``: each person's predicted centre at every tick
     from ``t0`` (``T = round(horizon / tick)``), ``reach`` ``(P,)``; ``fixed`` ``(F, T + 1, 2)``: the centres of
     robots whose paths are kept, avoided by all as robots planned before them; ``budget``: A* states expanded
-    at most over all robots and orders, then :class:`NoTimedPath`; ``lenient`` (a set, given empty): a robot
-    that still finds no path after the restarts is planned clear of the robots only (people are its
-    give-way's to meet), and its index is added to the set. See the module's docstring."""
+    at most over all robots and orders, then :class:`NoTimedPath`; ``stand`` (a set, given empty): a robot that
+    still finds no path after the restarts stands where it is for the whole horizon, planned first so that
+    the others keep clear of it, and its index is added to the set. See the module's docstring."""
     xy = np.asarray(roadmap.xy, float)
     T = int(round(horizon / tick))
     hold_ticks, grace_ticks = int(round(hold / tick)), int(round(grace / tick))
@@ -90,8 +93,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     if kept.shape[1:] != (T + 1, 2):
         raise ValueError(f"fixed: expected shape (F, {T + 1}, 2), got {kept.shape}")
     spent = [0]  # A* states expanded so far, against ``budget``
-    blind: set[int] = set() if lenient is None else lenient  # the robots planned clear of robots only
-    blind_now = False  # whether the robot being planned is one of them
+    standing: set[int] = set() if stand is None else stand  # the robots that stand where they are
     if walkers.shape[1:] != (T + 1, 2):
         raise ValueError(f"people: expected shape (P, {T + 1}, 2) for {horizon} s in ticks of {tick} s, "
                          f"got {walkers.shape}")
@@ -111,6 +113,13 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     gaps: list[NDArray[np.float64]] = []  # what the robot being planned keeps from each of them, at each tick
     others_at, gaps_at = np.zeros((0, T + 1, 2)), np.zeros((0, T + 1))  # the two, as arrays
 
+    def parting(d0: NDArray[np.float64], k: int) -> NDArray[np.float64]:
+        """What two robots ``d0`` [m] apart at the start keep at each tick ``0..k`` (``(len(d0), k + 1)``): the
+        separation, or from a little less than ``d0`` a gap that opens at ``part`` once they have had the time
+        to turn about."""
+        opens = (part or 0.0) * np.maximum(tick * np.arange(k + 1) - math.pi / omega_max, 0.0)
+        return np.minimum(separation, np.maximum(np.asarray(d0, float)[:, None] - PART_SLACK, 0.0) + opens[None])
+
     def sector(theta: float) -> int:
         return int(round(theta % (2 * math.pi) / (2 * math.pi) * bins)) % bins
 
@@ -120,6 +129,19 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     def along(e: int, turn: float, ticks: NDArray[np.int64]) -> NDArray[np.float64]:
         f = np.clip((ticks * tick - turn) * v_max / max(length[e], 1e-9), 0.0, 1.0)
         return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
+
+    drives: dict[tuple[int, float], tuple[float, int, NDArray[np.int64], NDArray[np.float64]]] = {}
+
+    def drive(e: int, theta: float) -> tuple[float, int, NDArray[np.int64], NDArray[np.float64]]:
+        """Driving edge ``e`` facing ``theta``: the turn [s], the ticks it takes, those ticks and the centre at
+        each (headings are the edges' own and the starts': few, so each drive is worked out once)."""
+        key = (e, theta)
+        if key not in drives:
+            turn = turn_of(e, theta)
+            n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
+            ticks = np.arange(1, n + 1)
+            drives[key] = (turn, n, ticks, along(e, turn, ticks))
+        return drives[key]
 
     def near_edges(q: NDArray[np.float64], r: float) -> NDArray[np.bool_]:
         """Whether each of the points ``q`` ``(K, 2)`` (a centre at each tick) is closer than ``r`` to each edge:
@@ -147,6 +169,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     # Where robots not planned yet stand, kept clear of for the first ``hold`` seconds (they leave meanwhile):
     # the points, and which edges pass near them.
     waiting = np.zeros((0, 2))
+    waiting_gap = np.zeros((0, hold_ticks + 1))  # what it keeps from each of them at each tick of the hold
     waiting_near = np.zeros(len(u), bool)
 
     def first_clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64], lo: int, hi: int,
@@ -154,6 +177,10 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         """The first departure tick ``kd`` in ``lo..hi`` at which driving edge ``e`` (its centre at ``points``,
         ``ticks`` after departing) keeps clear of everyone, or None; judged for runs of departures at once
         (one that leaves its start within ``grace`` does not look at people)."""
+        if lo <= hi and not (waiting_near[e] and lo + 1 <= hold_ticks) \
+                and people_near[e, lo + ticks[-1] + 1] == people_near[e, lo + 1] \
+                and robots_near[e, lo + ticks[-1] + 1] == robots_near[e, lo + 1]:
+            return lo  # nobody comes near the edge while it drives it: most departures
         kd, size = lo, 8
         hold_near = None
         while kd <= hi:
@@ -162,14 +189,13 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             first, last = at[:, 0], at[:, -1] + 1
             ok = np.ones(len(ks), bool)
             if waiting_near[e] and ks[0] + 1 <= hold_ticks:
-                if hold_near is None:
-                    hold_near = np.asarray((np.hypot(points[:, None, 0] - waiting[None, :, 0], points[:, None, 1]
-                                                     - waiting[None, :, 1]) < separation).any(axis=1))
-                ok &= ~((at <= hold_ticks) & hold_near[None]).any(axis=1)
+                if hold_near is None:  # (M, n): from each robot waiting, each point of the way
+                    hold_near = np.hypot(points[None, :, 0] - waiting[:, None, 0], points[None, :, 1]
+                                         - waiting[:, None, 1])
+                held = hold_near[:, None, :] < waiting_gap[:, np.minimum(at, hold_ticks)]  # (M, K, n)
+                ok &= ~((at <= hold_ticks)[None] & held).any(axis=(0, 2))
             look = ok & (people_near[e, last] > people_near[e, first])
-            if blind_now:
-                look[:] = False
-            elif from_start:
+            if from_start:
                 look &= ks >= grace_ticks
             if look.any():
                 who = np.flatnonzero(walker_edge[:, e])[:, None, None]  # only those who ever come near this edge
@@ -214,7 +240,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
 
     def in_order(order: list[int]) -> list[Trajectory]:
         """Every robot planned in ``order``, behind those before it; by index."""
-        nonlocal robots_near, robot_edge, waiting, waiting_near, others_at, gaps_at, blind_now
+        nonlocal robots_near, robot_edge, waiting, waiting_gap, waiting_near, others_at, gaps_at
         planned[:] = list(kept)
         near_kept = [near_edges(q, separation) for q in kept]
         robots_near = window(np.any(near_kept, axis=0) if len(kept) else np.zeros((len(u), T + 1), bool))
@@ -223,37 +249,49 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
             # From each robot planned before, ``separation`` at every tick; from one it starts closer to, a gap
-            # that opens from a little less than they stand apart at ``part`` m/s (they part).
-            gaps[:] = [np.full(T + 1, separation) if part is None else np.minimum(
-                separation, max(float(np.hypot(*(xy[s] - q[0]))) - PART_SLACK, 0.0) + part * tick * np.arange(T + 1))
-                for q in planned]
+            # that opens from a little less than they stand apart (they part).
+            gaps[:] = [np.full(T + 1, separation) if part is None else
+                       parting(np.array([float(np.hypot(*(xy[s] - q[0])))]), T)[0] for q in planned]
             others_at = np.array(planned).reshape(-1, T + 1, 2)
             gaps_at = np.array(gaps).reshape(-1, T + 1)
             clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
             for q, apart in zip(planned, gaps):
                 clear_of_robots &= np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1]) \
                     >= apart[:, None]
-            blind_now = a in blind
-            stand = clear_of_robots.copy() if blind_now else clear_of_people & clear_of_robots
-            # The robots after it, where they stand (but those it stands too close to already: they part).
+            if a in standing:
+                centres = np.tile(xy[s], (T + 1, 1))
+                trajectories[a] = Trajectory(t0 + np.array([0.0, horizon]), centres[:2, 0], centres[:2, 1],
+                                             np.full(2, float(headings[a])), np.zeros(2), np.zeros(2))
+                planned.append(centres)
+                near = near_edges(centres, separation)
+                robots_near += window(near)
+                robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
+                continue
+            free = clear_of_people & clear_of_robots
+            # The robots after it, where they stand; from one it starts closer to than the separation, it parts at
+            # ``part`` as they will from it (``part=None``: it is left out).
             later = xy[[int(starts[b]) for b in order[i + 1:]]].reshape(-1, 2)
-            waiting = later[np.hypot(*(later - xy[s]).T) >= separation]
+            d0 = np.hypot(*(later - xy[s]).T)
+            keep = d0 >= separation if part is None else np.ones(len(d0), bool)
+            waiting, d0 = later[keep], d0[keep]
+            waiting_gap = parting(d0, hold_ticks) if part is not None else \
+                np.full((len(d0), hold_ticks + 1), separation)
             if hold_ticks > 0 and len(waiting):
-                near = np.hypot(xy[:, None, 0] - waiting[None, :, 0], xy[:, None, 1] - waiting[None, :, 1]) \
-                    < separation
-                stand[:hold_ticks + 1] &= ~near.any(axis=1)[None]
+                # (M, V): from each robot waiting, each vertex
+                near = np.hypot(xy[None, :, 0] - waiting[:, None, 0], xy[None, :, 1] - waiting[:, None, 1])
+                free[:hold_ticks + 1] &= ~(near[None] < waiting_gap.T[:, :, None]).any(axis=1)
                 waiting_near = np.asarray(near_edges(waiting, separation).any(axis=1))
             else:
                 waiting_near = np.zeros(len(u), bool)
             # Where it stands now, someone walking at it is its give-way's to meet (as at its goal), for a while.
-            stand[:grace_ticks + 1, s] = clear_of_robots[:grace_ticks + 1, s]
-            stand[0, s] = True
+            free[:grace_ticks + 1, s] = clear_of_robots[:grace_ticks + 1, s]
+            free[0, s] = True
             safe: dict[int, list[tuple[int, int]]] = {}
 
             def intervals_of(vertex: int, safe: dict[int, list[tuple[int, int]]] = safe,
-                             stand: NDArray[np.bool_] = stand) -> list[tuple[int, int]]:
+                             free: NDArray[np.bool_] = free) -> list[tuple[int, int]]:
                 if vertex not in safe:
-                    safe[vertex] = runs(stand[:, vertex])
+                    safe[vertex] = runs(free[:, vertex])
                 return safe[vertex]
             # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
@@ -288,10 +326,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                     wv = int(w[e])
                     if not np.isfinite(left[wv]):
                         continue
-                    turn = turn_of(e, theta)
-                    n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
-                    ticks = np.arange(1, n + 1)
-                    points = along(e, turn, ticks)
+                    turn, n, ticks, points = drive(e, theta)
                     intervals = intervals_of(wv)
                     kd = ka
                     for b, last in intervals:
@@ -333,16 +368,16 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         return [trajectories[a] for a in range(len(starts))]
 
     order = list(range(len(starts)))
-    for attempt in range(restarts + 1 + (len(starts) if lenient is not None else 0)):
+    for attempt in range(restarts + 1 + (len(starts) if stand is not None else 0)):
         try:
             return in_order(order)
         except NoTimedPath as exc:
             if budget is not None and spent[0] >= budget:
                 raise
             if attempt >= restarts:
-                if lenient is None or exc.index in blind:
+                if stand is None or exc.index in standing:
                     raise
-                blind.add(exc.index)
+                standing.add(exc.index)
             order = [exc.index] + [a for a in order if a != exc.index]
     raise AssertionError("unreachable")
 

@@ -811,3 +811,77 @@ def test_a_robot_off_its_timed_path_is_repaired_round_the_others_kept_paths():
     assert after["b"].trajectory == before["b"].trajectory[-len(after["b"].trajectory):]
     assert after["c"].trajectory == before["c"].trajectory[-len(after["c"].trajectory):]
     assert after["a"].trajectory[0][0] == pytest.approx(t) and after["a"].trajectory[0][1:3] == pytest.approx(at["a"])
+
+
+def _walking(m, t: float) -> Person:
+    """Person ``m`` of a generated scenario at ``t``: to and fro between its two waypoints."""
+    (ax, ay), (bx, by) = m.waypoints[0], m.waypoints[1]
+    length = math.hypot(bx - ax, by - ay)
+    s = (m.speed * t) % (2 * length)
+    f, sign = (s / length, 1.0) if s <= length else (2 - s / length, -1.0)
+    return Person(ax + f * (bx - ax), ay + f * (by - ay), m.radius, sign * m.speed * (bx - ax) / length,
+                  sign * m.speed * (by - ay) / length)
+
+
+def test_timed_paths_are_found_through_a_door_that_a_person_walks_through():
+    """``generate swap --robots 6 --seed 3 --people 2 --no-give-way``: one person walks through the door, the other
+    across its east side. Once both walks are known (6.5 s), every robot standing at its start gets a timed path
+    (on the joint plan's 0.85 m grid, no order got robot-4 through), driven below the robots' top speeds."""
+    from coordination.coordinator import TIMED_SLACK
+    from scenarios.generate import generate
+
+    scenario, _ = generate("swap", 6, 3, people=2, give_way=False)
+    b = scenario.bounds
+    walls = np.array([(w.x0, w.y0, w.x1, w.y1) for w in scenario.all_walls()], float).reshape(-1, 4)
+    c = Coordinator((b.x_min, b.y_min, b.x_max, b.y_max), np.zeros((0, 3)), walls, separation=0.8)
+    for r in scenario.robots:
+        c.add(Task(r.name, r.start.x, r.start.y, (r.goal.x, r.goal.y)))
+    where = {r.name: (r.start.x, r.start.y) for r in scenario.robots}
+    for k in range(1, 131):
+        c.observe(k * DT, where, {m.id: _walking(m, k * DT) for m in scenario.moving},
+                  {r.name: r.start.theta for r in scenario.robots} if k == 1 else None)
+    solved = c.plan()
+    assert solved.planner == "timed" and not solved.reason, solved
+    for r in scenario.robots:
+        knots = np.array(c.release(r.name).trajectory)
+        assert knots[-1, 1:3] == pytest.approx((r.goal.x, r.goal.y), abs=0.05), r.name
+        assert np.abs(knots[:, 4]).max() <= TIMED_SLACK * c.speed + 1e-9
+        assert np.abs(knots[:, 5]).max() <= TIMED_SLACK * c.turn_rate + 1e-9
+
+
+def _corridor_pacer(t: float) -> Person:
+    """Someone pacing a dead-end corridor (y 4.4-5.6, x 0-6) between x = 0.5 and x = 5.5 at 0.6 m/s, east first."""
+    s = (0.6 * t) % 10.0
+    return Person(0.5 + s, 5.0, 0.3, 0.6, 0.0) if s <= 5.0 else Person(10.5 - s, 5.0, 0.3, -0.6, 0.0)
+
+
+def test_a_robot_boxed_in_by_a_person_stands_and_is_timed_again_once_it_can_go():
+    """Robot a stands in a dead-end corridor that someone paces, and she comes back at it: no timed path keeps
+    clear of her (it could only flee into the dead end). a is told to stand (its give-way meets her), b is timed to
+    its goal all the same, and once she has turned at the dead end and walks east behind a, a is timed again and
+    drives out ahead of her."""
+    walls = np.vstack([WALLS, [[0, 4.4, 6, 4.4], [0, 5.6, 6, 5.6]]])
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), walls)
+    robots = {"a": ((2.5, 5.0), (8.0, 5.0)), "b": ((1.0, 8.0), (9.0, 8.0))}
+    for n, (start, goal) in robots.items():
+        c.add(Task(n, *start, goal))
+    where = {n: start for n, (start, _) in robots.items()}
+    for k in range(1, 109):  # both ends of her walk seen; at 10.8 s she is at x = 4.0, walking west at a
+        c.observe(k * 0.1, where, {"p": _corridor_pacer(k * 0.1)}, {n: 0.0 for n in where} if k == 1 else None)
+    solved = c.plan()
+    assert solved.planner == "timed" and "a: no timed path for now, standing" in solved.reason, solved
+    a, b = c.release("a"), c.release("b")
+    assert a.status == "wait" and a.stop and not a.trajectory, a
+    assert b.status == "go" and b.trajectory[-1][1:3] == pytest.approx((9.0, 8.0))
+    assert solved.estimate_s == pytest.approx(b.trajectory[-1][0] - solved.t)
+    for k in range(109, 176):  # at 17.5 s she is at x = 1.0, walking east behind a
+        c.observe(k * 0.1, where, {"p": _corridor_pacer(k * 0.1)})
+    a = c.release("a")
+    again = c.solves[-1]
+    assert again.plan == 2 and "a stood with no timed path" in again.why and not again.reason, again
+    assert a.status == "go" and a.trajectory[-1][1:3] == pytest.approx((8.0, 5.0)), a
+    knots = np.array(a.trajectory)
+    tau = np.arange(knots[0, 0], knots[-1, 0], 0.1)
+    x = np.interp(tau, knots[:, 0], knots[:, 1])
+    her = np.array([_corridor_pacer(t).x for t in tau])
+    assert (np.hypot(x - her, np.interp(tau, knots[:, 0], knots[:, 2]) - 5.0) >= 0.2 + 0.3 + c.walk_margin - 0.05).all()

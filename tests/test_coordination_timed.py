@@ -175,7 +175,8 @@ def test_with_a_grace_a_robot_someone_walks_at_may_set_off_and_keeps_clear_of_th
 
 def test_robots_that_start_too_close_part_instead_of_having_no_plan():
     """Packed at a door (0.5 m apart, the separation 0.7): each is planned, neither gets closer than it stands
-    less PART_SLACK, and they are the separation apart within a few seconds."""
+    less PART_SLACK, the gap opens at ``part`` once they could turn about, and they are the separation apart
+    within a few seconds."""
     starts = np.array([[4.0, 5.0], [4.0, 5.5]])
     goals = np.array([[7.0, 4.5], [7.0, 5.5]])
     road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
@@ -185,8 +186,9 @@ def test_robots_that_start_too_close_part_instead_of_having_no_plan():
     c = centres(paths)
     gap = np.hypot(*(c[0] - c[1]).T)
     assert gap.min() >= 0.5 - 0.05 - 1e-9
-    apart = TAU[np.argmax(gap >= SEP - 1e-9)]
-    assert gap[TAU >= apart].min() >= SEP - 1e-9 and apart <= (SEP - 0.45) / 0.25 + 1e-9
+    opens = 0.25 * np.maximum(TAU - math.pi / W, 0.0)  # once they could turn about
+    assert (gap >= np.minimum(SEP, 0.45 + opens) - 1e-9).all()
+    assert gap[TAU >= math.pi / W + (SEP - 0.45) / 0.25].min() >= SEP - 1e-9
 
 
 def test_a_robot_planned_round_a_kept_path_keeps_clear_of_it():
@@ -208,9 +210,10 @@ def test_a_robot_planned_round_a_kept_path_keeps_clear_of_it():
              horizon=HORIZON, fixed=kept[None, :10])
 
 
-def test_leniently_a_robot_boxed_in_by_people_is_timed_round_the_robots_only():
-    """Someone paces over a robot's start for the whole horizon: no path keeps clear of them. Leniently the
-    robot is planned clear of the other robot only (the person is its give-way's), and said to be."""
+def test_a_robot_boxed_in_by_people_stands_where_it_is_and_the_others_are_timed_round_it():
+    """Someone paces over a robot's start for the whole horizon: no path keeps clear of them. With ``stand`` the
+    robot stands where it is (its give-way meets her) and is said to; the other robot is timed to its goal clear
+    of her and of the one standing."""
     starts, goals = np.array([[3.0, 5.0], [3.0, 7.0]]), np.array([[7.0, 5.0], [7.0, 7.0]])
     road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), DOOR_WALLS, 0.2, clearance=0.05,
                               separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
@@ -218,12 +221,32 @@ def test_leniently_a_robot_boxed_in_by_people_is_timed_round_the_robots_only():
     args = (road, ids[:2].tolist(), ids[2:].tolist(), [0.0, 0.0])
     with pytest.raises(NoTimedPath):
         plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON)
-    blind: set[int] = set()
+    standing: set[int] = set()
     paths = plan(*args, v_max=V, omega_max=W, separation=SEP, people=walker, reach=[0.85], horizon=HORIZON,
-                 lenient=blind)
-    assert blind == {0}
+                 stand=standing)
+    assert standing == {0}
     c = centres(paths)
+    np.testing.assert_allclose(c[0], np.tile(starts[0], (len(TAU), 1)))
+    assert paths[0].t[-1] == pytest.approx(HORIZON)
     assert np.hypot(*(c[0] - c[1]).T).min() >= SEP - 1e-9
-    np.testing.assert_allclose(c[:, -1], goals)
+    np.testing.assert_allclose(c[1, -1], goals[1])
     person = np.hypot(*(c[1] - walker[0]).T)
-    assert person[: len(paths[1].t)].min() >= 0.85 - 1e-9  # the other still keeps clear of her
+    assert person[: len(paths[1].t)].min() >= 0.85 - 1e-9  # the other keeps clear of her
+
+
+def test_a_robot_planned_first_parts_from_one_standing_close_to_it_instead_of_driving_at_it():
+    """Two robots 0.6 m apart, less than the separation; the first planned drives past where the second stands.
+    For the hold it must part from the second at ``part`` once it could turn about (never come closer), so that
+    the second, planned next, can stand there meanwhile and finds its own path."""
+    starts, goals = np.array([[3.0, 5.0], [3.6, 5.0]]), np.array([[8.0, 5.0], [1.0, 5.0]])
+    road, ids = build_roadmap((0, 0, 10, 10), np.zeros((0, 3)), np.zeros((0, 4)), 0.2, clearance=0.05,
+                              separation=SEP + 0.1, terminals=np.vstack([starts, goals]))
+    paths = plan(road, ids[:2].tolist(), ids[2:].tolist(), [0.0, math.pi], v_max=V, omega_max=W, separation=SEP,
+                 horizon=HORIZON, hold=3.0, part=0.25)
+    c = centres(paths)
+    gap = np.hypot(*(c[0] - c[1]).T)
+    hold = int(round(3.0 / TICK))
+    opens = 0.25 * np.maximum(TICK * np.arange(hold + 1) - math.pi / W, 0.0)  # once it could turn about
+    assert (gap[:hold + 1] >= np.minimum(SEP, 0.6 - 0.05 + opens) - 1e-9).all()
+    assert gap.min() >= 0.55 - 1e-9
+    np.testing.assert_allclose(c[:, -1], goals)
