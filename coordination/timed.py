@@ -37,7 +37,8 @@ closer to, it parts at ``part``, as that one will from it); with ``grace`` [s], 
 start, and set off from there, as if nobody walked for the first ``grace`` seconds (someone walking at a
 robot that stands is its give-way's to meet, as at its goal). A robot that finds no path within
 ``horizon`` (or ``expansions`` states) goes to the front of the order and all are planned again,
-``restarts`` times at most (as :mod:`coordination.prioritised` does); then :class:`NoTimedPath` names it,
+``restarts`` times at most (as :mod:`coordination.prioritised` does; not when it was first already: no
+order would help it); then :class:`NoTimedPath` names it,
 or, with ``stand``, it stands where it is (a robot boxed in by people and robots for now: its give-way
 meets them, and it is planned again later) and the others are planned round it. Each path comes as a
 :class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
@@ -368,16 +369,19 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         return [trajectories[a] for a in range(len(starts))]
 
     order = list(range(len(starts)))
-    for attempt in range(restarts + 1 + (len(starts) if stand is not None else 0)):
+    restarted = 0
+    while True:
         try:
             return in_order(order)
         except NoTimedPath as exc:
             if budget is not None and spent[0] >= budget:
                 raise
-            if attempt >= restarts:
-                if stand is None or exc.index in standing:
-                    raise
+            # Planned first (behind the kept paths and those standing only), another order would not help.
+            if restarted < restarts and order[0] != exc.index:
+                restarted += 1
+            elif stand is None or exc.index in standing:
+                raise
+            else:
                 standing.add(exc.index)
             order = [exc.index] + [a for a in order if a != exc.index]
-    raise AssertionError("unreachable")
 
