@@ -16,8 +16,10 @@ run's ACL messages and follows the Supervisor's report with an in-process agent,
 
 **Completion**: every robot that must arrive is within the goal tolerance *and* the Supervisor's
 report says ``finished`` (every scene final). The run ends, not completed, with a reason, when: the
-robots arrived but the organisation did not finish within ``finish_grace_s`` wall seconds (the
-reason names the scenes not final, asked of the ContextManager); a process of the run ended (a
+robots arrived but the organisation did not finish within ``finish_grace_s`` seconds, simulated and
+wall (in lock-step a slow plan holds the clock: counting wall seconds alone, a loaded machine would
+end a run that an idle one completes; the reason names the scenes not final, asked of the
+ContextManager); a process of the run ended (a
 robot: the reason names it, how it ended, and whether the Supervisor recorded its departure); the
 scenario's simulated timeout or ``timeout_s`` wall seconds passed; or a signal interrupted it. At
 the end the latest Supervisor report is asked for (briefly; if the Supervisor is gone the report
@@ -308,18 +310,18 @@ class _Run:
         """Until the run ends: returns the processes that ended during it (empty otherwise)."""
         s, metrics, report = self.entry.scenario, self.metrics, self.report
         next_progress = time.monotonic()
-        arrived_wall: float | None = None
+        arrived: tuple[float, float] | None = None  # when every robot had arrived: wall and simulated time
         while True:
             if self.on_progress is not None and time.monotonic() >= next_progress:
                 self.on_progress(metrics.progress())
                 next_progress += 1.0
             await self._take_events(timeout=min(1.0, self._remaining()))
             if metrics.all_arrived:
-                arrived_wall = arrived_wall or time.monotonic()
+                arrived = arrived or (time.monotonic(), metrics.t)
                 if self.watch is not None and self.watch.finished:
                     report["completed"] = True
                     return []
-                if time.monotonic() - arrived_wall >= self.finish_grace_s:
+                if min(time.monotonic() - arrived[0], metrics.t - arrived[1]) >= self.finish_grace_s:
                     report["reason"] = await self._not_finished_reason()
                     return []
             dead = [n for n, p in self.group.processes.items() if p.poll() is not None]
@@ -364,7 +366,7 @@ class _Run:
     async def _not_finished_reason(self) -> str:
         assert self.watch is not None
         head = (f"every robot arrived but the organisation did not finish within {self.finish_grace_s:g} s "
-                f"(the Supervisor's report is not finished)")
+                f"(simulated and wall; the Supervisor's report is not finished)")
         try:
             pending = await self.watch.scenes_not_final(self.entry.spec.contextual, timeout=QUERY_TIMEOUT_S)
         except ProtocolError as exc:
