@@ -16,8 +16,8 @@ with ``phi_e`` the edge's heading and ``theta`` the robot's. Every tick of the w
 * the robots planned before it: ``separation`` [m] from their centres at that tick (they stay at their
   goals once there); from one it starts closer to than that (packed at a door, back from giving way),
   ``min(separation, d0 - PART_SLACK + part max(k tick - pi / omega_max, 0))`` with ``d0`` their distance at
-  the start: they part, once each has had the time to turn about
-  at ``part`` [m/s] at least, instead of being no plan at all (``part=None``: ``separation`` all the same).
+  the start: they part at ``part`` [m/s] at least once each has had the time to turn about, instead of
+  being no plan at all (``part=None``: ``separation`` all the same).
 
 The search is safe-interval path planning (SIPP, Phillips and Likhachev 2011) in ticks: a vertex's *safe
 intervals* are the runs of ticks during which standing there keeps clear of both, a state is ``(vertex,
@@ -38,10 +38,10 @@ start, and set off from there, as if nobody walked for the first ``grace`` secon
 robot that stands is its give-way's to meet, as at its goal). A robot that finds no path within
 ``horizon`` (or ``expansions`` states) goes to the front of the order and all are planned again,
 ``restarts`` times at most (as :mod:`coordination.prioritised` does; not when it was first already: no
-order would help it); then :class:`NoTimedPath` names it,
-or, with ``stand``, it stands where it is (a robot boxed in by people and robots for now: its give-way
-meets them, and it is planned again later) and the others are planned round it. Each path comes as a
-:class:`control.tracking.Trajectory`, a reference that Kanayama's law tracks, from ``t0``.
+order would help it); then :class:`NoTimedPath` names it, or, with ``stand``, it stands where it is (a
+robot boxed in by people and robots for now: its give-way meets them, and it is planned again later) and
+the others are planned round it. Each path comes as a :class:`control.tracking.Trajectory`, a reference
+that Kanayama's law tracks, from ``t0``.
 """
 
 from __future__ import annotations
