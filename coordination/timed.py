@@ -247,8 +247,22 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         robots_near = window(np.any(near_kept, axis=0) if len(kept) else np.zeros((len(u), T + 1), bool))
         robot_edge = np.array([near.any(axis=1) for near in near_kept], bool).reshape(-1, len(u))
         trajectories: dict[int, Trajectory] = {}
+
+        def add(a: int, trajectory: Trajectory, centres: NDArray[np.float64]) -> None:
+            """Robot ``a`` planned: those after it keep clear of its ``centres`` at every tick."""
+            nonlocal robots_near, robot_edge
+            trajectories[a] = trajectory
+            planned.append(centres)
+            near = near_edges(centres, separation)
+            robots_near += window(near)
+            robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
+
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
+            if a in standing:
+                add(a, Trajectory(t0 + np.array([0.0, horizon]), np.full(2, xy[s, 0]), np.full(2, xy[s, 1]),
+                                  np.full(2, float(headings[a])), np.zeros(2), np.zeros(2)), np.tile(xy[s], (T + 1, 1)))
+                continue
             # From each robot planned before, ``separation`` at every tick; from one it starts closer to, a gap
             # that opens from a little less than they stand apart (they part).
             gaps[:] = [np.full(T + 1, separation) if part is None else
@@ -259,15 +273,6 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             for q, apart in zip(planned, gaps):
                 clear_of_robots &= np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1]) \
                     >= apart[:, None]
-            if a in standing:
-                centres = np.tile(xy[s], (T + 1, 1))
-                trajectories[a] = Trajectory(t0 + np.array([0.0, horizon]), centres[:2, 0], centres[:2, 1],
-                                             np.full(2, float(headings[a])), np.zeros(2), np.zeros(2))
-                planned.append(centres)
-                near = near_edges(centres, separation)
-                robots_near += window(near)
-                robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
-                continue
             free = clear_of_people & clear_of_robots
             # The robots after it, where they stand; from one it starts closer to than the separation, it parts at
             # ``part`` as they will from it (``part=None``: it is left out).
@@ -361,11 +366,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             rate = np.append(np.diff(heading_at) / tick, 0.0)
             trajectory = Trajectory(t0 + np.arange(k_end + 1) * tick, centres[:k_end + 1, 0], centres[:k_end + 1, 1],
                                     heading_at, speed, rate)
-            trajectories[a] = trajectory
-            planned.append(centres)
-            near = near_edges(centres, separation)
-            robots_near += window(near)
-            robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
+            add(a, trajectory, centres)
         return [trajectories[a] for a in range(len(starts))]
 
     order = list(range(len(starts)))
