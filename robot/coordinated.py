@@ -167,8 +167,11 @@ class Coordinated:
         if self.state in ("holding", "parked") or (self.state == "asking" and not self.driving_on):
             person = self.side.threat(p.x, p.y, p.obstacles)
             if person is not None and self.state != "asking":
-                self.standing_at = self.standing_at or (p.x, p.y)
-                self.settled = self.state == "parked"  # at its goal: it always goes back there
+                # It stands here now (perhaps its timed path ended here a step ago): back here, and always back
+                # to its goal.
+                self.standing_at = (p.x, p.y)
+                self.settled = self.state == "parked" or robot.tracking.goal_distance(
+                    (p.x, p.y, p.theta)) <= robot.tracking.goal_tolerance
                 self.on("person")
         if self.state == "giving-way":
             return self._give_way(p, dt)

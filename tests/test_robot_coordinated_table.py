@@ -191,3 +191,42 @@ def test_a_robot_told_to_drive_but_held_in_place_gives_way_to_a_person_walking_i
         commands.append(v)
     assert max(commands[:10]) > 0.5, "it was not told to drive: the test tests nothing"
     assert "giving-way" in states, states
+
+
+def test_a_robot_whose_timed_path_just_ended_at_its_goal_gives_way_and_comes_back_there():
+    """Its timed path ended at its goal a step ago (``holding``, not yet ``parked``), and a person walks at it:
+    it steps aside and comes back to its goal, where it stands now, not to where it stood before it set off;
+    and it goes back there however long people keep it away. Before, it headed for its start across the
+    person's walk and gave up its goal (``circle --robots 16 --seed 0 --people 2 --no-give-way``: robot-12
+    ended 3.4 m from its goal)."""
+    import logging
+    from types import SimpleNamespace
+
+    from control.unicycle import step
+    from world.models import Perception
+
+    goal = (0.0, 0.0)
+    robot = SimpleNamespace(robot_config=SimpleNamespace(v_max=1.0, omega_max=2.0),
+                            tracking=SimpleNamespace(radius=0.2, map=SimpleNamespace(knows=lambda _: True, discs={},
+                                                                                     walls={}),
+                                                     goal_distance=lambda pose: math.dist(pose[:2], goal),
+                                                     goal_tolerance=0.1),
+                            log=logging.getLogger("test"), controller="", navigation_mode="tracking", arrived=False,
+                            deliberate=lambda _: False)  # its asks are never sent: it only gives way
+    c = coordinated.Coordinated(robot)  # type: ignore[arg-type]
+    c.state, c.standing_at = "holding", (-3.0, 2.0)  # where it stood before its first plan
+    pose, person, states = (0.0, 0.0, 0.3), [-4.0, 0.05], []
+    for k in range(280):  # 14 s; the person walks east at 0.8 m/s, straight through its goal
+        t = 0.05 * k
+        walker = {"id": "person-1", "x": person[0], "y": person[1], "radius": 0.25, "vx": 0.8, "vy": 0.0,
+                  "known": True, "distance": math.dist(person, pose[:2])}
+        seen = Perception.model_validate({"t": t, "step": k, "robot": "r", "x": pose[0], "y": pose[1],
+                                          "theta": pose[2], "range": 5.0, "robots": [],
+                                          "obstacles": [walker] if walker["distance"] < 5.0 else [], "walls": []})
+        v, omega = c.control(seen)
+        states.append(c.state)
+        pose = tuple(float(q) for q in step(pose, v, omega, 0.05))
+        person[0] += 0.8 * 0.05
+        assert math.dist(person, pose[:2]) > 0.45, f"contact at t={t:.2f}"
+    assert "giving-way" in states and c.settled
+    assert c.state == "holding" and math.dist(pose[:2], goal) < 0.1, (c.state, pose)
