@@ -46,9 +46,11 @@ that Kanayama's law tracks, from ``t0``.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,6 +65,85 @@ __all__ = ["NoTimedPath", "plan"]
 EXPANSIONS = 200_000  #: A* states expanded per robot and order at most: a count, not a clock
 #: Two robots that start closer than ``separation`` keep at least what they stand apart less this [m].
 PART_SLACK = 0.05
+
+
+def first_clear_from(points: NDArray[np.float64], lo: int, hi: int, people_from: int, people_near: NDArray[np.int64],
+                     who: NDArray[np.int64], walkers: NDArray[np.float64], within: NDArray[np.float64],
+                     robots_near: NDArray[np.int64], robots: NDArray[np.int64], others: NDArray[np.float64],
+                     gaps: NDArray[np.float64], hold_ticks: int, waiting: NDArray[np.float64],
+                     waiting_gap: NDArray[np.float64]) -> int:
+    """The first departure tick ``kd`` in ``lo..hi`` from which driving through ``points`` ``(n, 2)`` (the centre
+    at ticks ``kd + 1 .. kd + n``) keeps ``within[i]`` from each person ``i`` of ``who`` (``walkers[i, k]``; NaN:
+    not known, not avoided; not looked at before ``people_from``), ``gaps[q, k]`` from each robot ``q`` of
+    ``robots`` (``others[q, k]``), and during the first ``hold_ticks`` ``waiting_gap[m, k]`` from each robot
+    ``m`` waiting at ``waiting[m]``; -1 if none. ``people_near``, ``robots_near``: running counts of ticks at
+    which someone comes near the edge at all (a zero first), to skip the departures nobody comes near.
+
+    Plain loops, each stopping at the first point too close: :func:`kernel` compiles it (Numba), since
+    the search asks this for each edge out of each state and most answers are found in a few points."""
+    n = len(points)
+    for kd in range(lo, hi + 1):
+        ok = True
+        if kd + 1 <= hold_ticks:
+            for j in range(n):
+                k = kd + 1 + j
+                if k > hold_ticks:
+                    break
+                for m in range(len(waiting)):
+                    if math.hypot(points[j, 0] - waiting[m, 0], points[j, 1] - waiting[m, 1]) < waiting_gap[m, k]:
+                        ok = False
+                        break
+                if not ok:
+                    break
+        if ok and kd >= people_from and people_near[kd + n + 1] > people_near[kd + 1]:
+            for i in who:
+                for j in range(n):
+                    x = walkers[i, kd + 1 + j, 0]
+                    if x == x and math.hypot(points[j, 0] - x, points[j, 1] - walkers[i, kd + 1 + j, 1]) < within[i]:
+                        ok = False
+                        break
+                if not ok:
+                    break
+        if ok and robots_near[kd + n + 1] > robots_near[kd + 1]:
+            for q in robots:
+                for j in range(n):
+                    k = kd + 1 + j
+                    if math.hypot(points[j, 0] - others[q, k, 0], points[j, 1] - others[q, k, 1]) < gaps[q, k]:
+                        ok = False
+                        break
+                if not ok:
+                    break
+        if ok:
+            return kd
+    return -1
+
+
+def near_edges_of(a: NDArray[np.float64], b: NDArray[np.float64], q: NDArray[np.float64], r: float
+                  ) -> NDArray[np.bool_]:
+    """Whether each point ``q[k]`` ``(K, 2)`` is closer than ``r`` to each segment ``a[e] b[e]`` ``(E, 2)``:
+    ``(E, K)``; NaN points are near nothing. Each segment's box widened by ``r`` rejects most points at once."""
+    out = np.zeros((len(a), len(q)), np.bool_)
+    for e in range(len(a)):
+        ax, ay, bx, by = a[e, 0], a[e, 1], b[e, 0], b[e, 1]
+        dx, dy = bx - ax, by - ay
+        ll = max(dx * dx + dy * dy, 1e-12)
+        x0, x1, y0, y1 = min(ax, bx) - r, max(ax, bx) + r, min(ay, by) - r, max(ay, by) + r
+        for k in range(len(q)):
+            x, y = q[k, 0], q[k, 1]
+            if not (x0 < x < x1 and y0 < y < y1):  # also False for NaN
+                continue
+            f = min(max(((x - ax) * dx + (y - ay) * dy) / ll, 0.0), 1.0)
+            out[e, k] = math.hypot(ax + f * dx - x, ay + f * dy - y) < r
+    return out
+
+
+@functools.cache
+def kernel(name: str) -> Callable[..., Any]:
+    """``first_clear_from`` or ``near_edges_of`` compiled with Numba, the first time it is asked for (importing
+    Numba costs most of a second, which only a process that times paths should pay), cached on disk."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(globals()[name])
 
 
 class NoTimedPath(ValueError):
@@ -89,7 +170,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     xy = np.asarray(roadmap.xy, float)
     T = int(round(horizon / tick))
     hold_ticks, grace_ticks = int(round(hold / tick)), int(round(grace / tick))
-    walkers = np.zeros((0, T + 1, 2)) if people is None else np.asarray(people, float)
+    walkers = np.zeros((0, T + 1, 2)) if people is None else np.ascontiguousarray(people, float)
     kept = np.zeros((0, T + 1, 2)) if fixed is None else np.asarray(fixed, float)
     if kept.shape[1:] != (T + 1, 2):
         raise ValueError(f"fixed: expected shape (F, {T + 1}, 2), got {kept.shape}")
@@ -121,8 +202,14 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         opens = (part or 0.0) * np.maximum(tick * np.arange(k + 1) - math.pi / omega_max, 0.0)
         return np.minimum(separation, np.maximum(np.asarray(d0, float)[:, None] - PART_SLACK, 0.0) + opens[None])
 
+    # The roadmap's edges as lists, for the search's inner loop (numpy's scalars are slow one by one).
+    out_of, to, metres_of, heading_of = (np.asarray(roadmap.indptr).tolist(), w.tolist(), length.tolist(),
+                                         phi.tolist())
+
     def sector(theta: float) -> int:
         return int(round(theta % (2 * math.pi) / (2 * math.pi) * bins)) % bins
+
+    edge_sector = [sector(h) for h in heading_of]
 
     def turn_of(e: int, theta: float) -> float:
         return abs((phi[e] - theta + math.pi) % (2 * math.pi) - math.pi) / omega_max
@@ -131,28 +218,33 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         f = np.clip((ticks * tick - turn) * v_max / max(length[e], 1e-9), 0.0, 1.0)
         return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
 
-    drives: dict[tuple[int, float], tuple[float, int, NDArray[np.int64], NDArray[np.float64]]] = {}
+    drives: dict[tuple[int, float], tuple[float, int]] = {}
+    centres_of: dict[tuple[int, float], NDArray[np.float64]] = {}
 
-    def drive(e: int, theta: float) -> tuple[float, int, NDArray[np.int64], NDArray[np.float64]]:
-        """Driving edge ``e`` facing ``theta``: the turn [s], the ticks it takes, those ticks and the centre at
-        each (headings are the edges' own and the starts': few, so each drive is worked out once)."""
+    def drive(e: int, theta: float) -> tuple[float, int]:
+        """Driving edge ``e`` facing ``theta``: the turn [s] and the ticks it takes (headings are the edges' own
+        and the starts': few, so each drive is worked out once)."""
         key = (e, theta)
         if key not in drives:
             turn = turn_of(e, theta)
-            n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
-            ticks = np.arange(1, n + 1)
-            drives[key] = (turn, n, ticks, along(e, turn, ticks))
+            drives[key] = (turn, int(math.ceil((turn + metres_of[e] / v_max) / tick - 1e-9)))
         return drives[key]
+
+    def centres(e: int, theta: float) -> NDArray[np.float64]:
+        """That drive's centre at each of its ticks ``(n, 2)``, worked out once, when first looked at closely."""
+        key = (e, theta)
+        if key not in centres_of:
+            turn, n = drive(e, theta)
+            centres_of[key] = along(e, turn, np.arange(1, n + 1))
+        return centres_of[key]
+
+    ends_a, ends_b = np.ascontiguousarray(xy[u]), np.ascontiguousarray(xy[w])
+    near_edges_kernel, first_clear_kernel = kernel("near_edges_of"), kernel("first_clear_from")
 
     def near_edges(q: NDArray[np.float64], r: float) -> NDArray[np.bool_]:
         """Whether each of the points ``q`` ``(K, 2)`` (a centre at each tick) is closer than ``r`` to each edge:
         ``(E, K)``."""
-        a, ab = xy[u], xy[w] - xy[u]
-        with np.errstate(invalid="ignore"):
-            f = np.clip(((q[None, :, 0] - a[:, None, 0]) * ab[:, None, 0] + (q[None, :, 1] - a[:, None, 1])
-                         * ab[:, None, 1]) / np.maximum(length**2, 1e-12)[:, None], 0.0, 1.0)
-            return np.hypot(a[:, None, 0] + f * ab[:, None, 0] - q[None, :, 0],
-                            a[:, None, 1] + f * ab[:, None, 1] - q[None, :, 1]) < r
+        return near_edges_kernel(ends_a, ends_b, np.ascontiguousarray(q, float), float(r))
 
     def window(near: NDArray[np.bool_]) -> NDArray[np.int64]:
         """Running counts of ``near`` along the ticks, a zero column first: any in ticks ``i..j`` is
@@ -173,49 +265,28 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     waiting_gap = np.zeros((0, hold_ticks + 1))  # what it keeps from each of them at each tick of the hold
     waiting_near = np.zeros(len(u), bool)
 
-    def first_clear(e: int, points: NDArray[np.float64], ticks: NDArray[np.int64], lo: int, hi: int,
-                    from_start: bool) -> int | None:
-        """The first departure tick ``kd`` in ``lo..hi`` at which driving edge ``e`` (its centre at ``points``,
-        ``ticks`` after departing) keeps clear of everyone, or None; judged for runs of departures at once
-        (one that leaves its start within ``grace`` does not look at people)."""
-        if lo <= hi and not (waiting_near[e] and lo + 1 <= hold_ticks) \
-                and people_near[e, lo + ticks[-1] + 1] == people_near[e, lo + 1] \
-                and robots_near[e, lo + ticks[-1] + 1] == robots_near[e, lo + 1]:
+    no_waiting, no_gap = np.zeros((0, 2)), np.zeros((0, hold_ticks + 1))
+    # Edge by edge, who may come near it: the people (for the whole plan), the robots planned so far.
+    walkers_of = [np.flatnonzero(walker_edge[:, e]) for e in range(len(u))]
+    robots_of: dict[int, NDArray[np.int64]] = {}
+
+    def first_clear(e: int, theta: float, n: int, lo: int, hi: int, from_start: bool) -> int | None:
+        """The first departure tick ``kd`` in ``lo..hi`` at which driving edge ``e`` facing ``theta`` (``n``
+        ticks) keeps clear of everyone, or None (one that leaves its start within ``grace`` does not look at
+        people)."""
+        if lo > hi:
+            return None
+        held = waiting_near[e] and lo + 1 <= hold_ticks
+        if not held and people_near[e, lo + n + 1] == people_near[e, lo + 1] \
+                and robots_near[e, lo + n + 1] == robots_near[e, lo + 1]:
             return lo  # nobody comes near the edge while it drives it: most departures
-        kd, size = lo, 8
-        hold_near = None
-        while kd <= hi:
-            ks = np.arange(kd, min(hi, kd + size - 1) + 1)
-            at = ks[:, None] + ticks[None, :]  # (K, n) the ticks each departure drives at
-            first, last = at[:, 0], at[:, -1] + 1
-            ok = np.ones(len(ks), bool)
-            if waiting_near[e] and ks[0] + 1 <= hold_ticks:
-                if hold_near is None:  # (M, n): from each robot waiting, each point of the way
-                    hold_near = np.hypot(points[None, :, 0] - waiting[:, None, 0], points[None, :, 1]
-                                         - waiting[:, None, 1])
-                held = hold_near[:, None, :] < waiting_gap[:, np.minimum(at, hold_ticks)]  # (M, K, n)
-                ok &= ~((at <= hold_ticks)[None] & held).any(axis=(0, 2))
-            look = ok & (people_near[e, last] > people_near[e, first])
-            if from_start:
-                look &= ks >= grace_ticks
-            if look.any():
-                who = np.flatnonzero(walker_edge[:, e])[:, None, None]  # only those who ever come near this edge
-                ats = at[look][None]
-                with np.errstate(invalid="ignore"):  # NaN: not known then, not avoided
-                    met = (np.hypot(points[:, 0] - walkers[who, ats, 0], points[:, 1] - walkers[who, ats, 1])
-                           < within[who]).any(axis=(0, 2))
-                ok[np.flatnonzero(look)[met]] = False
-            look = ok & (robots_near[e, last] > robots_near[e, first])
-            if look.any():
-                who = np.flatnonzero(robot_edge[:, e])[:, None, None]
-                ats = at[look][None]
-                close = (np.hypot(points[:, 0] - others_at[who, ats, 0], points[:, 1] - others_at[who, ats, 1])
-                         < gaps_at[who, ats]).any(axis=(0, 2))
-                ok[np.flatnonzero(look)[close]] = False
-            if ok.any():
-                return int(ks[int(np.argmax(ok))])
-            kd, size = int(ks[-1]) + 1, min(2 * size, 256)
-        return None
+        if e not in robots_of:
+            robots_of[e] = np.flatnonzero(robot_edge[:, e])
+        kd = first_clear_kernel(centres(e, theta), lo, hi, grace_ticks if from_start else 0, people_near[e],
+                                walkers_of[e], walkers, within, robots_near[e], robots_of[e], others_at, gaps_at,
+                                hold_ticks if held else 0, waiting if held else no_waiting,
+                                waiting_gap if held else no_gap)
+        return None if kd < 0 else int(kd)
 
     def runs(free: NDArray[np.bool_]) -> list[tuple[int, int]]:
         """The safe intervals of a vertex: the runs of ticks ``(first, last)`` during which standing there is clear."""
@@ -246,6 +317,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         near_kept = [near_edges(q, separation) for q in kept]
         robots_near = window(np.any(near_kept, axis=0) if len(kept) else np.zeros((len(u), T + 1), bool))
         robot_edge = np.array([near.any(axis=1) for near in near_kept], bool).reshape(-1, len(u))
+        robots_of.clear()
         trajectories: dict[int, Trajectory] = {}
 
         def add(a: int, trajectory: Trajectory, centres: NDArray[np.float64]) -> None:
@@ -256,6 +328,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             near = near_edges(centres, separation)
             robots_near += window(near)
             robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
+            robots_of.clear()
 
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
@@ -270,9 +343,9 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             others_at = np.array(planned).reshape(-1, T + 1, 2)
             gaps_at = np.array(gaps).reshape(-1, T + 1)
             clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
-            for q, apart in zip(planned, gaps):
+            for q, gap in zip(planned, gaps):
                 clear_of_robots &= np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1]) \
-                    >= apart[:, None]
+                    >= gap[:, None]
             free = clear_of_people & clear_of_robots
             # The robots after it, where they stand; from one it starts closer to than the separation, it parts at
             # ``part`` as they will from it (``part=None``: it is left out).
@@ -303,7 +376,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
             settle = int(np.argmax(stays)) if stays.any() else T + 1
             # Ticks left at least: the roadmap's shortest way at v_max (turns left out), the A* heuristic.
-            left = shortest_path(graph, indices=g) / v_max / tick
+            ticks_left = (shortest_path(graph, indices=g) / v_max / tick).tolist()
             # Safe-interval A* (SIPP): a state is (vertex, its safe interval's first tick, heading sector), with
             # its earliest arrival tick, its exact heading and the hop that got it there.
             Key = tuple[int, int, int]
@@ -312,7 +385,7 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             facing: dict[Key, float] = {first: float(headings[a])}
             came: dict[Key, tuple[Key, tuple[int, int, int, float, float]]] = {}
             driven: dict[Key, float] = {first: 0.0}  # metres, to break ties: the shorter way, then the later
-            heap: list[tuple[float, float, int, Key]] = [(float(left[s]), 0.0, 0, first)]
+            heap: list[tuple[float, float, int, Key]] = [(ticks_left[s], 0.0, 0, first)]
             expanded = 0
             arrived: tuple[Key, int] | None = None
             while heap and expanded < expansions and (budget is None or spent[0] < budget):
@@ -328,11 +401,11 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                     arrived = (key, max(ka, settle))
                     break
                 theta = facing[key]
-                for e in range(int(roadmap.indptr[v]), int(roadmap.indptr[v + 1])):
-                    wv = int(w[e])
-                    if not np.isfinite(left[wv]):
+                for e in range(out_of[v], out_of[v + 1]):
+                    wv = to[e]
+                    if not math.isfinite(ticks_left[wv]):
                         continue
-                    turn, n, ticks, points = drive(e, theta)
+                    turn, n = drive(e, theta)
                     intervals = intervals_of(wv)
                     kd = ka
                     for b, last in intervals:
@@ -340,18 +413,18 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                             continue
                         kd = max(kd, b - n)
                         hi = min(end, min(last, T) - n)
-                        found = first_clear(e, points, ticks, kd, hi, v == s)
+                        found = first_clear(e, theta, n, kd, hi, v == s)
                         if found is None:
                             if max(kd, hi + 1) > end:
                                 break
                             continue
                         kd = found
-                        state = (wv, b, sector(phi[e]))
-                        metres = driven[key] + float(length[e])
+                        state = (wv, b, edge_sector[e])
+                        metres = driven[key] + metres_of[e]
                         if (kd + n, metres) < (best.get(state, T + 1), driven.get(state, math.inf)):
-                            best[state], facing[state], driven[state] = kd + n, float(phi[e]), metres
+                            best[state], facing[state], driven[state] = kd + n, heading_of[e], metres
                             came[state] = (key, (e, kd, kd + n, turn, theta))
-                            heapq.heappush(heap, (kd + n + float(left[wv]), metres, -(kd + n), state))
+                            heapq.heappush(heap, (kd + n + ticks_left[wv], metres, -(kd + n), state))
                         kd = last - n + 1  # a later interval of w: depart later still
             if arrived is None:
                 raise NoTimedPath(a, horizon)
