@@ -67,55 +67,141 @@ EXPANSIONS = 200_000  #: A* states expanded per robot and order at most: a count
 PART_SLACK = 0.05
 
 
-def first_clear_from(points: NDArray[np.float64], lo: int, hi: int, people_from: int, people_near: NDArray[np.int64],
-                     who: NDArray[np.int64], walkers: NDArray[np.float64], within: NDArray[np.float64],
-                     robots_near: NDArray[np.int64], robots: NDArray[np.int64], others: NDArray[np.float64],
-                     gaps: NDArray[np.float64], hold_ticks: int, waiting: NDArray[np.float64],
-                     waiting_gap: NDArray[np.float64]) -> int:
-    """The first departure tick ``kd`` in ``lo..hi`` from which driving through ``points`` ``(n, 2)`` (the centre
-    at ticks ``kd + 1 .. kd + n``) keeps ``within[i]`` from each person ``i`` of ``who`` (``walkers[i, k]``; NaN:
-    not known, not avoided; not looked at before ``people_from``), ``gaps[q, k]`` from each robot ``q`` of
-    ``robots`` (``others[q, k]``), and during the first ``hold_ticks`` ``waiting_gap[m, k]`` from each robot
-    ``m`` waiting at ``waiting[m]``; -1 if none. ``people_near``, ``robots_near``: running counts of ticks at
-    which someone comes near the edge at all (a zero first), to skip the departures nobody comes near.
+def search(s: int, g: int, sector0: int, heading0: float, bins: int, T: int, settle: int, expansions: int,
+           out_of: NDArray[np.int64], u: NDArray[np.int64], w: NDArray[np.int64], xy: NDArray[np.float64],
+           length: NDArray[np.float64], phi: NDArray[np.float64], edge_sector: NDArray[np.int64],
+           ticks_left: NDArray[np.float64], first_of: NDArray[np.int64], vertex_of: NDArray[np.int64],
+           begins: NDArray[np.int64], lasts: NDArray[np.int64], tick: float, v_max: float, omega_max: float,
+           grace_ticks: int,
+           people_near: NDArray[np.int64], walker_edge: NDArray[np.bool_], walkers: NDArray[np.float64],
+           within: NDArray[np.float64], robots_near: NDArray[np.int64], robot_edge: NDArray[np.bool_],
+           others: NDArray[np.float64], gaps: NDArray[np.float64], hold_ticks: int, waiting_near: NDArray[np.bool_],
+           waiting: NDArray[np.float64], waiting_gap: NDArray[np.float64]
+           ) -> tuple[int, int, NDArray[np.float64]]:
+    """Safe-interval A* for one robot from vertex ``s`` (heading ``heading0``, in sector ``sector0``) to ``g``:
+    ``(states expanded, arrival tick or -1, hops)``, the hops ``(edge, departure, arrival, turn, heading
+    before)`` from the goal back. The safe intervals of vertex ``v`` are ``begins[first_of[v]:first_of[v + 1]]``
+    to ``lasts[...]``, in order (``vertex_of``: each one's vertex); a state is (interval, sector), numbered
+    ``interval * bins + sector``, which orders states as ``(vertex, interval's first tick, sector)`` do. A
+    departure keeps ``within[i]`` from each person who comes near the edge (``walkers[i, k]``, NaN: not
+    known; not looked at within ``grace_ticks`` of the start), ``gaps[q, k]`` from each robot planned before
+    (``others[q, k]``), and during the first ``hold_ticks`` ``waiting_gap[m, k]`` from each robot waiting at
+    ``waiting[m]``; ``people_near``, ``robots_near`` (running counts, a zero first) skip the departures
+    nobody comes near. See :func:`plan`.
 
-    Plain loops, each stopping at the first point too close: :func:`kernel` compiles it (Numba), since
-    the search asks this for each edge out of each state and most answers are found in a few points."""
-    n = len(points)
-    for kd in range(lo, hi + 1):
-        ok = True
-        if kd + 1 <= hold_ticks:
-            for j in range(n):
-                k = kd + 1 + j
-                if k > hold_ticks:
-                    break
-                for m in range(len(waiting)):
-                    if math.hypot(points[j, 0] - waiting[m, 0], points[j, 1] - waiting[m, 1]) < waiting_gap[m, k]:
-                        ok = False
+    Plain loops (compiled by :func:`kernel`): each check stops at the first point too close, which
+    whole-array numpy cannot, and the search makes some hundreds of thousands of them per plan."""
+    n_states = len(begins) * bins
+    best = np.full(n_states, T + 1, np.int64)
+    driven = np.full(n_states, np.inf)
+    facing = np.zeros(n_states)
+    parent = np.full(n_states, -1, np.int64)
+    hop = np.zeros((n_states, 5))
+    first = first_of[s] * bins + sector0  # its start's first interval: standing there at tick 0 is clear
+    best[first], driven[first], facing[first] = 0, 0.0, heading0
+    heap = [(ticks_left[s], 0.0, 0, first)]
+    expanded, arrived, k_end = 0, -1, -1
+    while len(heap) > 0 and expanded < expansions:
+        _, far, negka, key = heapq.heappop(heap)
+        ka = -negka
+        if ka > best[key] or (ka == best[key] and far > driven[key]):
+            continue
+        expanded += 1
+        interval = key // bins
+        v, end = vertex_of[interval], lasts[interval]
+        if v == g and max(ka, settle) <= max(end, ka):
+            arrived, k_end = key, max(ka, settle)
+            break
+        theta = facing[key]
+        for e in range(out_of[v], out_of[v + 1]):
+            wv = w[e]
+            if not math.isfinite(ticks_left[wv]):
+                continue
+            turn = abs((phi[e] - theta + math.pi) % (2 * math.pi) - math.pi) / omega_max
+            n = int(math.ceil((turn + length[e] / v_max) / tick - 1e-9))
+            ax, ay = xy[u[e], 0], xy[u[e], 1]
+            dx, dy = xy[wv, 0] - ax, xy[wv, 1] - ay
+            reach = max(length[e], 1e-9)
+            kd = ka
+            for j in range(first_of[wv], first_of[wv + 1]):
+                b, last = begins[j], lasts[j]
+                if last < kd + n:
+                    continue
+                kd = max(kd, b - n)
+                hi = min(end, min(last, T) - n)
+                found = -1
+                for k0 in range(kd, hi + 1):
+                    ok = True
+                    if waiting_near[e] and k0 + 1 <= hold_ticks:
+                        for i in range(n):
+                            k = k0 + 1 + i
+                            if k > hold_ticks:
+                                break
+                            f = min(max(((i + 1) * tick - turn) * v_max / reach, 0.0), 1.0)
+                            x, y = ax + f * dx, ay + f * dy
+                            for m in range(len(waiting)):
+                                if math.hypot(x - waiting[m, 0], y - waiting[m, 1]) < waiting_gap[m, k]:
+                                    ok = False
+                                    break
+                            if not ok:
+                                break
+                    if ok and not (v == s and k0 < grace_ticks) \
+                            and people_near[e, k0 + n + 1] > people_near[e, k0 + 1]:
+                        for p in range(len(walkers)):
+                            if not walker_edge[p, e]:
+                                continue
+                            for i in range(n):
+                                k = k0 + 1 + i
+                                px = walkers[p, k, 0]
+                                if px != px:  # NaN: not known then
+                                    continue
+                                f = min(max(((i + 1) * tick - turn) * v_max / reach, 0.0), 1.0)
+                                if math.hypot(ax + f * dx - px, ay + f * dy - walkers[p, k, 1]) < within[p]:
+                                    ok = False
+                                    break
+                            if not ok:
+                                break
+                    if ok and robots_near[e, k0 + n + 1] > robots_near[e, k0 + 1]:
+                        for q in range(len(others)):
+                            if not robot_edge[q, e]:
+                                continue
+                            for i in range(n):
+                                k = k0 + 1 + i
+                                f = min(max(((i + 1) * tick - turn) * v_max / reach, 0.0), 1.0)
+                                x, y = ax + f * dx, ay + f * dy
+                                if math.hypot(x - others[q, k, 0], y - others[q, k, 1]) < gaps[q, k]:
+                                    ok = False
+                                    break
+                            if not ok:
+                                break
+                    if ok:
+                        found = k0
                         break
-                if not ok:
-                    break
-        if ok and kd >= people_from and people_near[kd + n + 1] > people_near[kd + 1]:
-            for i in who:
-                for j in range(n):
-                    x = walkers[i, kd + 1 + j, 0]
-                    if x == x and math.hypot(points[j, 0] - x, points[j, 1] - walkers[i, kd + 1 + j, 1]) < within[i]:
-                        ok = False
+                if found < 0:
+                    if max(kd, hi + 1) > end:
                         break
-                if not ok:
-                    break
-        if ok and robots_near[kd + n + 1] > robots_near[kd + 1]:
-            for q in robots:
-                for j in range(n):
-                    k = kd + 1 + j
-                    if math.hypot(points[j, 0] - others[q, k, 0], points[j, 1] - others[q, k, 1]) < gaps[q, k]:
-                        ok = False
-                        break
-                if not ok:
-                    break
-        if ok:
-            return kd
-    return -1
+                    continue
+                kd = found
+                state = j * bins + edge_sector[e]
+                metres = driven[key] + length[e]
+                if kd + n < best[state] or (kd + n == best[state] and metres < driven[state]):
+                    best[state], facing[state], driven[state] = kd + n, phi[e], metres
+                    parent[state] = key
+                    hop[state, 0], hop[state, 1], hop[state, 2] = e, kd, kd + n
+                    hop[state, 3], hop[state, 4] = turn, theta
+                    heapq.heappush(heap, (kd + n + ticks_left[wv], metres, -(kd + n), state))
+                kd = last - n + 1  # a later interval of w: depart later still
+    hops = np.zeros((0, 5))
+    if arrived >= 0:
+        count, at = 0, arrived
+        while parent[at] >= 0:
+            count, at = count + 1, parent[at]
+        hops = np.zeros((count, 5))
+        at = arrived
+        for c in range(count):
+            hops[c] = hop[at]
+            at = parent[at]
+    return expanded, k_end, hops
 
 
 def near_edges_of(a: NDArray[np.float64], b: NDArray[np.float64], q: NDArray[np.float64], r: float
@@ -139,11 +225,24 @@ def near_edges_of(a: NDArray[np.float64], b: NDArray[np.float64], q: NDArray[np.
 
 @functools.cache
 def kernel(name: str) -> Callable[..., Any]:
-    """``first_clear_from`` or ``near_edges_of`` compiled with Numba, the first time it is asked for (importing
+    """``search`` or ``near_edges_of`` compiled with Numba, the first time it is asked for (importing
     Numba costs most of a second, which only a process that times paths should pay), cached on disk."""
     import numba
 
     return numba.njit(cache=True, nogil=True)(globals()[name])
+
+
+def warm() -> None:
+    """Compile the search (or load it from Numba's cache) now, with the argument types of a real plan: a
+    first compile takes some seconds, which a process should spend before a run, not at its first plan."""
+    from coordination.roadmap import build_roadmap
+
+    road, ids = build_roadmap((0.0, 0.0, 3.0, 3.0), np.zeros((0, 3)), np.zeros((0, 4)), 0.2, clearance=0.05,
+                              separation=0.8, terminals=np.array([[0.5, 0.5], [2.5, 2.5], [2.5, 0.5], [0.5, 2.5]]))
+    tau = np.arange(31)[:, None] * 0.1
+    person = np.hstack([0.5 + 0.5 * tau, np.full_like(tau, 1.5)])[None]
+    plan(road, ids[:2].tolist(), ids[2:].tolist(), [0.0, 0.0], v_max=1.0, omega_max=2.0, separation=0.8,
+         people=person, reach=[0.5], horizon=3.0, hold=1.0, grace=0.5, stand=set())
 
 
 class NoTimedPath(ValueError):
@@ -182,8 +281,8 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     within = np.asarray(reach, float).reshape(-1)
     if len(within) != len(walkers):
         raise ValueError(f"reach: one per person ({len(walkers)}), got {len(within)}")
-    u = np.repeat(np.arange(roadmap.n_vertices), np.diff(roadmap.indptr))
-    w = np.asarray(roadmap.indices)
+    u = np.repeat(np.arange(roadmap.n_vertices), np.diff(roadmap.indptr)).astype(np.int64)
+    w = np.asarray(roadmap.indices, np.int64)
     length = np.hypot(*(xy[w] - xy[u]).T)
     phi = np.arctan2(xy[w, 1] - xy[u, 1], xy[w, 0] - xy[u, 0])
     graph = csr_matrix((np.maximum(length, 1e-9), w, roadmap.indptr), shape=(roadmap.n_vertices,) * 2)
@@ -202,49 +301,31 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
         opens = (part or 0.0) * np.maximum(tick * np.arange(k + 1) - math.pi / omega_max, 0.0)
         return np.minimum(separation, np.maximum(np.asarray(d0, float)[:, None] - PART_SLACK, 0.0) + opens[None])
 
-    # The roadmap's edges as lists, for the search's inner loop (numpy's scalars are slow one by one).
-    out_of, to, metres_of, heading_of = (np.asarray(roadmap.indptr).tolist(), w.tolist(), length.tolist(),
-                                         phi.tolist())
-
     def sector(theta: float) -> int:
         return int(round(theta % (2 * math.pi) / (2 * math.pi) * bins)) % bins
 
-    edge_sector = [sector(h) for h in heading_of]
-
-    def turn_of(e: int, theta: float) -> float:
-        return abs((phi[e] - theta + math.pi) % (2 * math.pi) - math.pi) / omega_max
+    edge_sector = np.array([sector(h) for h in phi.tolist()], np.int64)
+    out_of = np.asarray(roadmap.indptr, np.int64)
 
     def along(e: int, turn: float, ticks: NDArray[np.int64]) -> NDArray[np.float64]:
         f = np.clip((ticks * tick - turn) * v_max / max(length[e], 1e-9), 0.0, 1.0)
         return xy[u[e]][None] + f[:, None] * (xy[w[e]] - xy[u[e]])[None]
 
-    drives: dict[tuple[int, float], tuple[float, int]] = {}
-    centres_of: dict[tuple[int, float], NDArray[np.float64]] = {}
-
-    def drive(e: int, theta: float) -> tuple[float, int]:
-        """Driving edge ``e`` facing ``theta``: the turn [s] and the ticks it takes (headings are the edges' own
-        and the starts': few, so each drive is worked out once)."""
-        key = (e, theta)
-        if key not in drives:
-            turn = turn_of(e, theta)
-            drives[key] = (turn, int(math.ceil((turn + metres_of[e] / v_max) / tick - 1e-9)))
-        return drives[key]
-
-    def centres(e: int, theta: float) -> NDArray[np.float64]:
-        """That drive's centre at each of its ticks ``(n, 2)``, worked out once, when first looked at closely."""
-        key = (e, theta)
-        if key not in centres_of:
-            turn, n = drive(e, theta)
-            centres_of[key] = along(e, turn, np.arange(1, n + 1))
-        return centres_of[key]
-
     ends_a, ends_b = np.ascontiguousarray(xy[u]), np.ascontiguousarray(xy[w])
-    near_edges_kernel, first_clear_kernel = kernel("near_edges_of"), kernel("first_clear_from")
+    near_edges_kernel, search_kernel = kernel("near_edges_of"), kernel("search")
 
     def near_edges(q: NDArray[np.float64], r: float) -> NDArray[np.bool_]:
         """Whether each of the points ``q`` ``(K, 2)`` (a centre at each tick) is closer than ``r`` to each edge:
         ``(E, K)``."""
         return near_edges_kernel(ends_a, ends_b, np.ascontiguousarray(q, float), float(r))
+
+    def too_close(q: NDArray[np.float64], gap: float | NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each vertex is closer than ``gap`` [m] (at each tick, or ``(T + 1,)``) to the centres ``q``
+        ``(T + 1, 2)`` of a robot at each tick: ``(T + 1, V)``."""
+        d = np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1])
+        return d < (np.asarray(gap, float)[:, None] if np.ndim(gap) else gap)
+
+    crowded = np.zeros((T + 1, roadmap.n_vertices), np.int16)  # how many robots planned are too close, and when
 
     def window(near: NDArray[np.bool_]) -> NDArray[np.int64]:
         """Running counts of ``near`` along the ticks, a zero column first: any in ticks ``i..j`` is
@@ -264,34 +345,6 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     waiting = np.zeros((0, 2))
     waiting_gap = np.zeros((0, hold_ticks + 1))  # what it keeps from each of them at each tick of the hold
     waiting_near = np.zeros(len(u), bool)
-
-    no_waiting, no_gap = np.zeros((0, 2)), np.zeros((0, hold_ticks + 1))
-    # Edge by edge, who may come near it: the people (for the whole plan), the robots planned so far.
-    walkers_of = [np.flatnonzero(walker_edge[:, e]) for e in range(len(u))]
-    robots_of: dict[int, NDArray[np.int64]] = {}
-
-    def first_clear(e: int, theta: float, n: int, lo: int, hi: int, from_start: bool) -> int | None:
-        """The first departure tick ``kd`` in ``lo..hi`` at which driving edge ``e`` facing ``theta`` (``n``
-        ticks) keeps clear of everyone, or None (one that leaves its start within ``grace`` does not look at
-        people)."""
-        if lo > hi:
-            return None
-        held = waiting_near[e] and lo + 1 <= hold_ticks
-        if not held and people_near[e, lo + n + 1] == people_near[e, lo + 1] \
-                and robots_near[e, lo + n + 1] == robots_near[e, lo + 1]:
-            return lo  # nobody comes near the edge while it drives it: most departures
-        if e not in robots_of:
-            robots_of[e] = np.flatnonzero(robot_edge[:, e])
-        kd = first_clear_kernel(centres(e, theta), lo, hi, grace_ticks if from_start else 0, people_near[e],
-                                walkers_of[e], walkers, within, robots_near[e], robots_of[e], others_at, gaps_at,
-                                hold_ticks if held else 0, waiting if held else no_waiting,
-                                waiting_gap if held else no_gap)
-        return None if kd < 0 else int(kd)
-
-    def runs(free: NDArray[np.bool_]) -> list[tuple[int, int]]:
-        """The safe intervals of a vertex: the runs of ticks ``(first, last)`` during which standing there is clear."""
-        edges = np.diff(np.concatenate([[0], free.astype(np.int8), [0]]))
-        return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
 
     def unroll(hops: list[tuple[int, int, int, float, float]], start: int, heading: float, k_end: int
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -313,22 +366,25 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
     def in_order(order: list[int]) -> list[Trajectory]:
         """Every robot planned in ``order``, behind those before it; by index."""
         nonlocal robots_near, robot_edge, waiting, waiting_gap, waiting_near, others_at, gaps_at
+        nonlocal crowded
         planned[:] = list(kept)
+        crowded = np.zeros((T + 1, roadmap.n_vertices), np.int16)
+        for q in kept:
+            crowded += too_close(q, separation)
         near_kept = [near_edges(q, separation) for q in kept]
         robots_near = window(np.any(near_kept, axis=0) if len(kept) else np.zeros((len(u), T + 1), bool))
         robot_edge = np.array([near.any(axis=1) for near in near_kept], bool).reshape(-1, len(u))
-        robots_of.clear()
         trajectories: dict[int, Trajectory] = {}
 
         def add(a: int, trajectory: Trajectory, centres: NDArray[np.float64]) -> None:
             """Robot ``a`` planned: those after it keep clear of its ``centres`` at every tick."""
-            nonlocal robots_near, robot_edge
+            nonlocal robots_near, robot_edge, crowded
             trajectories[a] = trajectory
             planned.append(centres)
+            crowded += too_close(centres, separation)
             near = near_edges(centres, separation)
             robots_near += window(near)
             robot_edge = np.vstack([robot_edge, np.asarray(near.any(axis=1))[None]])
-            robots_of.clear()
 
         for i, a in enumerate(order):
             s, g = int(starts[a]), int(goals[a])
@@ -342,10 +398,13 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
                        parting(np.array([float(np.hypot(*(xy[s] - q[0])))]), T)[0] for q in planned]
             others_at = np.array(planned).reshape(-1, T + 1, 2)
             gaps_at = np.array(gaps).reshape(-1, T + 1)
-            clear_of_robots = np.ones((T + 1, roadmap.n_vertices), bool)
+            # Counted: most keep the separation all along, and only those it parts from are looked at again.
+            closer = crowded.copy()
             for q, gap in zip(planned, gaps):
-                clear_of_robots &= np.hypot(xy[None, :, 0] - q[:, None, 0], xy[None, :, 1] - q[:, None, 1]) \
-                    >= gap[:, None]
+                if gap[0] < separation:
+                    closer -= too_close(q, separation)
+                    closer += too_close(q, gap)
+            clear_of_robots = closer == 0
             free = clear_of_people & clear_of_robots
             # The robots after it, where they stand; from one it starts closer to than the separation, it parts at
             # ``part`` as they will from it (``part=None``: it is left out).
@@ -365,74 +424,26 @@ def plan(roadmap: Roadmap, starts: Sequence[int], goals: Sequence[int], headings
             # Where it stands now, someone walking at it is its give-way's to meet (as at its goal), for a while.
             free[:grace_ticks + 1, s] = clear_of_robots[:grace_ticks + 1, s]
             free[0, s] = True
-            safe: dict[int, list[tuple[int, int]]] = {}
-
-            def intervals_of(vertex: int, safe: dict[int, list[tuple[int, int]]] = safe,
-                             free: NDArray[np.bool_] = free) -> list[tuple[int, int]]:
-                if vertex not in safe:
-                    safe[vertex] = runs(free[:, vertex])
-                return safe[vertex]
+            # Its safe intervals, vertex by vertex: the runs of ticks during which standing there is clear.
+            change = np.diff(np.pad(free.T.astype(np.int8), ((0, 0), (1, 1))), axis=1)
+            vertex_of, begins = np.nonzero(change == 1)
+            lasts = np.nonzero(change == -1)[1] - 1
+            first_of = np.concatenate([[0], np.cumsum(np.bincount(vertex_of, minlength=roadmap.n_vertices))])
             # May it stay at its goal from tick k on (robots only: see the module's docstring)? From when:
             stays = np.flip(np.logical_and.accumulate(np.flip(clear_of_robots[:, g])))
             settle = int(np.argmax(stays)) if stays.any() else T + 1
             # Ticks left at least: the roadmap's shortest way at v_max (turns left out), the A* heuristic.
-            ticks_left = (shortest_path(graph, indices=g) / v_max / tick).tolist()
-            # Safe-interval A* (SIPP): a state is (vertex, its safe interval's first tick, heading sector), with
-            # its earliest arrival tick, its exact heading and the hop that got it there.
-            Key = tuple[int, int, int]
-            first: Key = (s, 0, sector(headings[a]))
-            best: dict[Key, int] = {first: 0}
-            facing: dict[Key, float] = {first: float(headings[a])}
-            came: dict[Key, tuple[Key, tuple[int, int, int, float, float]]] = {}
-            driven: dict[Key, float] = {first: 0.0}  # metres, to break ties: the shorter way, then the later
-            heap: list[tuple[float, float, int, Key]] = [(ticks_left[s], 0.0, 0, first)]
-            expanded = 0
-            arrived: tuple[Key, int] | None = None
-            while heap and expanded < expansions and (budget is None or spent[0] < budget):
-                _, far, negka, key = heapq.heappop(heap)
-                ka = -negka
-                if (ka, far) > (best[key], driven[key]):
-                    continue
-                expanded += 1
-                spent[0] += 1
-                v, begin, _ = key
-                end = next(last for b, last in intervals_of(v) if b == begin)
-                if v == g and max(ka, settle) <= max(end, ka):
-                    arrived = (key, max(ka, settle))
-                    break
-                theta = facing[key]
-                for e in range(out_of[v], out_of[v + 1]):
-                    wv = to[e]
-                    if not math.isfinite(ticks_left[wv]):
-                        continue
-                    turn, n = drive(e, theta)
-                    intervals = intervals_of(wv)
-                    kd = ka
-                    for b, last in intervals:
-                        if last < kd + n:
-                            continue
-                        kd = max(kd, b - n)
-                        hi = min(end, min(last, T) - n)
-                        found = first_clear(e, theta, n, kd, hi, v == s)
-                        if found is None:
-                            if max(kd, hi + 1) > end:
-                                break
-                            continue
-                        kd = found
-                        state = (wv, b, edge_sector[e])
-                        metres = driven[key] + metres_of[e]
-                        if (kd + n, metres) < (best.get(state, T + 1), driven.get(state, math.inf)):
-                            best[state], facing[state], driven[state] = kd + n, heading_of[e], metres
-                            came[state] = (key, (e, kd, kd + n, turn, theta))
-                            heapq.heappush(heap, (kd + n + ticks_left[wv], metres, -(kd + n), state))
-                        kd = last - n + 1  # a later interval of w: depart later still
-            if arrived is None:
+            ticks_left = shortest_path(graph, indices=g) / v_max / tick
+            allowed = expansions if budget is None else min(expansions, budget - spent[0])
+            expanded, k_end, back = search_kernel(
+                s, g, sector(headings[a]), float(headings[a]), bins, T, settle, allowed, out_of, u, w, xy, length,
+                phi, edge_sector, ticks_left, first_of, vertex_of, begins, lasts, tick, v_max, omega_max,
+                grace_ticks, people_near, walker_edge, walkers, within, robots_near, robot_edge, others_at, gaps_at,
+                hold_ticks, waiting_near, waiting, waiting_gap)
+            spent[0] += expanded
+            if k_end < 0:
                 raise NoTimedPath(a, horizon)
-            key, k_end = arrived
-            hops = []
-            while key in came:
-                key, hop = came[key]
-                hops.append(hop)
+            hops = [(int(e), int(kd), int(ka), float(turn), float(before)) for e, kd, ka, turn, before in back]
             centres, heading_at = unroll(hops[::-1], s, float(headings[a]), k_end)
             # Speeds over each tick, from the samples: the reference's feed-forward (held at the last).
             speed = np.append(np.hypot(*np.diff(centres[:k_end + 1], axis=0).T) / tick, 0.0)

@@ -64,6 +64,7 @@ from agents.protocols import ProtocolError, Refuse, RequestResponder, request, s
 from control.conflicts import Grant, authorise, parked_on
 from control.tracking import Trajectory
 from coordination.coordinator import Coordinator, Person, Task
+from coordination.timed import warm as warm_timed_paths
 from institution.managers import Dispatch, Topic
 from institution.norms import Obligation, changes, obligations
 from institution.ontology import (
@@ -132,6 +133,8 @@ class Supervisor(Agent):
         self.sim_time: float | None = None  # of the latest world/poses
         self._observed = asyncio.Event()  # set at every world/poses
         self.coordinator = self._coordinator() if self.config.get("coordination", "fifo") == "mapf" else None
+        if self.coordinator is not None and self.coordinator.timed != "never":
+            warm_timed_paths()  # before the run: a first compile takes seconds
         self.report.coordination.kind = "mapf" if self.coordinator else "fifo"
         self._asked: set[str] = set()  # members that asked for the first joint plan
         self._first_ask: float | None = None

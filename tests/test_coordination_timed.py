@@ -252,14 +252,13 @@ def test_a_robot_planned_first_parts_from_one_standing_close_to_it_instead_of_dr
     np.testing.assert_allclose(c[:, -1], goals)
 
 
-def test_the_compiled_kernels_say_what_the_arrays_say():
-    """The search's two inner loops, compiled (Numba), against the same checks written as whole-array numpy on
-    random instances: edges near points (NaN points near nothing), and the first clear departure of a drive
-    past people (NaN: not known), robots planned before and robots waiting."""
+def test_the_compiled_edges_near_points_are_what_the_arrays_say():
+    """``near_edges_of``, compiled (Numba), against the same check written as whole-array numpy on random
+    instances (NaN points are near nothing)."""
     from coordination.timed import kernel
 
     rng = np.random.default_rng(7)
-    near_edges, first_clear = kernel("near_edges_of"), kernel("first_clear_from")
+    near_edges = kernel("near_edges_of")
     for _ in range(20):
         a, b = rng.uniform(0, 5, (30, 2)), rng.uniform(0, 5, (30, 2))
         q = rng.uniform(0, 5, (40, 2))
@@ -272,34 +271,18 @@ def test_the_compiled_kernels_say_what_the_arrays_say():
             want = np.hypot(a[:, None, 0] + f * ab[:, None, 0] - q[None, :, 0],
                             a[:, None, 1] + f * ab[:, None, 1] - q[None, :, 1]) < r
         assert (near_edges(a, b, q, r) == want).all()
-    T, n, hold = 120, 6, 15
-    later = 0
-    for _ in range(200):
-        points = np.cumsum(rng.uniform(-0.2, 0.2, (n, 2)), axis=0) + 2.0
-        walkers = rng.uniform(1, 3, (3, T + 1, 2))
-        walkers[:, rng.random(T + 1) < 0.2] = np.nan
-        within = rng.uniform(0.1, 0.6, 3)
-        others, gaps = rng.uniform(0, 4, (2, T + 1, 2)), rng.uniform(0.1, 0.6, (2, T + 1))
-        waiting, waiting_gap = rng.uniform(1, 3, (2, 2)), rng.uniform(0.1, 0.6, (2, hold + 1))
-        lo, hi, people_from = int(rng.integers(0, 40)), int(rng.integers(40, T - n - 1)), int(rng.integers(0, 60))
-        counts = np.zeros(T + 2, np.int64)
-        counts[1:] = np.arange(1, T + 2)  # someone near at every tick: every departure looked at closely
-        who, robots = np.arange(3), np.arange(2)
-        got = first_clear(points, lo, hi, people_from, counts, who, walkers, within, counts, robots, others, gaps,
-                          hold, waiting, waiting_gap)
-        want = -1
-        for kd in range(lo, hi + 1):
-            k = kd + 1 + np.arange(n)
-            with np.errstate(invalid="ignore"):
-                met = kd >= people_from and (np.hypot(*(points[None] - walkers[:, k]).transpose(2, 0, 1))
-                                             < within[:, None]).any()
-            close = (np.hypot(*(points[None] - others[:, k]).transpose(2, 0, 1)) < gaps[:, k]).any()
-            early = k <= hold
-            held = (np.hypot(*(points[None, early] - waiting[:, None]).transpose(2, 0, 1))
-                    < waiting_gap[:, k[early]]).any()
-            if not (met or close or held):
-                want = kd
-                break
-        assert got == want, (got, want)
-        later += want != lo
-    assert 20 < later < 180, later  # departures were refused, and found: the comparison tested something
+
+
+def test_the_compiled_search_finds_the_paths_its_python_finds(monkeypatch):
+    """The door swap with someone pacing through the door, planned with the compiled search and with the very
+    Python it is compiled from: the same paths, tick for tick (what Numba compiles is what the code says)."""
+    import coordination.timed as timed
+
+    person = pacing((3.5, 5.0), (6.5, 5.0), 0.8, np.arange(int(round(20.0 / TICK)) + 1) * TICK)[None]
+    compiled, *_ = door_swap(people=person, reach=[0.75], horizon=20.0)
+    monkeypatch.setattr(timed, "kernel", lambda name: getattr(timed, name))
+    python, *_ = door_swap(people=person, reach=[0.75], horizon=20.0)
+    assert len(compiled) == len(python) == 4
+    for a, b in zip(compiled, python):
+        assert np.array_equal(a.t, b.t) and np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y)
+    assert max(float(p.t[-1]) for p in compiled) > 2.0 + 6.0  # it had to wait for the person: not a trivial plan
