@@ -42,8 +42,9 @@ to track in simulated time, not moves to drive. It is planned again when a robot
 its reference, when a walk becomes known (someone starts walking, or turns and so shows where their walk
 ends: until then every place ahead they may turn at is avoided), and when something the plan did not foresee
 happens, at most every ``TIMED_EVERY`` s. A robot that finds no timed path for now (boxed in by people and
-robots) stands where it is, the others timed round it, and it is timed again at the next plan. Where no
-timed plan is found, releases are the roadmap plan's.
+robots) stands where it is, the others timed round it, and it is timed again at the next plan. The robots
+that fell behind or stood are repaired first, round the others' paths; a repair that succeeds is the whole
+plan (the joint plan is not solved again). Where no timed plan is found, releases are the roadmap plan's.
 
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
@@ -407,6 +408,27 @@ class Coordinator:
         self._waits.clear()
         self._holds.clear()
         self._gap_since.clear()
+        old, late, repaired = self._timed, self._late, ""
+        repair = bool(self._timing and TIMED_REPAIR and old and late and set(old) == set(names)
+                      and late < set(names))
+        if repair:
+            # The robots that fell behind or left, timed again round the others' paths (kept): the joint plan,
+            # a fallback only, is solved when that fails.
+            started = time.perf_counter()
+            try:
+                fine, fine_ids, _ = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
+                                                  np.vstack([starts, goals]), TIMED_SPACING)
+                timed, stand = self._timed_plan(fine, names, fine_ids, radius,
+                                                {m: old[m] for m in names if m not in (late or set())})
+            except NoTimedPath as exc:
+                repaired = f"no timed plan: {exc}"
+            except ValueError:  # no fine roadmap from here: the whole plan falls back to the joint plan's
+                pass
+            else:
+                before = self._standing
+                self._timed, self._timed_at, self._late, self._standing = timed, self.t, set(), stand
+                solved = Solved(self.plan_id, self.t, len(names), True, 0.0, 0, int(len(fine.xy)))
+                return self._record(self._timed_solved(solved, before, started, ""), why, due)
         try:
             roadmap, ids, clearance = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
                                                     np.vstack([starts, goals]))
@@ -435,7 +457,6 @@ class Coordinator:
             self._set(names, self._agents_of(road.xy, paths, deps))
             solved = Solved(self.plan_id, self.t, n, True, elapsed, int(paths.shape[1] - 1), int(len(roadmap.xy)),
                             planner=planner, estimate_s=round(estimate, 3))
-        old, late = self._timed, self._late
         self._timed, self._timed_at, self._late, standing = {}, self.t, set(), self._standing
         self._standing = set()
         if self._timing:
@@ -445,31 +466,31 @@ class Coordinator:
                                                   np.vstack([starts, goals]), TIMED_SPACING)
             except ValueError:
                 fine, fine_ids = roadmap, ids
-            # Repaired first: the robots that fell behind or left are timed again round the others' paths, kept.
-            tries = [late] if TIMED_REPAIR and old and late and set(old) == set(names) and late < set(names) else []
-            reason = ""
-            for again in tries + [None]:
-                try:
-                    self._timed, self._standing = self._timed_plan(
-                        fine, names, fine_ids, radius, {} if again is None else {m: old[m] for m in names
-                                                                                 if m not in again})
-                    break
-                except NoTimedPath as exc:
-                    reason = f"no timed plan: {exc}"
+            reason = repaired
+            try:
+                self._timed, self._standing = self._timed_plan(fine, names, fine_ids, radius, {})
+            except NoTimedPath as exc:
+                reason = f"no timed plan: {exc}"
             if not self._timed and old and late == set() and set(old) == set(names):
                 # Only what is known of people changed: the old plan avoided every walk they might be on then.
                 self._timed, self._standing, reason = old, standing, reason + "; the timed plan before is kept"
-            solved = replace(solved, time_s=solved.time_s + time.perf_counter() - started, reason=reason)
-            if self._timed:
-                solved = replace(solved, planner="timed",
-                                 estimate_s=round(max((r.t[-1] for m, r in self._timed.items()
-                                                       if m not in self._standing), default=self.t) - self.t, 3))
-            if self._standing - standing:
-                solved = replace(solved, reason=(solved.reason + "; " if solved.reason else "") +
-                                 f"{', '.join(sorted(self._standing - standing))}: no timed path for now, standing")
-            if self._standing:
-                self.replan_needed(f"{', '.join(sorted(self._standing))} stood with no timed path", self._standing)
+            solved = self._timed_solved(solved, standing, started, reason)
         return self._record(solved, why, due)
+
+    def _timed_solved(self, solved: Solved, standing: set[str], started: float, reason: str) -> Solved:
+        """``solved`` with the timed plan's time (since ``started``), planner, estimate and ``reason``, and who
+        stands now that did not before (``standing``); those standing are timed again at the next plan."""
+        solved = replace(solved, time_s=solved.time_s + time.perf_counter() - started, reason=reason)
+        if self._timed:
+            solved = replace(solved, planner="timed",
+                             estimate_s=round(max((r.t[-1] for m, r in self._timed.items()
+                                                   if m not in self._standing), default=self.t) - self.t, 3))
+        if self._standing - standing:
+            solved = replace(solved, reason=(solved.reason + "; " if solved.reason else "") +
+                             f"{', '.join(sorted(self._standing - standing))}: no timed path for now, standing")
+        if self._standing:
+            self.replan_needed(f"{', '.join(sorted(self._standing))} stood with no timed path", self._standing)
+        return solved
 
     @property
     def _timing(self) -> bool:

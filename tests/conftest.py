@@ -21,6 +21,15 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.process)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_search() -> None:
+    """The timed paths' search compiled (or loaded from Numba's cache) before any test starts a clock: in a
+    fresh clone the first Supervisor would otherwise spend its first seconds compiling before it is up."""
+    from coordination.timed import warm
+
+    warm()
+
+
 #: A session that neither listens nor connects: agents on it talk only to each other, in-process.
 ISOLATED = ZenohOptions(mode="peer", listen=(), extra={"scouting/gossip/enabled": "false"})
 

@@ -791,7 +791,8 @@ def test_never_timed_releases_are_moves_even_where_people_walk():
 
 def test_a_robot_off_its_timed_path_is_repaired_round_the_others_kept_paths():
     """Robot a is pushed 0.5 m off its reference: the next solve times a again from where it stands and keeps b's
-    and c's paths as they were (they need not change for it)."""
+    and c's paths as they were (they need not change for it); and that is all it solves: the joint plan on the
+    roadmap, a fallback for when no timed plan is found, is not solved again (its solve has no plan steps)."""
     c = Coordinator(BOUNDS, np.zeros((0, 3)), WALLS)
     where = {n: start for n, (start, _) in CROSSERS.items()}
     for n, (start, goal) in sorted(CROSSERS.items()):
@@ -808,6 +809,7 @@ def test_a_robot_off_its_timed_path_is_repaired_round_the_others_kept_paths():
     after = {n: c.release(n) for n in sorted(CROSSERS)}
     solve = c.solves[-1]
     assert "a is 0.5" in solve.why and solve.planner == "timed" and not solve.reason, solve
+    assert c.solves[0].makespan > 0 and solve.makespan == 0, c.solves
     assert after["b"].trajectory == before["b"].trajectory[-len(after["b"].trajectory):]
     assert after["c"].trajectory == before["c"].trajectory[-len(after["c"].trajectory):]
     assert after["a"].trajectory[0][0] == pytest.approx(t) and after["a"].trajectory[0][1:3] == pytest.approx(at["a"])
