@@ -42,6 +42,10 @@ order would help it); then :class:`NoTimedPath` names it, or, with ``stand``, it
 robot boxed in by people and robots for now: its give-way meets them, and it is planned again later) and
 the others are planned round it. Each path comes as a :class:`control.tracking.Trajectory`, a reference
 that Kanayama's law tracks, from ``t0``.
+
+The search itself (:func:`search`) and the edges near a path (:func:`near_edges_of`) are plain loops over
+arrays, compiled with Numba (:func:`kernel`; :func:`warm` compiles them ahead): in Python the search cost
+about 125 us a state, and a plan of 32 robots expands some 400,000.
 """
 
 from __future__ import annotations
