@@ -44,7 +44,8 @@ ends: until then every place ahead they may turn at is avoided), and when someth
 happens, at most every ``TIMED_EVERY`` s. A robot that finds no timed path for now (boxed in by people and
 robots) stands where it is, the others timed round it, and it is timed again at the next plan. The robots
 that fell behind or stood are repaired first, round the others' paths; a repair that succeeds is the whole
-plan (the joint plan is not solved again). Where no timed plan is found, releases are the roadmap plan's.
+plan (the joint plan is not solved again), unless it would leave a robot standing that was not: then everyone
+is timed again. Where no timed plan is found, releases are the roadmap plan's.
 
 **Why nobody moves.** :meth:`Coordinator.waits` says, for every robot held back, whom it waits for and
 since when, so that a run which does not complete can say who waited for whom.
@@ -425,10 +426,13 @@ class Coordinator:
             except ValueError:  # no fine roadmap from here: the whole plan falls back to the joint plan's
                 pass
             else:
-                before = self._standing
-                self._timed, self._timed_at, self._late, self._standing = timed, self.t, set(), stand
-                solved = Solved(self.plan_id, self.t, len(names), True, 0.0, 0, int(len(fine.xy)))
-                return self._record(self._timed_solved(solved, before, started, ""), why, due)
+                if not stand - self._standing:
+                    before = self._standing
+                    self._timed, self._timed_at, self._late, self._standing = timed, self.t, set(), stand
+                    solved = Solved(self.plan_id, self.t, len(names), True, 0.0, 0, int(len(fine.xy)))
+                    return self._record(self._timed_solved(solved, before, started, ""), why, due)
+                # One would stand for want of a path round the others': everyone is timed again instead.
+                repaired = f"no timed repair: {', '.join(sorted(stand - self._standing))} would stand"
         try:
             roadmap, ids, clearance = self._roadmap(np.array(discs, float).reshape(-1, 3), radius,
                                                     np.vstack([starts, goals]))

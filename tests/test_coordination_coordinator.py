@@ -887,3 +887,32 @@ def test_a_robot_boxed_in_by_a_person_stands_and_is_timed_again_once_it_can_go()
     x = np.interp(tau, knots[:, 0], knots[:, 1])
     her = np.array([_corridor_pacer(t).x for t in tau])
     assert (np.hypot(x - her, np.interp(tau, knots[:, 0], knots[:, 2]) - 5.0) >= 0.2 + 0.3 + c.walk_margin - 0.05).all()
+
+
+def test_a_repair_that_would_strand_a_robot_times_everyone_again():
+    """Robot a is timed out of the dead-end corridor while she walks east behind it, but it is held where it
+    stands until she has turned and walks west at it: round b's kept path there is no way for a, and a repair
+    that leaves a robot standing that was not is no repair: everyone is timed again (the joint plan is solved
+    too), and only then may a stand."""
+    walls = np.vstack([WALLS, [[0, 4.4, 6, 4.4], [0, 5.6, 6, 5.6]]])
+    c = Coordinator(BOUNDS, np.zeros((0, 3)), walls)
+    robots = {"a": ((2.5, 5.0), (8.0, 5.0)), "b": ((1.0, 8.0), (9.0, 8.0))}
+    for n, (start, goal) in robots.items():
+        c.add(Task(n, *start, goal))
+    where = {n: start for n, (start, _) in robots.items()}
+    for k in range(1, 176):  # both ends of her walk seen; at 17.5 s she walks east behind a
+        c.observe(k * 0.1, where, {"p": _corridor_pacer(k * 0.1)}, {n: 0.0 for n in where} if k == 1 else None)
+    c.plan()
+    a, b = c.release("a"), c.release("b")
+    assert a.status == "go" and b.status == "go", (a, b)
+    knots = np.array(b.trajectory)
+    for k in range(176, 275):  # a held at its start; at 27.4 s she walks west at it, 1.5 m away
+        t = k * 0.1
+        at = {"a": (2.5, 5.0), "b": (float(np.interp(t, knots[:, 0], knots[:, 1])),
+                                     float(np.interp(t, knots[:, 0], knots[:, 2])))}
+        c.observe(t, at, {"p": _corridor_pacer(t)})
+    a = c.release("a")
+    solve = c.solves[-1]
+    assert "a is" in solve.why and "no timed repair: a would stand" in solve.reason, solve
+    assert solve.makespan > 0, solve  # everyone timed again, the joint plan with them
+    assert a.status == "wait" and a.stop, a
