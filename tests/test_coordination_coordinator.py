@@ -857,17 +857,23 @@ def _corridor_pacer(t: float) -> Person:
     return Person(0.5 + s, 5.0, 0.3, 0.6, 0.0) if s <= 5.0 else Person(10.5 - s, 5.0, 0.3, -0.6, 0.0)
 
 
-def test_a_robot_boxed_in_by_a_person_stands_and_is_timed_again_once_it_can_go():
-    """Robot a stands in a dead-end corridor that someone paces, and she comes back at it: no timed path keeps
-    clear of her (it could only flee into the dead end). a is told to stand (its give-way meets her), b is timed to
-    its goal all the same, and once she has turned at the dead end and walks east behind a, a is timed again and
-    drives out ahead of her."""
+def _in_the_corridor() -> tuple[Coordinator, dict[str, tuple[float, float]]]:
+    """Robot a at x = 2.5 in the dead-end corridor of :func:`_corridor_pacer`, going east out of it, and b on
+    its own north of it; with where each stands."""
     walls = np.vstack([WALLS, [[0, 4.4, 6, 4.4], [0, 5.6, 6, 5.6]]])
     c = Coordinator(BOUNDS, np.zeros((0, 3)), walls)
     robots = {"a": ((2.5, 5.0), (8.0, 5.0)), "b": ((1.0, 8.0), (9.0, 8.0))}
     for n, (start, goal) in robots.items():
         c.add(Task(n, *start, goal))
-    where = {n: start for n, (start, _) in robots.items()}
+    return c, {n: start for n, (start, _) in robots.items()}
+
+
+def test_a_robot_boxed_in_by_a_person_stands_and_is_timed_again_once_it_can_go():
+    """Robot a stands in a dead-end corridor that someone paces, and she comes back at it: no timed path keeps
+    clear of her (it could only flee into the dead end). a is told to stand (its give-way meets her), b is timed to
+    its goal all the same, and once she has turned at the dead end and walks east behind a, a is timed again and
+    drives out ahead of her."""
+    c, where = _in_the_corridor()
     for k in range(1, 109):  # both ends of her walk seen; at 10.8 s she is at x = 4.0, walking west at a
         c.observe(k * 0.1, where, {"p": _corridor_pacer(k * 0.1)}, {n: 0.0 for n in where} if k == 1 else None)
     solved = c.plan()
@@ -894,12 +900,7 @@ def test_a_repair_that_would_strand_a_robot_times_everyone_again():
     stands until she has turned and walks west at it: round b's kept path there is no way for a, and a repair
     that leaves a robot standing that was not is no repair: everyone is timed again (the joint plan is solved
     too), and only then may a stand."""
-    walls = np.vstack([WALLS, [[0, 4.4, 6, 4.4], [0, 5.6, 6, 5.6]]])
-    c = Coordinator(BOUNDS, np.zeros((0, 3)), walls)
-    robots = {"a": ((2.5, 5.0), (8.0, 5.0)), "b": ((1.0, 8.0), (9.0, 8.0))}
-    for n, (start, goal) in robots.items():
-        c.add(Task(n, *start, goal))
-    where = {n: start for n, (start, _) in robots.items()}
+    c, where = _in_the_corridor()
     for k in range(1, 176):  # both ends of her walk seen; at 17.5 s she walks east behind a
         c.observe(k * 0.1, where, {"p": _corridor_pacer(k * 0.1)}, {n: 0.0 for n in where} if k == 1 else None)
     c.plan()
